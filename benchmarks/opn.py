@@ -51,13 +51,6 @@ PUBLISHED: dict[tuple[int, float], dict[int, int]] = {
         + " 1680" * 8,
     ),
 }
-NOTE = (
-    "Set 64, budget 15, delta 0.5: the published 204 is the path start -> (-1.5, -5) -> "
-    "(-1.5, 5) -> end, of length 2 * 2.5 + 10 = 15, the budget exactly, touching six disks "
-    "tangentially (the columns x = -2 and x = -1). `search` keeps 1e-9 of the budget as slack "
-    "for rounding, so that path is within reach only at the referee's tolerance; it finds 192 "
-    "(a path along x = -0.5 that crosses to x = +0.5 at y = 0).\n"
-)
 QUICK = {64: (25, 45, 60), 66: (30, 60, 85)}
 
 
@@ -151,7 +144,6 @@ def section(results: dict[tuple[int, float], list[dict]], time_limit_s: float, s
             )
             + "\n"
         )
-    parts.append(NOTE)
     return "\n".join(parts)
 
 

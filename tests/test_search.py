@@ -11,7 +11,14 @@ from mavplan import geometry
 from mavplan.cli import main
 from mavplan.errors import InputError
 from mavplan.planning import load_plan, moves, plan
-from mavplan.planning.search import Problem, Tour, local_search, plan_search, search
+from mavplan.planning.search import (
+    SQUEEZE_OVER,
+    Problem,
+    Tour,
+    local_search,
+    plan_search,
+    search,
+)
 from mavplan.scenario import UAV, Scenario, Sensor, random_scenario, save
 
 BIG_S = 1e6  # a time limit that never stops the loop: iteration counts decide
@@ -111,6 +118,21 @@ def test_squeeze_inserts_a_disk_that_fits_only_after_reoptimisation():
     tour = Tour(prob, np.array([[0.0, 0.0], [50.0, 3.0], [100.0, 0.0]]), np.array([-1, 0, -1]))
     assert not tour.fill()
     assert tour.squeeze()
+    assert sorted(tour.order.tolist()) == [0, 1] and tour.length <= prob.budget
+    assert sorted(geometry.disks_entered(tour.path, c, r).tolist()) == [0, 1]
+
+
+def test_squeezed_swap_exchanges_for_a_heavier_disk_that_fits_only_after_reoptimisation():
+    # the path visits a light disk (2) below the line and disk 0 above it, whose waypoint sits
+    # 1 m inside. Disk 1 below disk 0 is heavier than disk 2 but, with disk 0's waypoint fixed,
+    # costs too much in place of it; neither an insertion nor a squeeze fits all three.
+    c = np.array([[50.0, 5.0], [50.0, -4.0], [25.0, -5.0]])
+    r = np.array([4.0, 4.0, 4.0])
+    prob = Problem((0, 0), (100, 0), c, r, np.array([2.0, 1.5, 1.0]), 100.40)
+    path = np.array([[0.0, 0.0], [25.0, -1.0], [50.0, 2.0], [100.0, 0.0]])
+    tour = Tour(prob, path, np.array([-1, 2, 0, -1]))
+    assert not (tour.fill() or tour.swap() or tour.squeeze())
+    assert tour.swap(SQUEEZE_OVER)
     assert sorted(tour.order.tolist()) == [0, 1] and tour.length <= prob.budget
     assert sorted(geometry.disks_entered(tour.path, c, r).tolist()) == [0, 1]
 

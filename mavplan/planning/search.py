@@ -14,7 +14,8 @@ waypoints as in Penicka et al.'s VNS for the OP with neighbourhoods):
    path now crosses, then insert the unvisited disk with the best weight per added length whose
    insertion still fits the budget; then exchange a visited disk for an outside one (swap);
    then *squeeze*: insert the best disk that is up to 2 % of the budget too long with its
-   neighbours fixed, shorten the whole path, and keep it if it now fits;
+   neighbours fixed, shorten the whole path, and keep it if it now fits; last the same for the
+   exchange that gains the most weight (a squeezed swap);
 3. keep the best (collected weight, then length); every new best is polished with the exact
    (P4) solution of its order and searched again; after a number of non-improving iterations
    the walk goes back to the best, and the time after that restarts from a random
@@ -169,23 +170,34 @@ class Tour:
         self._refresh()
         return bool(taken.any())
 
-    def swap(self) -> bool:
-        """Apply the best improving exchange of a sequence disk for an outside one."""
+    def swap(self, over: float = 0.0) -> bool:
+        """Exchange a sequence disk for an outside one: the best exchange that gains weight, or
+        keeps it and shortens the path, within the budget with the neighbours held fixed.
+        With ``over`` > 0, the exchange that gains the most weight at most ``over`` of the
+        budget too long instead, kept only if the whole path shortened then fits."""
         out = self.outside()
         if len(out) == 0 or len(self.order) == 0:
             return False
         p = self.prob
-        v, k, g, x, y = moves.swap(
-            self.path, self.seq, p.centers, p.radii, p.weights, out, p.inner_budget
-        )
+        limit = p.inner_budget + over * p.budget
+        v, k, g, x, y = moves.swap(self.path, self.seq, p.centers, p.radii, p.weights, out, limit)
         if v < 0:
             return False
-        path = np.delete(self.path, v, axis=0)
-        seq = np.delete(self.seq, v)
+        trial = self.copy() if over else self
+        path = np.delete(trial.path, v, axis=0)
+        seq = np.delete(trial.seq, v)
         at = g + 1 if g < v else g  # gap g of the old path, in the path without v
-        self.path = np.ascontiguousarray(np.insert(path, at, (x, y), axis=0))
-        self.seq = np.ascontiguousarray(np.insert(seq, at, out[k]))
-        self._refresh()
+        trial.path = np.ascontiguousarray(np.insert(path, at, (x, y), axis=0))
+        trial.seq = np.ascontiguousarray(np.insert(seq, at, out[k]))
+        trial._refresh()
+        return self._adopt_if_fits(trial) if over else True
+
+    def _adopt_if_fits(self, trial: Tour) -> bool:
+        """Shorten ``trial`` and take it over if it then fits the budget."""
+        trial.shorten()
+        if trial.length > self.prob.inner_budget:
+            return False
+        self.path, self.seq, self.length = trial.path, trial.seq, trial.length
         return True
 
     def squeeze(self) -> bool:
@@ -211,9 +223,7 @@ class Tour:
             trial.path = np.ascontiguousarray(np.insert(trial.path, at, (xs[k], ys[k]), axis=0))
             trial.seq = np.ascontiguousarray(np.insert(trial.seq, at, out[k]))
             trial._refresh()
-            trial.shorten()
-            if trial.length <= p.inner_budget:
-                self.path, self.seq, self.length = trial.path, trial.seq, trial.length
+            if self._adopt_if_fits(trial):
                 return True
         return False
 
@@ -235,7 +245,7 @@ def local_search(tour: Tour, rng: np.random.Generator | None = None, sigma: floa
     for _ in range(1000):
         tour.shorten()
         tour.take_crossed()
-        if not tour.fill(rng, sigma) and not tour.swap() and not tour.squeeze():
+        if not (tour.fill(rng, sigma) or tour.swap() or tour.squeeze() or tour.swap(SQUEEZE_OVER)):
             break
 
 
