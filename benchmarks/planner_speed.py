@@ -69,7 +69,9 @@ def run(sc: Scenario, solver: str) -> dict[str, object]:
         p = plan(sc, "greedy", solver=solver)
         walls.append(time.perf_counter() - t0)
     wall = statistics.median(walls)
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    # ru_maxrss is in KiB on Linux, in bytes on macOS
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak_mb = rss / (2**20 if sys.platform == "darwin" else 2**10)
     return {"wall": wall, "k": p.k, "n": sc.n, "t": sc.uav.flight_time_s, "peak_mb": peak_mb}
 
 
