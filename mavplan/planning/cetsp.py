@@ -13,7 +13,10 @@ method, in the spirit of the touring-based CETSP heuristics:
    *recreate* (cheapest insertion, with a random factor on each disk's score, of every disk the
    path no longer enters), local search; the exact (P4) solution of the order polishes every
    new best. Record-to-record travel: the next iteration starts from this one's tour if it is
-   at most ACCEPT longer than the best, else from the best.
+   at most ACCEPT longer than the run's best, else from that best;
+4. restarts: after RESTART iterations without a new best of the run, a new run starts from a
+   fresh randomised construction (recreate from the empty path, local search), with its own
+   record. The best over all runs is returned.
 
 As in search.py, decisions depend only on the seed and the iteration count; the time limit
 only stops the loop.
@@ -36,7 +39,8 @@ Progress = Callable[[float, str], None]
 
 DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3  # spread of the log-normal factor on recreate scores
-ACCEPT = 0.003  # record-to-record: the walk goes on from a tour at most 0.3 % longer than the best
+ACCEPT = 0.003  # record-to-record: go on from a tour at most 0.3 % longer than the run's best
+RESTART = 200  # iterations without a new best of the run before a fresh run
 
 
 def _improve(tour: Tour) -> None:
@@ -105,11 +109,11 @@ def solve(
     prob = Problem(start, end, centers, radii, np.ones(len(centers)), np.inf)
     tour = Tour.from_order(prob, open_path_order(prob.start, prob.end, centers))
     _improve(tour)
-    best = tour.copy()
+    best = run_best = tour.copy()
     current = tour
     history = [[round(time.perf_counter() - t0, 4), 0, best.length]]
     rng = np.random.default_rng(seed)
-    it = 0
+    it = last = 0
     while iterations is None or it < iterations:
         elapsed = time.perf_counter() - t0
         if elapsed >= time_limit_s:
@@ -119,12 +123,19 @@ def solve(
         _ruin(cur, rng)
         _recreate(cur, rng)
         _improve(cur)
-        if cur.length < best.length * (1 - 1e-12):
+        if cur.length < run_best.length * (1 - 1e-12):
             cur.exact_p4()
             _improve(cur)
-            best = cur.copy()
-            history.append([round(time.perf_counter() - t0, 4), it, best.length])
-        current = cur if cur.length <= best.length * (1 + ACCEPT) else best.copy()
+            run_best, last = cur.copy(), it
+            if cur.length < best.length * (1 - 1e-12):
+                best = cur.copy()
+                history.append([round(time.perf_counter() - t0, 4), it, best.length])
+        if it - last >= RESTART:
+            cur = Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1]))
+            _recreate(cur, rng)
+            _improve(cur)
+            run_best, last = cur.copy(), it
+        current = cur if cur.length <= run_best.length * (1 + ACCEPT) else run_best.copy()
         if progress is not None:
             frac = elapsed / time_limit_s
             if iterations is not None:
