@@ -14,9 +14,9 @@ method, in the spirit of the touring-based CETSP heuristics:
    path no longer enters), local search; the exact (P4) solution of the order polishes every
    new best. Record-to-record travel: the next iteration starts from this one's tour if it is
    at most ACCEPT longer than the run's best, else from that best;
-4. restarts: after RESTART iterations without a new best of the run, a new run starts from a
-   fresh randomised construction (recreate from the empty path, local search), with its own
-   record. The best over all runs is returned.
+4. restarts: after as many iterations without a new best of the run as there are disks (at
+   least MIN_RUN), a new run starts from a fresh randomised construction (recreate from the
+   empty path, local search) with its own record. The best over all runs is returned.
 
 As in search.py, decisions depend only on the seed and the iteration count; the time limit
 only stops the loop.
@@ -40,7 +40,7 @@ Progress = Callable[[float, str], None]
 DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3  # spread of the log-normal factor on recreate scores
 ACCEPT = 0.003  # record-to-record: go on from a tour at most 0.3 % longer than the run's best
-RESTART = 200  # iterations without a new best of the run before a fresh run
+MIN_RUN = 50  # iterations without a new best before a fresh run, on the fewest disks
 
 
 def _improve(tour: Tour) -> None:
@@ -114,6 +114,7 @@ def solve(
     history = [[round(time.perf_counter() - t0, 4), 0, best.length]]
     rng = np.random.default_rng(seed)
     it = last = 0
+    patience = max(MIN_RUN, len(centers))
     while iterations is None or it < iterations:
         elapsed = time.perf_counter() - t0
         if elapsed >= time_limit_s:
@@ -130,7 +131,7 @@ def solve(
             if cur.length < best.length * (1 - 1e-12):
                 best = cur.copy()
                 history.append([round(time.perf_counter() - t0, 4), it, best.length])
-        if it - last >= RESTART:
+        if it - last >= patience:
             cur = Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1]))
             _recreate(cur, rng)
             _improve(cur)
