@@ -314,3 +314,16 @@ def test_closed_tour_of_disks_on_a_ray_reaches_the_far_disk_and_back():
     tour, _ = solve((0, 0), (0, 0), c, np.ones(3), iterations=20, time_limit_s=BIG_S)
     assert tour.length == pytest.approx(58.0, abs=1e-6)
     assert len(geometry.disks_entered(tour.path, c, np.ones(3))) == 3
+
+
+def test_visit_all_restarts_keep_the_best_of_every_run():
+    from mavplan.planning.cetsp import MIN_RUN, solve
+
+    rng = np.random.default_rng(4)
+    c, r = rng.uniform(0, 100, (12, 2)), rng.uniform(2, 10, 12)
+    first, s1 = solve((0, 0), (0, 0), c, r, iterations=MIN_RUN // 2, time_limit_s=BIG_S)
+    more, s2 = solve((0, 0), (0, 0), c, r, iterations=4 * MIN_RUN, time_limit_s=BIG_S)
+    assert s1["runs"] == 1 and s2["runs"] >= 2
+    # the longer run repeats the shorter one's iterations first, so it can only be as short
+    assert more.length <= first.length
+    assert len(geometry.disks_entered(more.path, c, r)) == 12

@@ -114,7 +114,7 @@ def solve(
     history = [[round(time.perf_counter() - t0, 4), 0, best.length]]
     rng = np.random.default_rng(seed)
     it = last = 0
-    patience = max(MIN_RUN, len(centers))
+    runs, patience = 1, max(MIN_RUN, len(centers))
     while iterations is None or it < iterations:
         elapsed = time.perf_counter() - t0
         if elapsed >= time_limit_s:
@@ -135,14 +135,14 @@ def solve(
             cur = Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1]))
             _recreate(cur, rng)
             _improve(cur)
-            run_best, last = cur.copy(), it
+            run_best, last, runs = cur.copy(), it, runs + 1
         current = cur if cur.length <= run_best.length * (1 + ACCEPT) else run_best.copy()
         if progress is not None:
             frac = elapsed / time_limit_s
             if iterations is not None:
                 frac = max(frac, it / iterations)
             progress(frac, f"best {best.length:.6g} m ({len(best.order)} turns), iteration {it}")
-    return best, {"iterations": it, "seed": seed, "history": history}
+    return best, {"iterations": it, "runs": runs, "seed": seed, "history": history}
 
 
 def plan_min_time(
