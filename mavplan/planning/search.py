@@ -183,14 +183,14 @@ class Tour:
         v, k, g, x, y = moves.swap(self.path, self.seq, p.centers, p.radii, p.weights, out, limit)
         if v < 0:
             return False
-        trial = self.copy() if over else self
-        path = np.delete(trial.path, v, axis=0)
-        seq = np.delete(trial.seq, v)
+        path = np.delete(self.path, v, axis=0)
+        seq = np.delete(self.seq, v)
         at = g + 1 if g < v else g  # gap g of the old path, in the path without v
-        trial.path = np.ascontiguousarray(np.insert(path, at, (x, y), axis=0))
-        trial.seq = np.ascontiguousarray(np.insert(seq, at, out[k]))
-        trial._refresh()
-        return self._adopt_if_fits(trial) if over else True
+        trial = Tour(p, np.insert(path, at, (x, y), axis=0), np.insert(seq, at, out[k]))
+        if over:
+            return self._adopt_if_fits(trial)
+        self.path, self.seq, self.length = trial.path, trial.seq, trial.length
+        return True
 
     def _adopt_if_fits(self, trial: Tour) -> bool:
         """Shorten ``trial`` and take it over if it then fits the budget."""
@@ -218,12 +218,9 @@ class Tour:
         for k in np.argsort(-score, kind="stable")[:SQUEEZE_TRIES]:
             if not fits[k]:
                 break
-            trial = self.copy()
             at = gap[k] + 1
-            trial.path = np.ascontiguousarray(np.insert(trial.path, at, (xs[k], ys[k]), axis=0))
-            trial.seq = np.ascontiguousarray(np.insert(trial.seq, at, out[k]))
-            trial._refresh()
-            if self._adopt_if_fits(trial):
+            path = np.insert(self.path, at, (xs[k], ys[k]), axis=0)
+            if self._adopt_if_fits(Tour(p, path, np.insert(self.seq, at, out[k]))):
                 return True
         return False
 
