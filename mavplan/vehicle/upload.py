@@ -138,17 +138,18 @@ def check_firmware(mission: Mission, firmware: Firmware, vehicle_name: str) -> N
         )
 
 
-async def _transfer(what: str, call: Any) -> Any:
-    """Run a MissionRaw transfer, again after a lossy-link failure, up to TRANSFER_ATTEMPTS."""
+async def _download(link: Link) -> list[Any]:
+    """Download the vehicle's mission, again after a lossy-link failure, up to
+    TRANSFER_ATTEMPTS times."""
     from mavsdk.plugins.mission_raw import MissionRawError
 
     for attempt in range(1, TRANSFER_ATTEMPTS + 1):
         try:
-            return await call()
+            return await link.mission_raw.download_mission()
         except MissionRawError as exc:
             if exc.result.name not in _RETRYABLE or attempt == TRANSFER_ATTEMPTS:
                 tries = f" after {attempt} attempts" if attempt > 1 else ""
-                raise UploadError(f"mission {what} failed{tries}: {exc.result.name}") from None
+                raise UploadError(f"mission download failed{tries}: {exc.result.name}") from None
     raise AssertionError("unreachable")
 
 
@@ -183,7 +184,7 @@ async def upload_and_verify(link: Link, mission: Mission) -> int:
     failure = None
     for _ in range(TRANSFER_ATTEMPTS):
         failure = await _send(link, wire)
-        got = await _transfer("download", link.mission_raw.download_mission)
+        got = await _download(link)
         problems = compare(sent, [RawItem.from_mavsdk(m) for m in got], link.firmware)
         if not problems:
             return len(got)
