@@ -132,7 +132,7 @@ def solve(
                 best = cur.copy()
                 history.append([round(time.perf_counter() - t0, 4), it, best.length])
         if it - last >= patience:
-            cur = Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1]))
+            cur = Tour.from_order(prob, [])
             _recreate(cur, rng)
             _improve(cur)
             run_best, last, runs = cur.copy(), it, runs + 1

@@ -265,7 +265,7 @@ def search(
     starts = [Tour.from_order(prob, s) for s in seeds]
     starts = [s for s in starts if s.length <= prob.budget]
     grown = [s.copy() for s in starts]
-    grown.append(Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1])))
+    grown.append(Tour.from_order(prob, []))
     for s in grown:
         local_search(s)
     best = max(starts + grown, key=Tour.key).copy()
@@ -296,7 +296,7 @@ def search(
                 if (stall // RESTART) % 2:
                     current = best.copy()
                 else:
-                    current = Tour(prob, np.vstack((prob.start, prob.end)), np.array([-1, -1]))
+                    current = Tour.from_order(prob, [])
                     local_search(current, rng, RESTART_SIGMA)
         if progress is not None:
             frac = elapsed / time_limit_s
