@@ -48,7 +48,6 @@ DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3
 RESTART = 30  # non-improving iterations before the walk leaves its current tour
 RESTART_SIGMA = 1.0
-SQUEEZE_TRIES = 1
 SQUEEZE_OVER = 0.02
 
 
@@ -201,10 +200,9 @@ class Tour:
         return True
 
     def squeeze(self) -> bool:
-        """Insert a disk that does not fit with its neighbours fixed (at most SQUEEZE_OVER of
-        the budget too long), then shorten the whole path; keep it if it now fits. The
-        SQUEEZE_TRIES best candidates by weight per added length are tried; True if one was
-        kept."""
+        """Insert the disk of best weight per added length among those that do not fit with
+        their neighbours fixed (at most SQUEEZE_OVER of the budget too long), then shorten the
+        whole path; keep it, and return True, if it now fits."""
         out = self.outside()
         if len(out) == 0:
             return False
@@ -214,15 +212,10 @@ class Tour:
         fits = (excess > 0) & (excess <= SQUEEZE_OVER * p.budget)
         if not fits.any():
             return False
-        score = np.where(fits, p.weights[out] / np.maximum(added, 1e-12), -np.inf)
-        for k in np.argsort(-score, kind="stable")[:SQUEEZE_TRIES]:
-            if not fits[k]:
-                break
-            at = gap[k] + 1
-            path = np.insert(self.path, at, (xs[k], ys[k]), axis=0)
-            if self._adopt_if_fits(Tour(p, path, np.insert(self.seq, at, out[k]))):
-                return True
-        return False
+        k = int(np.argmax(np.where(fits, p.weights[out] / np.maximum(added, 1e-12), -np.inf)))
+        at = gap[k] + 1
+        path = np.insert(self.path, at, (xs[k], ys[k]), axis=0)
+        return self._adopt_if_fits(Tour(p, path, np.insert(self.seq, at, out[k])))
 
     def remove_run(self, start: int, count: int) -> None:
         """Drop ``count`` consecutive disks of the sequence from position ``start`` (cyclic)."""
