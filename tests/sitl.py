@@ -1,0 +1,244 @@
+"""Real autopilots for the tests: a SITL build started through our own ``sitl/`` launchers.
+
+``MAVPLAN_SITL_DIR`` names a folder of builds laid out like ``../shared/sitl``
+(``ardupilot/bin/arducopter``, ``ardupilot/bin/arduplane``, ``px4/bin/px4`` with ``px4/etc``);
+``.ci/run`` sets it when that folder exists. Each autopilot runs in its own temporary working
+directory, in its own process group, on an instance number whose ports are free and which no
+other test process holds (a lock file per instance), and is stopped by its process group.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+SITL_ENV = "MAVPLAN_SITL_DIR"
+LAUNCHERS = Path(__file__).resolve().parent.parent / "sitl"
+READY_TIMEOUT_S = 60.0
+"""Wall seconds from launch to a ready autopilot (heartbeat, GPS fix, EKF position, home)."""
+
+# name: (launcher, first arguments, build file under MAVPLAN_SITL_DIR, environment variable)
+BUILDS = {
+    "arducopter": ("ardupilot.sh", ["copter"], "ardupilot/bin/arducopter", "ARDUPILOT_DIR"),
+    "arduplane": ("ardupilot.sh", ["plane"], "ardupilot/bin/arduplane", "ARDUPILOT_DIR"),
+    "arduplane-jet": ("ardupilot.sh", ["plane-jet"], "ardupilot/bin/arduplane", "ARDUPILOT_DIR"),
+    "px4": ("px4_sih.sh", [], "px4/bin/px4", "PX4_AUTOPILOT_DIR"),
+    "px4-plane": ("px4_sih.sh", ["--vehicle", "fixedwing"], "px4/bin/px4", "PX4_AUTOPILOT_DIR"),
+}
+
+
+def build_dir(name: str) -> Path:
+    """The folder of the build ``name`` (e.g. MAVPLAN_SITL_DIR/ardupilot); skips the calling
+    test, with the reason, when it is not given."""
+    root = os.environ.get(SITL_ENV)
+    if not root:
+        pytest.skip(f"real SITL: set {SITL_ENV} to a folder of SITL builds (as ../shared/sitl)")
+    binary = Path(root) / BUILDS[name][2]
+    if not os.access(binary, os.X_OK):
+        pytest.skip(f"real SITL: no {name} build at {binary}")
+    return binary.parent.parent
+
+
+def _ports(name: str, instance: int) -> list[tuple[int, int]]:
+    """(socket type, port) the autopilot instance binds or that we listen on for it."""
+    if name.startswith("px4"):
+        udp = [14540 + instance, 14580 + instance, 18570 + instance]
+        return [(socket.SOCK_DGRAM, p) for p in udp]
+    base = 5760 + 10 * instance
+    tcp = [(socket.SOCK_STREAM, p) for p in (base, base + 2, base + 3)]
+    udp = [(socket.SOCK_DGRAM, p + 10 * instance) for p in (5501, 9002)]  # RC in, simulator
+    return tcp + udp
+
+
+def _free(kind: int, port: int) -> bool:
+    with socket.socket(socket.AF_INET, kind) as s:
+        try:
+            s.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
+
+
+@contextlib.contextmanager
+def _instance(name: str) -> Iterator[int]:
+    """An instance number (1..99) held for us alone, with all its ports free."""
+    family = "px4" if name.startswith("px4") else "ardupilot"
+    for instance in range(1, 100):
+        lock = Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
+        fh = lock.open("w")
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        try:
+            if all(_free(k, p) for k, p in _ports(name, instance)):
+                yield instance
+                return
+        finally:
+            fh.close()
+    raise RuntimeError(f"no free SITL instance for {name}")
+
+
+@dataclass
+class Autopilot:
+    """A running real autopilot: its MAVLink URL for MAVSDK, working directory and process."""
+
+    name: str
+    url: str
+    workdir: Path
+    process: subprocess.Popen
+    instance: int
+    output: Path
+    home: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stopped: bool = field(default=False)
+
+    @property
+    def firmware(self) -> str:
+        return "px4" if self.name.startswith("px4") else "ardupilot"
+
+    def logs(self) -> list[Path]:
+        """The flight logs it has written: dataflash .BIN (ArduPilot) or ULog .ulg (PX4)."""
+        pattern = "log/*/*.ulg" if self.firmware == "px4" else "logs/*.BIN"
+        return sorted(self.workdir.glob(pattern))
+
+    def stop(self) -> None:
+        """Stop its process group (SIGTERM, then SIGKILL after 10 s)."""
+        if self.stopped:
+            return
+        self.stopped = True
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(self.process.pid, signal.SIGTERM)
+        try:
+            self.process.wait(10)
+        except subprocess.TimeoutExpired:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.process.pid, signal.SIGKILL)
+            self.process.wait()
+
+
+def _tail(path: Path, lines: int = 30) -> str:
+    return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+
+
+def _wait_ready(ap: Autopilot, deadline: float) -> None:
+    """Heartbeat, a 3D GPS fix, (ArduPilot) an EKF horizontal position, and a home position,
+    seen on the autopilot's own MAVLink port with pymavlink; the port is closed afterwards."""
+    from pymavlink import mavutil
+
+    address = (
+        f"udpin:0.0.0.0:{14540 + ap.instance}"
+        if ap.firmware == "px4"
+        else f"tcp:127.0.0.1:{5760 + 10 * ap.instance}"
+    )
+    while True:
+        try:
+            conn = mavutil.mavlink_connection(address, source_system=254, retries=0)
+            break
+        except OSError:
+            if ap.process.poll() is not None or time.monotonic() > deadline:
+                output = _tail(ap.output)
+                raise RuntimeError(f"{ap.name} opened no MAVLink port:\n{output}") from None
+            time.sleep(0.2)
+    try:
+        need = {"heartbeat", "gps", "home"} | ({"ekf"} if ap.firmware == "ardupilot" else set())
+        asked = 0.0
+        while need:
+            if ap.process.poll() is not None:
+                raise RuntimeError(f"{ap.name} exited:\n{_tail(ap.output)}")
+            if time.monotonic() > deadline:
+                missing = ", ".join(sorted(need))
+                raise RuntimeError(f"{ap.name} not ready (no {missing}):\n{_tail(ap.output)}")
+            if "heartbeat" not in need and time.monotonic() - asked > 1.0:
+                asked = time.monotonic()
+                conn.mav.request_data_stream_send(conn.target_system, 0, 0, 4, 1)
+                conn.mav.command_long_send(
+                    conn.target_system,
+                    0,
+                    512,
+                    0,
+                    242,
+                    0,
+                    0,
+                    0,
+                    0,
+                    0,
+                    0,  # REQUEST_MESSAGE HOME
+                )
+            msg = conn.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            kind = msg.get_type()
+            if kind == "HEARTBEAT" and msg.autopilot != 8:  # not a MAV_AUTOPILOT_INVALID GCS
+                need.discard("heartbeat")
+            elif kind == "GPS_RAW_INT" and msg.fix_type >= 3:
+                need.discard("gps")
+            elif kind == "EKF_STATUS_REPORT" and msg.flags & 16:  # EKF_POS_HORIZ_ABS
+                need.discard("ekf")
+            elif kind == "HOME_POSITION":
+                ap.home = (msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+                need.discard("home")
+    finally:
+        conn.close()
+
+
+@contextlib.contextmanager
+def autopilot(
+    name: str,
+    home: tuple[float, float, float],
+    *,
+    speedup: float = 5.0,
+    heading_deg: float = 0.0,
+    ready: bool = True,
+) -> Iterator[Autopilot]:
+    """Start the real autopilot ``name`` (a key of BUILDS) at ``home`` (lat, lon in degrees, alt
+    m AMSL) through its ``sitl/`` launcher, wait until it is ready (unless ``ready`` is False:
+    then only until its MAVLink port is open), yield it, and stop it."""
+    launcher, first_args, _, env_name = BUILDS[name]
+    build = build_dir(name)
+    with _instance(name) as instance, tempfile.TemporaryDirectory(prefix=f"{name}-") as tmp:
+        work = Path(tmp)
+        lat, lon, alt = home
+        where = f"{lat:.7f},{lon:.7f},{alt:.2f}"
+        if launcher == "ardupilot.sh":
+            where += f",{heading_deg:g}"
+            url = f"tcpout://127.0.0.1:{5760 + 10 * instance}"
+        else:
+            url = f"udpin://0.0.0.0:{14540 + instance}"
+        output = work / "launcher.log"
+        cmd = [
+            "bash",
+            str(LAUNCHERS / launcher),
+            *first_args,
+            *("--home", where),
+            *("--speedup", f"{speedup:g}"),
+            *("--instance", str(instance)),
+            *("--workdir", str(work)),
+        ]
+        with output.open("w") as out:
+            process = subprocess.Popen(
+                cmd,
+                env={**os.environ, env_name: str(build)},
+                stdin=subprocess.DEVNULL,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        ap = Autopilot(name, url, work, process, instance, output)
+        try:
+            if ready:
+                _wait_ready(ap, time.monotonic() + READY_TIMEOUT_S)
+            yield ap
+        finally:
+            ap.stop()
