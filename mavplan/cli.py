@@ -562,8 +562,12 @@ def build_parser() -> argparse.ArgumentParser:
     _link_options(lg)
     lg.set_defaults(func=cmd_log)
 
-    rep = sub.add_parser("report", help="coverage report of a flight log (.jsonl or .tlog)")
-    rep.add_argument("flight", help="flight log: our .jsonl, or a MAVLink .tlog (QGC, MAVProxy)")
+    rep = sub.add_parser("report", help="coverage report of a flight log")
+    rep.add_argument(
+        "flight",
+        help="flight log: our .jsonl, a MAVLink .tlog (QGC, MAVProxy), or the autopilot's own "
+        "log (ArduPilot .BIN, PX4 .ulg)",
+    )
     rep.add_argument("--plan", required=True, help="plan.json of the mission flown")
     rep.add_argument("-o", "--output", default="out/report", help="output directory")
     rep.set_defaults(func=cmd_report)

@@ -1,8 +1,9 @@
 """Post-flight coverage report: which disks a flown track really entered, judged by the referee.
 
-Pure functions over a flight log and the plan it flew. A flight log is either our JSONL (one
-``FlightSample`` per line, written by ``mavplan log``/``fly``) or a MAVLink telemetry log (.tlog,
-as QGroundControl and MAVProxy save it), read through pymavlink. Times are the vehicle's own clock
+Pure functions over a flight log and the plan it flew. A flight log is our JSONL (one
+``FlightSample`` per line, written by ``mavplan log``/``fly``), a MAVLink telemetry log (.tlog,
+as QGroundControl and MAVProxy save it), read through pymavlink, or the autopilot's own log
+(ArduPilot .BIN, PX4 .ulg: ``mavplan.flightlog``). Times are the vehicle's own clock
 (``GLOBAL_POSITION_INT.time_boot_ms``) in seconds, so a sped-up simulator reports vehicle time.
 
 Flight time is measured from *departure* (the last sample within ``STATION_RADIUS_M`` of the first
@@ -98,6 +99,8 @@ class Track:
     """Current mission item per sample, −1 when unknown."""
     source: str = ""
     format: str = "jsonl"
+    warnings: tuple[str, ...] = ()
+    """What the reader found wrong with the log (cut short, damaged), each saying where."""
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -183,11 +186,19 @@ def read_tlog(path: str | Path) -> Track:
 
 
 def read_flight(path: str | Path) -> Track:
-    """Read a flight log by its suffix: ``.tlog`` (MAVLink) or anything else as our JSONL."""
+    """Read a flight log by its suffix: ``.tlog`` (MAVLink), ``.bin`` (ArduPilot dataflash),
+    ``.ulg`` (PX4 ULog) or anything else as our JSONL."""
+    from mavplan import flightlog
+
     path = Path(path)
     if not path.is_file():
         raise InputError(f"flight log {str(path)!r} does not exist")
-    return read_tlog(path) if path.suffix.lower() == ".tlog" else read_jsonl(path)
+    readers = {
+        ".tlog": read_tlog,
+        ".bin": flightlog.read_dataflash,
+        ".ulg": flightlog.read_ulog,
+    }
+    return readers.get(path.suffix.lower(), read_jsonl)(path)
 
 
 # --------------------------------------------------------------------------- coverage
@@ -326,6 +337,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         "planned_length_m": round(plan.length_m, 3),
         "flown_length_m": round(flown_len, 3),
         "max_rel_alt_m": round(float(track.rel_alt_m.max()), 3),
+        "warnings": list(track.warnings),
     }
 
 
@@ -349,6 +361,7 @@ def summary(report: dict[str, Any]) -> str:
     ]
     if r["extra"]:
         lines.insert(2, f"extra      {', '.join(r['extra'])} (entered, not planned)")
+    lines += [f"warning    {w}" for w in r["warnings"]]
     return "\n".join(lines)
 
 
@@ -372,6 +385,7 @@ def _html(report: dict[str, Any], png: bytes) -> str:
             f"{r['flown_length_m']:.0f} m flown, {r['planned_length_m']:.0f} m planned",
         ),
         ("log", f"{r['source']} ({r['format']}, {r['samples']} samples)"),
+        *(("warning", w) for w in r["warnings"]),
     ]
     table = "\n".join(
         f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in rows
