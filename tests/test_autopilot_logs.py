@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 import shutil
 import signal
 import time
@@ -267,5 +268,5 @@ def test_a_log_overwritten_in_the_middle_is_read_around_the_hole_and_says_where(
 
 def test_a_log_cut_to_its_first_kilobyte_is_a_clear_error(flight, tmp_path):
     cut = damaged(flight, tmp_path, "head", lambda b: b.__delitem__(slice(1024, None)))
-    with pytest.raises(InputError, match=f"^{cut}: "):
+    with pytest.raises(InputError, match=f"^{re.escape(str(cut))}: "):
         report.read_flight(cut)

@@ -7,12 +7,13 @@ gives has an independent expected value. Flights of the built-in vehicle are in 
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from mavplan import geometry, report
+from mavplan import cli, geometry, report
 from mavplan.errors import InputError
 from mavplan.planning.result import finish_plan
 from mavplan.scenario import random_scenario
@@ -177,3 +178,28 @@ def test_live_coverage_matches_the_offline_report(plan):
     r = report.analyse(track(samples), plan)
     assert [sid for sid, _ in live] == r["flown"]
     assert {sid: round(t, 3) for sid, t in live} == r["entries"]
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "says"),
+    [
+        ("flight.BIN", b"not a log\n" * 100, "not an ArduPilot dataflash log with positions"),
+        ("flight.bin", np.random.default_rng(1).bytes(20_000), "not an ArduPilot dataflash log"),
+        ("flight.BIN", b"", "not a readable ArduPilot dataflash log"),
+        ("flight.ulg", b'{"t_s": 1.0}\n', "not a readable PX4 ULog"),
+        ("flight.ulg", b"", "not a readable PX4 ULog"),
+    ],
+)
+def test_a_file_that_is_not_the_autopilot_log_its_suffix_says_is_a_clear_error(
+    plan, tmp_path, capfd, name, content, says
+):
+    path = tmp_path / name
+    path.write_bytes(content)
+    with pytest.raises(InputError, match=f"^{re.escape(str(path))}: {says}"):
+        report.read_flight(path)
+    plan.save(tmp_path / "plan.json")
+    argv = ["report", str(path), "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "r")]
+    assert cli.main(argv) == 2
+    out, err = capfd.readouterr()
+    assert f"mavplan: error: {path}: {says}" in err
+    assert "Traceback" not in err and "bad header" not in out + err
