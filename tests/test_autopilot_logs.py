@@ -122,7 +122,11 @@ def fly(ap: sitl.Autopilot, m: mission.Mission) -> None:
         conn.close()
 
 
-@pytest.fixture(scope="module", params=["arducopter", "px4"])
+@pytest.fixture(
+    scope="module",
+    # each flight's tests on one xdist worker (make test runs --dist loadgroup): one flight each
+    params=[pytest.param(n, marks=pytest.mark.xdist_group(n)) for n in ("arducopter", "px4")],
+)
 def flight(request, tmp_path_factory):
     """One real flight of ``flown_plan(36)``: the autopilot's own log and our live JSONL of it."""
     name = request.param
@@ -151,7 +155,8 @@ def flight(request, tmp_path_factory):
         (log,) = ap.logs()
         onboard = d / log.name
         shutil.copy(log, onboard)
-    return {"name": name, "plan": plan, "live": live, "log": onboard, "dir": d}
+    track = report.read_flight(onboard)
+    return {"name": name, "plan": plan, "dir": d, "live": live, "log": onboard, "track": track}
 
 
 FORMAT = {"arducopter": "dataflash", "px4": "ulog"}
@@ -177,7 +182,7 @@ def test_the_autopilots_log_gives_the_live_logs_k_entries_and_missed_disks(fligh
     plan = flown_plan(planned_t_s)
     live_track = report.read_flight(flight["live"])
     live = report.analyse(live_track, plan)
-    onboard_track = report.read_flight(flight["log"])
+    onboard_track = flight["track"]
     onboard = report.analyse(onboard_track, plan)
     assert onboard["format"] == FORMAT[flight["name"]] and onboard["warnings"] == []
     assert live["k_flown"] > 0 and live["reached_end"]
@@ -212,7 +217,7 @@ def mid_flight(flight, width_s: float = 0.0) -> tuple[int, int]:
     """Byte offsets of the log around the middle of the flight (between departure and arrival),
     ``width_s`` of vehicle time apart, taking the log as written at a steady rate: near enough
     to land inside the flight, which is what the tests need."""
-    full = report.read_flight(flight["log"])
+    full = flight["track"]
     r = report.analyse(full, flight["plan"])
     mid = departure_s(full, flight["plan"]) + r["flight_time_s"] / 2
     t0, t1 = float(full.t_s[0]), float(full.t_s[-1])
@@ -224,7 +229,7 @@ def test_a_log_cut_short_reports_the_flight_up_to_the_cut_and_says_where(flight,
     plan = flight["plan"]
     at, _ = mid_flight(flight)
     cut = damaged(flight, tmp_path, "cut", lambda b: b.__delitem__(slice(at, None)))
-    full, part = report.read_flight(flight["log"]), report.read_flight(cut)
+    full, part = flight["track"], report.read_flight(cut)
     t_end = float(part.t_s[-1])
     (warning,) = part.warnings
     assert f"cut short: it stops at t = {t_end:.1f} s with the vehicle still armed" in warning
@@ -250,7 +255,7 @@ def test_a_log_overwritten_in_the_middle_is_read_around_the_hole_and_says_where(
         b[lo:hi] = b"\xff" * (hi - lo)  # as an interrupted card write leaves erased flash
 
     plan = flight["plan"]
-    full = report.read_flight(flight["log"])
+    full = flight["track"]
     part = report.read_flight(damaged(flight, tmp_path, "holed", overwrite))
     (warning,) = part.warnings
     i = int(np.argmax(np.diff(part.t_s)))
