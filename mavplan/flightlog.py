@@ -21,6 +21,9 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -54,9 +57,9 @@ def _warnings(track: Track, armed_at_end: bool) -> tuple[str, ...]:
         ]
     if armed_at_end:
         out.append(
-            f"the log is cut short: it ends at t = {track.t_s[-1]:.1f} s with the vehicle still "
-            f"armed, {track.rel_alt_m[-1]:.1f} m above home; the report covers "
-            f"t = {track.t_s[0]:.1f}-{track.t_s[-1]:.1f} s"
+            f"the log is cut short: it stops at t = {track.t_s[-1]:.1f} s with the vehicle still "
+            f"armed, {track.rel_alt_m[-1]:.1f} m above home (the file ends, or is unreadable from "
+            f"there on); the report covers t = {track.t_s[0]:.1f}-{track.t_s[-1]:.1f} s"
         )
     return tuple(out)
 
@@ -64,6 +67,23 @@ def _warnings(track: Track, armed_at_end: bool) -> tuple[str, ...]:
 def _track(samples: list[FlightSample], path: Path, fmt: str, armed_at_end: bool) -> Track:
     track = Track.from_samples(samples, str(path), fmt)
     return replace(track, warnings=_warnings(track, armed_at_end))
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence a reader's chatter about each byte it cannot parse (pymavlink's compiled
+    dataflash indexer writes it to file descriptor 2 from C, its Python parts to sys.stderr):
+    the Track's warnings say what matters to the user."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        with contextlib.redirect_stderr(io.StringIO()):
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def read_dataflash(path: str | Path) -> Track:
@@ -77,8 +97,7 @@ def read_dataflash(path: str | Path) -> Track:
     samples: list[FlightSample] = []
     armed, primary, item = True, 0, None
     velocity: tuple[float, float] | None = None
-    # DFReader prints every byte it cannot parse to stderr; the warnings say what matters.
-    with contextlib.redirect_stderr(io.StringIO()):
+    with _quiet():
         try:
             log = DFReader.DFReader_binary(str(path))
         except Exception as exc:  # a reader of untrusted bytes may fail in any way
@@ -148,7 +167,7 @@ def read_ulog(path: str | Path) -> Track:
     valid = gpos["lat_lon_valid"].astype(bool)
     t = gpos["timestamp"][valid]
     lat, lon = gpos["lat"][valid], gpos["lon"][valid]
-    vx, vy, z = (_latest(log, topics[1], f, t, math.nan) for f in ("vx", "vy", "z"))
+    vx, vy, z = (_latest(log, "vehicle_local_position", f, t, math.nan) for f in ("vx", "vy", "z"))
     home_z = _latest(log, "home_position", "z", t, 0.0)
     item = _latest(log, "mission_result", "seq_current", t, -1)
     samples = [

@@ -136,7 +136,13 @@ def read_jsonl(path: str | Path) -> Track:
     """Read our JSONL flight log. A last line cut short by a killed logger is ignored; any other
     bad line is an InputError naming the line."""
     path = Path(path)
-    lines = path.read_text(encoding="utf-8").split("\n")
+    try:
+        lines = path.read_text(encoding="utf-8").split("\n")
+    except UnicodeDecodeError:
+        raise InputError(
+            f"{path}: not a JSONL flight log (not text); flight logs are read by their suffix: "
+            ".jsonl, .tlog, .BIN (ArduPilot), .ulg (PX4)"
+        ) from None
     samples = []
     for n, line in enumerate(lines, start=1):
         if not line.strip():

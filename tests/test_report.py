@@ -188,9 +188,10 @@ def test_live_coverage_matches_the_offline_report(plan):
         ("flight.BIN", b"", "not a readable ArduPilot dataflash log"),
         ("flight.ulg", b'{"t_s": 1.0}\n', "not a readable PX4 ULog"),
         ("flight.ulg", b"", "not a readable PX4 ULog"),
+        ("flight.log", np.random.default_rng(2).bytes(2_000), "not a JSONL flight log"),
     ],
 )
-def test_a_file_that_is_not_the_autopilot_log_its_suffix_says_is_a_clear_error(
+def test_a_file_that_is_not_the_log_its_suffix_says_is_a_clear_error(
     plan, tmp_path, capfd, name, content, says
 ):
     path = tmp_path / name
