@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import re
 import shutil
 import signal
@@ -67,9 +68,10 @@ def _upload(conn, m: mission.Mission, deadline: float) -> None:
     raise AssertionError("mission upload did not finish")
 
 
-def _until(conn, deadline: float, done, what: str, act=None) -> None:
-    """Read messages until ``done(msg)``; ``act()`` (and a heartbeat) once a second meanwhile."""
-    last = 0.0
+def _until(conn, deadline: float, done, what: str, act=None) -> float:
+    """Read messages until ``done(msg)``; ``act()`` (and a heartbeat) once a second meanwhile.
+    Returns the vehicle time (s) of the last GLOBAL_POSITION_INT read before that message."""
+    last, t_s = 0.0, math.nan
     while time.monotonic() < deadline:
         if time.monotonic() - last > 1.0:
             last = time.monotonic()
@@ -77,8 +79,12 @@ def _until(conn, deadline: float, done, what: str, act=None) -> None:
             if act is not None:
                 act()
         msg = conn.recv_match(blocking=True, timeout=0.2)
-        if msg is not None and msg.get_srcComponent() == 1 and done(msg):
-            return
+        if msg is None or msg.get_srcComponent() != 1:
+            continue
+        if done(msg):
+            return t_s
+        if msg.get_type() == "GLOBAL_POSITION_INT":
+            t_s = msg.time_boot_ms / 1000.0
     raise AssertionError(f"the autopilot never {what}")
 
 
@@ -86,8 +92,9 @@ def _armed(msg) -> bool:
     return msg.get_type() == "HEARTBEAT" and bool(msg.base_mode & 128)  # SAFETY_ARMED
 
 
-def fly(ap: sitl.Autopilot, m: mission.Mission) -> None:
-    """Upload ``m``, take off and fly it in AUTO until the autopilot lands and disarms."""
+def fly(ap: sitl.Autopilot, m: mission.Mission) -> float:
+    """Upload ``m``, take off and fly it in AUTO until the autopilot lands and disarms; returns
+    the vehicle time (s) of its last position before the disarm."""
     from pymavlink import mavutil
 
     deadline = time.monotonic() + FLIGHT_WALL_S
@@ -116,10 +123,18 @@ def fly(ap: sitl.Autopilot, m: mission.Mission) -> None:
                    lambda x: x.get_type() == "GLOBAL_POSITION_INT" and x.relative_alt > 900 * alt,
                    "climbed to the mission altitude", takeoff)  # fmt: skip
             conn.set_mode("AUTO")
-        _until(conn, deadline, lambda x: x.get_type() == "HEARTBEAT" and not _armed(x),
-               "landed and disarmed")  # fmt: skip
+        return _until(conn, deadline, lambda x: x.get_type() == "HEARTBEAT" and not _armed(x),
+                      "landed and disarmed")  # fmt: skip
     finally:
         conn.close()
+
+
+def wait_for_vehicle_time(path: Path, t_s: float, timeout_s: float, proc) -> None:
+    """Until the live log at ``path`` holds a sample at vehicle time ``t_s`` or later."""
+    deadline = time.monotonic() + timeout_s
+    while report.read_flight(path).t_s[-1] < t_s:
+        assert proc.poll() is None and time.monotonic() < deadline, f"{path} stopped before {t_s} s"
+        time.sleep(0.2)
 
 
 @pytest.fixture(
@@ -145,8 +160,8 @@ def flight(request, tmp_path_factory):
         )
         try:
             wait_for_lines(live, 1, 30.0, logger)
-            fly(ap, m)
-            time.sleep(0.5)  # a few samples on the ground after the landing, as in the field
+            landed_s = fly(ap, m)
+            wait_for_vehicle_time(live, landed_s, 60.0, logger)  # a loaded machine makes it lag
         finally:
             logger.send_signal(signal.SIGINT)
             _, stderr = logger.communicate(timeout=30)
