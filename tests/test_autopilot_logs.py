@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pymavlink import mavutil
+from pymavlink.mavutil import mavlink as ml
 from test_flight import mavplan_process, wait_for_lines
 
 import sitl
@@ -32,7 +34,9 @@ pytestmark = pytest.mark.sitl
 
 FLIGHT_WALL_S = 120.0
 """Wall seconds a test flight may take from upload to disarm before it counts as stuck."""
-SPEEDUP = {"arducopter": 10.0, "px4": 5.0}
+SPEEDUP = 5.0
+"""Simulated seconds per wall second: the autopilots time a mission upload out in their own
+seconds, so a faster one drops a ground station slowed down by a loaded machine."""
 
 
 def flown_plan(flight_time_s: float):
@@ -45,7 +49,7 @@ def flown_plan(flight_time_s: float):
 
 
 def _send_heartbeat(conn) -> None:
-    conn.mav.heartbeat_send(6, 8, 0, 0, 0)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID
+    conn.mav.heartbeat_send(ml.MAV_TYPE_GCS, ml.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
 
 def _upload(conn, m: mission.Mission, deadline: float) -> None:
@@ -56,7 +60,7 @@ def _upload(conn, m: mission.Mission, deadline: float) -> None:
         kinds = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"]
         while (msg := conn.recv_match(type=kinds, blocking=True, timeout=2)) is not None:
             if msg.get_type() == "MISSION_ACK":
-                if msg.type == 0:  # MAV_MISSION_ACCEPTED
+                if msg.type == ml.MAV_MISSION_ACCEPTED:
                     return
                 break  # e.g. a timed-out transfer: start over
             it = m.items[msg.seq]
@@ -89,14 +93,12 @@ def _until(conn, deadline: float, done, what: str, act=None) -> float:
 
 
 def _armed(msg) -> bool:
-    return msg.get_type() == "HEARTBEAT" and bool(msg.base_mode & 128)  # SAFETY_ARMED
+    return msg.get_type() == "HEARTBEAT" and bool(msg.base_mode & ml.MAV_MODE_FLAG_SAFETY_ARMED)
 
 
 def fly(ap: sitl.Autopilot, m: mission.Mission) -> float:
     """Upload ``m``, take off and fly it in AUTO until the autopilot lands and disarms; returns
     the vehicle time (s) of its last position before the disarm."""
-    from pymavlink import mavutil
-
     deadline = time.monotonic() + FLIGHT_WALL_S
     if ap.firmware == "px4":  # its GCS link answers whoever speaks to it first
         conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{18570 + ap.instance}")
@@ -105,20 +107,24 @@ def fly(ap: sitl.Autopilot, m: mission.Mission) -> float:
         conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}")
     try:
         conn.wait_heartbeat(timeout=10)
-        conn.mav.request_data_stream_send(conn.target_system, 0, 0, 4, 1)  # all streams, 4 Hz
         _upload(conn, m, deadline)
+        conn.mav.request_data_stream_send(conn.target_system, 0, ml.MAV_DATA_STREAM_ALL, 4, 1)
         cmd = conn.mav.command_long_send
         sysid, comp = conn.target_system, conn.target_component
-        arm = functools.partial(cmd, sysid, comp, 400, 0, 1, 0, 0, 0, 0, 0, 0)
-        if ap.firmware == "px4":  # AUTO.MISSION takes off by itself
-            auto = functools.partial(cmd, sysid, comp, 176, 0, 1, 4, 4, 0, 0, 0, 0)
+        arm = functools.partial(cmd, sysid, comp, ml.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, *[0] * 6)
+        if ap.firmware == "px4":  # AUTO.MISSION (custom main mode 4, sub mode 4) takes off
+            custom = ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            auto = functools.partial(cmd, sysid, comp, ml.MAV_CMD_DO_SET_MODE, 0, custom, 4, 4,
+                                     *[0] * 4)  # fmt: skip
             _until(conn, deadline, _armed, "armed", lambda: (auto(), arm()))
         else:  # ArduCopter: take off in GUIDED, then AUTO
-            _until(conn, deadline, lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == 4,
+            guided = conn.mode_mapping()["GUIDED"]
+            _until(conn, deadline,
+                   lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == guided,
                    "switched to GUIDED", lambda: conn.set_mode("GUIDED"))  # fmt: skip
             _until(conn, deadline, _armed, "armed", arm)
             alt = m.items[1].alt_m
-            takeoff = functools.partial(cmd, sysid, comp, 22, 0, 0, 0, 0, 0, 0, 0, alt)
+            takeoff = functools.partial(cmd, sysid, comp, ml.MAV_CMD_NAV_TAKEOFF, 0, *[0] * 6, alt)
             _until(conn, deadline,
                    lambda x: x.get_type() == "GLOBAL_POSITION_INT" and x.relative_alt > 900 * alt,
                    "climbed to the mission altitude", takeoff)  # fmt: skip
@@ -150,7 +156,7 @@ def flight(request, tmp_path_factory):
     plan.save(d / "plan.json")
     start = mission.build(plan)  # the plan's start is home for either autopilot
     home = (start.home_lat_deg, start.home_lon_deg, start.home_alt_m)
-    with sitl.autopilot(name, home, speedup=SPEEDUP[name]) as ap:
+    with sitl.autopilot(name, home, speedup=SPEEDUP) as ap:
         m = mission.build(plan, mission.VehicleProfile(firmware=ap.firmware))
         second = f"tcpout://127.0.0.1:{5762 + 10 * ap.instance}"  # ArduPilot's second port
         link = ap.url if ap.firmware == "px4" else second
