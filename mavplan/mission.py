@@ -30,11 +30,15 @@ EndAction = Literal["land", "rtl", "loiter"]
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_FRAME_GLOBAL_INT = 5
+MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_CMD_NAV_LOITER_UNLIM = 17
+MAV_CMD_NAV_LOITER_TIME = 19
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 MAV_CMD_NAV_LAND = 21
 MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_DO_JUMP = 177
 MAV_CMD_DO_CHANGE_SPEED = 178
 
 COMMAND_NAMES = {
@@ -295,3 +299,87 @@ def _fence(plan: Plan, profile: VehicleProfile, frame: LocalFrame) -> tuple:
     y = np.array([lo[1], lo[1], hi[1], hi[1]])
     lat, lon = frame.to_geodetic(x, y)
     return tuple((float(a), float(b)) for a, b in zip(lat, lon, strict=True))
+
+
+# ------------------------------------------------------------------ what ArduPilot stores
+
+RawFields = tuple[int, tuple[float, float, float, float], int, int, float]
+"""(frame, (param1..param4), x, y, z) of a MISSION_ITEM_INT."""
+
+_AP_LOCATION_COMMANDS = frozenset(
+    {
+        MAV_CMD_NAV_WAYPOINT,
+        MAV_CMD_NAV_LOITER_UNLIM,
+        MAV_CMD_NAV_LOITER_TIME,
+        MAV_CMD_NAV_LAND,
+        MAV_CMD_NAV_TAKEOFF,
+    }
+)
+_AP_RELATIVE_FRAMES = {MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT}
+_AP_ABSOLUTE_FRAMES = {MAV_FRAME_GLOBAL, MAV_FRAME_MISSION, MAV_FRAME_GLOBAL_INT}
+
+
+def _u16(v: float) -> float:
+    """A float stored in ArduPilot's uint16 ``p1`` (C conversion: truncation, x86 wrap-around)."""
+    return float(int(v) & 0xFFFF)
+
+
+def ardupilot_stored(
+    vehicle: VehicleKind,
+    command: int,
+    frame: int,
+    params: tuple[float, float, float, float],
+    x: int,
+    y: int,
+    z: float,
+) -> RawFields | None:
+    """The fields ArduPilot hands back for an uploaded MISSION_ITEM_INT, or None for a command
+    this model does not cover.
+
+    ArduPilot (AP_Mission::mavlink_int_to_mission_cmd / mission_cmd_to_mavlink_int, 4.7) keeps
+    only some params per command, in its own integer types, and re-creates the others as 0:
+    NAV_WAYPOINT keeps param1 (delay, whole seconds) on ArduCopter and param2/param3
+    (acceptance/pass-by radius, whole metres up to 255) on ArduPlane; NAV_TAKEOFF param1
+    (pitch, whole degrees); NAV_LAND param1 (abort altitude, whole metres) and only the sign of
+    param4 (-1 or 1); NAV_LOITER_UNLIM param3 (radius, whole metres, with its sign);
+    NAV_LOITER_TIME param1 (whole seconds), the sign of param3 and param4 > 0;
+    DO_CHANGE_SPEED param1 (a byte) with param2/param3 as floats; DO_JUMP param1/param2 as
+    integers. A location keeps x and y and the altitude in whole centimetres (truncated), in
+    frame GLOBAL_RELATIVE_ALT or GLOBAL (MISSION and the _INT frames become GLOBAL or
+    GLOBAL_RELATIVE_ALT); any other command comes back in frame GLOBAL with x = y = z = 0.
+    Values are float32, as MAVLink carries them.
+    """
+    f32 = np.float32
+    p1, p2, p3, p4 = (float(f32(v)) for v in params)
+    if not all(math.isfinite(v) for v in (p1, p2, p3)) or math.isinf(p4):
+        return None  # refused on upload (MAV_MISSION_INVALID_PARAMn): never stored
+    out = [0.0, 0.0, 0.0, 0.0]
+    if command == MAV_CMD_NAV_WAYPOINT:
+        if vehicle == "fixedwing":
+            out[1], out[2] = min(255.0, _u16(p2)), min(255.0, _u16(p3))
+        else:
+            out[0] = _u16(p1)
+    elif command == MAV_CMD_NAV_LOITER_UNLIM:
+        out[2] = -_u16(abs(p3)) if p3 < 0 else _u16(abs(p3))
+    elif command == MAV_CMD_NAV_LOITER_TIME:
+        out[0], out[2], out[3] = _u16(p1), (-1.0 if p3 < 0 else 1.0), float(p4 > 0)
+    elif command == MAV_CMD_NAV_LAND:
+        out[0], out[3] = _u16(p1), (-1.0 if p4 < 0 else 1.0)
+    elif command == MAV_CMD_NAV_TAKEOFF:
+        out[0] = _u16(p1)
+    elif command == MAV_CMD_DO_CHANGE_SPEED:
+        out[0], out[1], out[2] = float(int(p1) & 0xFF), p2, p3
+    elif command == MAV_CMD_DO_JUMP:
+        out[0], out[1] = _u16(p1), float(np.int16(int(p2) & 0xFFFF))
+    elif command != MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        return None
+    if command not in _AP_LOCATION_COMMANDS:
+        return MAV_FRAME_GLOBAL, (out[0], out[1], out[2], out[3]), 0, 0, 0.0
+    if frame in _AP_RELATIVE_FRAMES:
+        stored_frame = MAV_FRAME_GLOBAL_RELATIVE_ALT
+    elif frame in _AP_ABSOLUTE_FRAMES:
+        stored_frame = MAV_FRAME_GLOBAL
+    else:
+        return None
+    alt_cm = np.int32(f32(z) * f32(100.0))  # C float -> int32 truncates towards zero
+    return stored_frame, (out[0], out[1], out[2], out[3]), x, y, float(f32(alt_cm) / f32(100.0))

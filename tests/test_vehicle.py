@@ -19,7 +19,7 @@ from mavplan.errors import InputError, LinkError
 from mavplan.vehicle import upload
 from mavplan.vehicle.link import Link, check_url
 from mavplan.vehicle.speed import SpeedParam, SpeedSetting, speed_params
-from mavplan.vehicle.upload import RawItem, compare
+from mavplan.vehicle.upload import RawItem, compare, expected_back
 
 
 def free_udp_port() -> int:
@@ -147,12 +147,19 @@ def _items() -> list[RawItem]:
     return [RawItem.from_item(it) for it in items]
 
 
-def test_compare_accepts_an_identical_mission_and_ardupilots_own_home():
+def test_compare_accepts_px4s_identical_mission_and_what_ardupilot_stores():
     sent = _items()
-    assert compare(sent, list(sent), "ardupilot") == []
+    assert compare(sent, list(sent), "px4") == []
     home = RawItem(0, 0, 16, 1, 0, 0, 0, 0, 473977420, 85455940, 488.0)  # overwritten by AP
-    assert compare(sent, [home, *sent[1:]], "ardupilot") == []
     assert compare(sent, [home, *sent[1:]], "px4") != []  # PX4 has no home item
+    kept = [home, *(expected_back(r, "ardupilot", "multirotor") for r in sent[1:])]
+    assert (kept[1].param4, kept[2].param2) == (0.0, 0.0)  # ArduCopter stores neither
+    assert compare(sent, kept, "ardupilot") == []
+    # handing back what ArduCopter never stores is not ArduCopter's answer
+    assert compare(sent, [home, *sent[1:]], "ardupilot") == [
+        "item 1: param4 uploaded nan, kept as 0.0, downloaded nan",
+        "item 2: param2 uploaded 5.0, kept as 0.0, downloaded 5.0",
+    ]
 
 
 def test_compare_names_every_difference():

@@ -8,7 +8,10 @@ acknowledged again. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, then MISSIO
 An upload replaces the stored items only once complete and valid.
 
 ArduPilot keeps home at seq 0 of the mission: whatever is uploaded there, a download returns
-the current home (0, 0, 0 while home is unknown).
+the current home (0, 0, 0 while home is unknown). It stores each other item as
+``mission.ardupilot_stored`` says (params dropped or cut to whole numbers, frames normalised,
+current 0, autocontinue 1) and hands that back. While it is still initialising it refuses any
+upload with MAV_MISSION_NO_SPACE ("Only 0 items are supported").
 """
 
 from __future__ import annotations
@@ -17,7 +20,14 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from mavplan.mission import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL
+from mavplan.mission import (
+    MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_TAKEOFF,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    ardupilot_stored,
+)
 from mavplan.sim.autopilots import Flavour
 from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
 
@@ -31,12 +41,16 @@ MAV_MISSION_ERROR = 1
 MAV_MISSION_UNSUPPORTED_FRAME = 2
 MAV_MISSION_UNSUPPORTED = 3
 MAV_MISSION_NO_SPACE = 4
-MAV_MISSION_INVALID_PARAM5_X = 11
-MAV_MISSION_INVALID_PARAM6_Y = 12
+MAV_MISSION_INVALID_PARAM1 = 6
+MAV_MISSION_INVALID_PARAM5_X = 10
+MAV_MISSION_INVALID_PARAM6_Y = 11
+MAV_MISSION_INVALID_PARAM7 = 12
 MAV_MISSION_INVALID_SEQUENCE = 13
 MAV_MISSION_OPERATION_CANCELLED = 15
 
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6})  # GLOBAL, GLOBAL_RELATIVE_ALT and their _INT twins
+AP_LOCATION_FRAMES = GLOBAL_FRAMES | {2}  # ArduPilot reads MISSION as GLOBAL
+AP_NAN_PARAM4 = frozenset({MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND, MAV_CMD_NAV_TAKEOFF})
 MAX_ITEMS = 1000
 REACK_WINDOW_S = 5.0
 
@@ -74,7 +88,8 @@ class MissionServer:
     """Mission protocol state machine; ``mav`` is the pymavlink MAVLink object to send with.
 
     ``home()`` gives (lat_e7, lon_e7, alt_amsl_m) or None while home is unknown;
-    ``on_commit(mission_type, items)`` receives every complete, accepted upload or clear.
+    ``on_commit(mission_type, items)`` receives every complete, accepted upload or clear;
+    ``booted()`` is False while the autopilot is still initialising.
     """
 
     def __init__(
@@ -83,11 +98,15 @@ class MissionServer:
         mav,
         home: Callable[[], tuple[int, int, float] | None],
         on_commit: Callable[[int, list[RawItem]], None],
+        booted: Callable[[], bool] = lambda: True,
     ) -> None:
         self.f = flavour
         self.mav = mav
         self._home = home
         self._on_commit = on_commit
+        self._booted = booted
+        self.texts: list[str] = []
+        """STATUSTEXTs to send (the vehicle drains them)."""
         self.stores: dict[int, list[RawItem]] = {t: [] for t in MISSION_TYPES}
         self._upload: _Upload | None = None
         self._last_done: tuple[tuple[int, int], int, int, float] | None = None
@@ -120,6 +139,8 @@ class MissionServer:
             return MAV_MISSION_ACCEPTED  # home: overwritten anyway
         if item.command not in NAV_COMMANDS | DO_COMMANDS:
             return MAV_MISSION_UNSUPPORTED
+        if self.f.autopilot == "ardupilot":
+            return self._validate_ardupilot(item)
         if item.command in DO_COMMANDS:
             return MAV_MISSION_ACCEPTED
         if item.frame not in GLOBAL_FRAMES:
@@ -130,6 +151,26 @@ class MissionServer:
             return MAV_MISSION_INVALID_PARAM6_Y
         if not all(math.isfinite(v) for v in (item.param1, item.param2, item.z)):
             return MAV_MISSION_ERROR
+        return MAV_MISSION_ACCEPTED
+
+    def _validate_ardupilot(self, item: RawItem) -> int:
+        """AP_Mission's checks: params finite (param4 may be NaN on WAYPOINT, LAND, TAKEOFF);
+        for a command with a location, a global frame (or MISSION), lat/lon and altitude."""
+        params = (item.param1, item.param2, item.param3, item.param4)
+        for k, v in enumerate(params):
+            nan_ok = k == 3 and item.command in AP_NAN_PARAM4
+            if math.isinf(v) or (math.isnan(v) and not nan_ok):
+                return MAV_MISSION_INVALID_PARAM1 + k
+        if item.command in DO_COMMANDS or item.command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return MAV_MISSION_ACCEPTED  # no location: frame and x/y/z are not looked at
+        if abs(item.x) > 900_000_000:
+            return MAV_MISSION_INVALID_PARAM5_X
+        if abs(item.y) > 1_800_000_000:
+            return MAV_MISSION_INVALID_PARAM6_Y
+        if not math.isfinite(item.z) or abs(item.z) >= 83000:  # LOCATION_ALT_MAX_M
+            return MAV_MISSION_INVALID_PARAM7
+        if item.frame not in AP_LOCATION_FRAMES:
+            return MAV_MISSION_UNSUPPORTED_FRAME
         return MAV_MISSION_ACCEPTED
 
     # ----------------------------------------------------------------- messages
@@ -150,6 +191,10 @@ class MissionServer:
             self._ack(partner, MAV_MISSION_UNSUPPORTED, mission_type)
             return
         if msg.count > MAX_ITEMS:
+            self._ack(partner, MAV_MISSION_NO_SPACE, mission_type)
+            return
+        if self.f.autopilot == "ardupilot" and not self._booted() and msg.count > 0:
+            self.texts.append("Only 0 items are supported")
             self._ack(partner, MAV_MISSION_NO_SPACE, mission_type)
             return
         if msg.count == 0:
@@ -198,11 +243,23 @@ class MissionServer:
 
     def _commit(self, partner, mission_type: int, items: list[RawItem], now: float) -> None:
         if self.f.mission_home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION and items:
-            items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *items[1:]]
+            items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *map(self._stored, items[1:])]
         self.stores[mission_type] = list(items)
         self._last_done = (partner, mission_type, len(items), now)
         self._ack(partner, MAV_MISSION_ACCEPTED, mission_type)
         self._on_commit(mission_type, self.items(mission_type))
+
+    def _stored(self, it: RawItem) -> RawItem:
+        """An item as ArduPilot keeps it (``mission.ardupilot_stored``)."""
+        params = (it.param1, it.param2, it.param3, it.param4)
+        kept = ardupilot_stored(self.f.vehicle, it.command, it.frame, params, it.x, it.y, it.z)
+        if kept is None:
+            return replace(it, current=0, autocontinue=1)
+        frame, (p1, p2, p3, p4), x, y, z = kept
+        return replace(
+            it, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z,
+            current=0, autocontinue=1,
+        )  # fmt: skip
 
     def _on_mission_request_list(self, msg, partner, now: float) -> None:
         mission_type = getattr(msg, "mission_type", 0)

@@ -19,9 +19,9 @@ from mavplan import geometry
 from mavplan.errors import InputError, LinkError
 from mavplan.progress import say
 from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link
-from mavplan.vehicle.speed import SpeedSetting, apply_speed_limit
+from mavplan.vehicle.speed import SpeedSetting, apply_acceptance_radius, apply_speed_limit
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, record
-from mavplan.vehicle.upload import upload_and_verify
+from mavplan.vehicle.upload import RawItem, dropped, upload_and_verify
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -56,14 +56,16 @@ def _resolve(source: MissionSource, link: Link) -> Mission:
 
 @dataclass(frozen=True)
 class UploadResult:
-    """A verified upload: the autopilot found, the items on the vehicle, the speed it kept, and
-    the warning (or None) when that speed is below V_max."""
+    """A verified upload: the autopilot found, the items on the vehicle, the speed it kept, the
+    warning (or None) when that speed is below V_max, and what the autopilot does with planned
+    values it does not store (notes)."""
 
     firmware: str
     vehicle: str
     items: int
     speed: SpeedSetting
     warning: str | None
+    notes: tuple[str, ...] = ()
 
 
 @dataclass
@@ -96,9 +98,32 @@ async def _prepare(
     warning = speed.warning(length_m, budget_s)
     if warning:
         say(f"warning: {warning}")
+    notes = await _honour_dropped(link, mission)
     items = await upload_and_verify(link, mission)
     say(f"uploaded {items} mission items, downloaded and verified")
-    return UploadResult(link.firmware, link.vehicle, items, speed, warning)
+    return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
+
+
+async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
+    """Planned values the autopilot will not store: ArduCopter's waypoint acceptance radius is
+    set as WPNAV_RADIUS instead (the smallest planned one); the others are warned about."""
+    from mavplan.mission import MAV_CMD_NAV_WAYPOINT
+
+    lost = dropped([RawItem.from_item(it) for it in mission.items], link.firmware, link.vehicle)
+    radii = [d for d in lost if d.command == MAV_CMD_NAV_WAYPOINT and d.param == 2]
+    notes = []
+    if radii and link.firmware == "ardupilot" and link.vehicle == "multirotor":
+        radius = min(d.uploaded for d in radii)
+        kept = await apply_acceptance_radius(link, radius)
+        notes.append(
+            f"ArduCopter keeps no acceptance radius per waypoint: {radius:g} m set as "
+            f"WPNAV_RADIUS = {kept.value:g} cm for all of them"
+        )
+        lost = [d for d in lost if d not in radii]
+    notes += [f"warning: {d}" for d in lost]
+    for note in notes:
+        say(note)
+    return notes
 
 
 def upload(

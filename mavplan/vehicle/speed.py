@@ -3,8 +3,13 @@
 PX4 multicopter: ``MPC_XY_VEL_MAX`` (hard limit) and ``MPC_XY_CRUISE`` (mission speed), m/s, both
 documented up to 20 m/s. ArduCopter: ``WPNAV_SPEED`` in cm/s, at most 2000. Fixed wing (airspeed,
 equal to ground speed in still air): PX4 ``FW_AIRSPD_MAX``/``FW_AIRSPD_TRIM`` up to 40 m/s,
-ArduPlane ``AIRSPEED_MAX``/``AIRSPEED_CRUISE`` up to 100 m/s. The values the vehicle keeps are read
-back after setting, so a firmware that clamps is reported truthfully.
+ArduPlane ``AIRSPEED_MAX``/``AIRSPEED_CRUISE`` up to 100 m/s. Each is set in its own MAVLink type,
+found by reading it first (ArduPlane 4.7: ``AIRSPEED_MAX`` INT16, ``AIRSPEED_CRUISE`` REAL32); an
+integer parameter gets the whole number at or below the cap. The values the vehicle keeps are
+read back after setting, so a firmware that clamps is reported truthfully.
+
+ArduCopter does not store a waypoint's acceptance radius (NAV_WAYPOINT param2): it uses
+``WPNAV_RADIUS`` (cm, 5..1000) for every waypoint, which ``apply_acceptance_radius`` sets.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ PX4_XY_VEL_LIMIT_M_S = 20.0
 ARDUPILOT_WPNAV_SPEED_LIMIT_CM_S = 2000.0
 PX4_FW_AIRSPEED_LIMIT_M_S = 40.0
 ARDUPLANE_AIRSPEED_LIMIT_M_S = 100.0
+ARDUCOPTER_WPNAV_RADIUS_CM = (5.0, 1000.0)
 
 
 @dataclass(frozen=True)
@@ -94,18 +100,38 @@ class SpeedSetting:
         )
 
 
-async def apply_speed_limit(link: Link, v_max_m_s: float) -> SpeedSetting:
-    """Set the speed parameters on the vehicle, read them back, and return what it kept."""
+async def set_param(link: Link, name: str, value: float) -> float:
+    """Set the parameter ``name`` in its own type (an integer one to ``floor(value)``) and return
+    the value the vehicle reports back; UploadError when it refuses."""
     from mavsdk.plugins.param import ParamError
 
+    try:
+        try:
+            await link.param.get_param_float(name)
+        except ParamError as exc:
+            if exc.result.name != "WRONG_TYPE":
+                raise
+            await link.param.set_param_int(name, math.floor(value + 1e-9))
+            return float(await link.param.get_param_int(name))
+        await link.param.set_param_float(name, value)
+        return float(await link.param.get_param_float(name))
+    except ParamError as exc:
+        result = exc.result.name
+        raise UploadError(f"{link.name} did not take {name} = {value:g}: {result}") from None
+
+
+async def apply_speed_limit(link: Link, v_max_m_s: float) -> SpeedSetting:
+    """Set the speed parameters on the vehicle, read them back, and return what it kept."""
     kept = []
     for p in speed_params(link.firmware, v_max_m_s, link.vehicle):
-        try:
-            await link.param.set_param_float(p.name, p.value)
-            value = await link.param.get_param_float(p.name)
-        except ParamError as exc:
-            raise UploadError(
-                f"{link.name} did not take {p.name} = {p.value:g}: {exc.result.name}"
-            ) from None
-        kept.append(SpeedParam(p.name, float(value), p.m_s_per_unit))
+        value = await set_param(link, p.name, p.value)
+        kept.append(SpeedParam(p.name, value, p.m_s_per_unit))
     return SpeedSetting(float(v_max_m_s), min(p.m_s for p in kept), tuple(kept))
+
+
+async def apply_acceptance_radius(link: Link, radius_m: float) -> SpeedParam:
+    """ArduCopter: set ``WPNAV_RADIUS`` to ``radius_m`` (within its 5..1000 cm range) and return
+    it as read back (value in cm)."""
+    lo, hi = ARDUCOPTER_WPNAV_RADIUS_CM
+    cm = float(round(min(max(radius_m * 100.0, lo), hi)))
+    return SpeedParam("WPNAV_RADIUS", await set_param(link, "WPNAV_RADIUS", cm), 0.01)

@@ -1,23 +1,25 @@
 """Upload a Mission with MAVSDK's MissionRaw, download it back and compare it item by item.
 
 MissionRaw carries MISSION_ITEM_INT fields unchanged, so it works on PX4 and ArduPilot alike.
-ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only checked to
-exist; every other item must come back identical (command, frame, params, lat/lon integers,
-altitude, autocontinue).
+PX4 hands every item back identical (command, frame, params, lat/lon integers, altitude,
+autocontinue). ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only
+checked to exist; every other item must come back exactly as ArduPilot stores it
+(``mission.ardupilot_stored``: some params dropped or cut to whole numbers, frames normalised).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mavplan.errors import UploadError
+from mavplan.mission import COMMAND_NAMES, ardupilot_stored
 
 if TYPE_CHECKING:
-    from mavplan.mission import Firmware, Mission, MissionItem
+    from mavplan.mission import Firmware, Mission, MissionItem, VehicleKind
     from mavplan.vehicle.link import Link
 
 TRANSFER_ATTEMPTS = 3
@@ -110,9 +112,28 @@ def _same(a: float, b: float) -> bool:
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
 
-def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list[str]:
+def expected_back(item: RawItem, firmware: Firmware, vehicle: VehicleKind) -> RawItem:
+    """The item as the autopilot hands it back after storing it: unchanged on PX4 (and for
+    commands ``ardupilot_stored`` does not model), as ArduPilot stores it otherwise."""
+    if firmware != "ardupilot":
+        return item
+    params = (item.param1, item.param2, item.param3, item.param4)
+    kept = ardupilot_stored(vehicle, item.command, item.frame, params, item.x, item.y, item.z)
+    if kept is None:
+        return item
+    frame, (p1, p2, p3, p4), x, y, z = kept
+    return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z)
+
+
+def compare(
+    sent: list[RawItem],
+    got: list[RawItem],
+    firmware: Firmware,
+    vehicle: VehicleKind = "multirotor",
+) -> list[str]:
     """Differences between the uploaded and the downloaded mission, one line each; empty when
-    they agree. On ArduPilot seq 0 (home) is only required to be present."""
+    the vehicle holds what it keeps of each uploaded item (``expected_back``). On ArduPilot seq 0
+    (home) is only required to be present."""
     problems = []
     if len(got) != len(sent):
         problems.append(f"the vehicle holds {len(got)} items, {len(sent)} were uploaded")
@@ -122,11 +143,42 @@ def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list
             continue
         if firmware == "ardupilot" and a.seq == 0:
             continue
+        e = expected_back(a, firmware, vehicle)
         for name in _FIELDS:
-            va, vb = getattr(a, name), getattr(b, name)
-            if not _same(va, vb):
-                problems.append(f"item {a.seq}: {name} uploaded {va!r}, downloaded {vb!r}")
+            va, ve, vb = getattr(a, name), getattr(e, name), getattr(b, name)
+            if not _same(ve, vb):
+                kept = "" if _same(va, ve) else f", kept as {ve!r}"
+                problems.append(f"item {a.seq}: {name} uploaded {va!r}{kept}, downloaded {vb!r}")
     return problems
+
+
+@dataclass(frozen=True)
+class Dropped:
+    """A planned (non-zero) param the autopilot does not keep as uploaded."""
+
+    seq: int
+    command: int
+    param: int
+    """1..4"""
+    uploaded: float
+    kept: float
+
+    def __str__(self) -> str:
+        name = COMMAND_NAMES.get(self.command, f"MAV_CMD_{self.command}")
+        value = f"param{self.param} = {self.uploaded:g}"
+        return f"item {self.seq} {name} {value} is kept as {self.kept:g}"
+
+
+def dropped(sent: list[RawItem], firmware: Firmware, vehicle: VehicleKind) -> list[Dropped]:
+    """Every planned (non-zero, not NaN) param of ``sent`` that the autopilot changes on storing."""
+    out = []
+    for a in sent[1:] if firmware == "ardupilot" else sent:
+        e = expected_back(a, firmware, vehicle)
+        for k in range(1, 5):
+            va, ve = getattr(a, f"param{k}"), getattr(e, f"param{k}")
+            if va != 0 and not math.isnan(va) and not _same(va, ve):
+                out.append(Dropped(a.seq, a.command, k, va, ve))
+    return out
 
 
 def check_firmware(mission: Mission, firmware: Firmware, vehicle_name: str) -> None:
@@ -185,7 +237,7 @@ async def upload_and_verify(link: Link, mission: Mission) -> int:
     for _ in range(TRANSFER_ATTEMPTS):
         failure = await _send(link, wire)
         got = await _download(link)
-        problems = compare(sent, [RawItem.from_mavsdk(m) for m in got], link.firmware)
+        problems = compare(sent, [RawItem.from_mavsdk(m) for m in got], link.firmware, link.vehicle)
         if not problems:
             return len(got)
         if failure is None:
