@@ -242,6 +242,8 @@ def test_px4_params_bytewise_ints_and_speed_limits(vehicle):
 def test_mission_round_trip(vehicle, autopilot):
     sim, gcs = vehicle(autopilot=autopilot, speedup=10, boot_s=20.0)
     items, _ = square_mission(sim)
+    # ArduPilot takes a mission only once initialised (heartbeat no longer MAV_STATE_BOOT)
+    assert gcs.recv("HEARTBEAT", 5.0, lambda m: m.system_status != 1)
     assert gcs.upload(items) == 0  # MAV_MISSION_ACCEPTED
     got = gcs.download()
     assert len(got) == len(items)
@@ -270,7 +272,7 @@ def test_mission_rejects_bad_items(vehicle):
     bad_command = [{"seq": 0, "command": 31000, "x": 1, "y": 1}]
     assert gcs.upload(bad_command) == 3  # MAV_MISSION_UNSUPPORTED
     bad_lat = [{"seq": 0, "command": 16, "x": 910_000_000, "y": 0, "z": 5.0}]
-    assert gcs.upload(bad_lat) == 11  # MAV_MISSION_INVALID_PARAM5_X
+    assert gcs.upload(bad_lat) == 10  # MAV_MISSION_INVALID_PARAM5_X
     assert len(gcs.download()) == 0  # nothing half-stored
 
 
@@ -517,6 +519,8 @@ async def _mavsdk_flight(sim: SimVehicle, port: int) -> dict:
         out["downloaded"] = [
             (i.seq, i.command, i.frame, i.x, i.y, i.z) for i in await mission.download_mission()
         ]
+        # ArduCopter arms on its EKF origin but flies AUTO only with an absolute position
+        assert sim.wait_for(lambda s: s.ready, 10.0)
         for _ in range(50):  # ArduPilot: no SYS_STATUS unasked, so retry arming (as in SITL)
             try:
                 await action.arm()

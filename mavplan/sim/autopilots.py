@@ -119,6 +119,14 @@ class Flavour:
     mode_denied_result: int
     announces_commands: bool
     """ArduPilot says "Mission: 2 WP" at each command and "Reached command #2"."""
+    init_s: float = 0.0
+    """Simulated seconds after power-on in MAV_STATE_BOOT (ArduPilot refuses missions then)."""
+    origin_at: float = 1.0
+    """Fraction of ``boot_s`` at which the estimator sets its origin and home (ArduPilot before
+    it has an absolute position; PX4 together with it)."""
+    arms_on_origin: bool = False
+    """ArduCopter arms once its EKF has an origin, on a predicted position; GUIDED and AUTO
+    still wait for the absolute one ("Mode change to GUIDED failed: requires position")."""
 
     # ----------------------------------------------------------------- modes
     def custom_mode(self, mode: Mode) -> int:
@@ -403,10 +411,12 @@ def _int(name: str, default: int, lo: float, hi: float, t: int = MAV_PARAM_TYPE_
     return ParamSpec(name, default, t, lo, hi)
 
 
-# ArduPilot's per-link stream-rate parameters (Hz). 0 on a link MAVProxy does not manage:
-# then only HEARTBEAT, STATUSTEXT, event messages and what is asked for arrive.
+# ArduPilot's per-link stream-rate parameters (Hz) of its first MAVLink port (4.7: MAV1_*,
+# formerly SR0_*). 0 on a link MAVProxy does not manage: then only HEARTBEAT, STATUSTEXT, event
+# messages and what is asked for arrive.
+AP_STREAM_PREFIX = "MAV1_"
 _AP_STREAMS = tuple(
-    _int(f"SR0_{g}", 0, 0, 50, MAV_PARAM_TYPE_INT16)
+    _int(f"{AP_STREAM_PREFIX}{g}", 0, 0, 50, MAV_PARAM_TYPE_INT16)
     for g in ("EXT_STAT", "POSITION", "EXTRA1", "EXTRA2", "EXTRA3")
 )
 
@@ -444,34 +454,36 @@ PX4_FIXEDWING_PARAMS = (
     *_PX4_COMMON,
     _int("SYS_AUTOSTART", 1100, 0, 9999999),
 )
+# Names and MAVLink types as ArduCopter/ArduPlane 4.7 SITL reports them (INT16 = 4, INT32 = 6).
 ARDUCOPTER_PARAMS = (
     ParamSpec("WPNAV_SPEED", 1000.0, min=10.0, max=2000.0),
     ParamSpec("WPNAV_SPEED_UP", 250.0, min=10.0, max=1000.0),
     ParamSpec("WPNAV_SPEED_DN", 150.0, min=10.0, max=500.0),
     ParamSpec("WPNAV_ACCEL", 250.0, min=50.0, max=500.0),
     ParamSpec("WPNAV_RADIUS", 200.0, min=5.0, max=1000.0),
-    ParamSpec("LAND_SPEED", 50.0, min=30.0, max=200.0),
-    ParamSpec("LAND_ALT_LOW", 1000.0, min=100.0, max=10000.0),
-    ParamSpec("RTL_ALT", 1500.0, min=200.0, max=300000.0),
-    ParamSpec("RTL_SPEED", 0.0, min=0.0, max=2000.0),
+    _int("LAND_SPEED", 50, 30, 200, MAV_PARAM_TYPE_INT16),
+    _int("LAND_ALT_LOW", 1000, 100, 10000, MAV_PARAM_TYPE_INT16),
+    _int("RTL_ALT", 1500, 200, 300000),
+    _int("RTL_SPEED", 0, 0, 2000, MAV_PARAM_TYPE_INT16),
     _int("DISARM_DELAY", 10, 0, 127, MAV_PARAM_TYPE_INT8),
-    _int("SYSID_THISMAV", 1, 1, 255, MAV_PARAM_TYPE_INT16),
+    _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
     _int("FRAME_CLASS", 1, 0, 15, MAV_PARAM_TYPE_INT8),
     *_AP_STREAMS,
 )
+# The airframe values are those SITL's models/plane.parm sets for the `plane` model.
 ARDUPLANE_PARAMS = (
-    ParamSpec("AIRSPEED_CRUISE", 15.0, min=5.0, max=100.0),
-    ParamSpec("AIRSPEED_MIN", 9.0, min=5.0, max=100.0),
-    ParamSpec("AIRSPEED_MAX", 22.0, min=5.0, max=100.0),
-    ParamSpec("ROLL_LIMIT_DEG", 45.0, min=0.0, max=90.0),
+    ParamSpec("AIRSPEED_CRUISE", 22.0, min=5.0, max=100.0),
+    _int("AIRSPEED_MIN", 10, 5, 100, MAV_PARAM_TYPE_INT16),
+    _int("AIRSPEED_MAX", 30, 5, 100, MAV_PARAM_TYPE_INT16),
+    ParamSpec("ROLL_LIMIT_DEG", 65.0, min=0.0, max=90.0),
     ParamSpec("TECS_CLMB_MAX", 5.0, min=0.1, max=20.0),
     ParamSpec("TECS_SINK_MAX", 5.0, min=0.0, max=20.0),
-    ParamSpec("WP_RADIUS", 90.0, min=1.0, max=32767.0),
-    ParamSpec("WP_LOITER_RAD", 60.0, min=-32767.0, max=32767.0),
+    _int("WP_RADIUS", 50, 1, 32767, MAV_PARAM_TYPE_INT16),
+    _int("WP_LOITER_RAD", 80, -32767, 32767, MAV_PARAM_TYPE_INT16),
     ParamSpec("RTL_ALTITUDE", 100.0, min=-1.0, max=1000.0),
-    ParamSpec("TKOFF_ALT", 50.0, min=0.0, max=200.0),
-    ParamSpec("LAND_DISARMDELAY", 20.0, min=0.0, max=127.0),
-    _int("SYSID_THISMAV", 1, 1, 255, MAV_PARAM_TYPE_INT16),
+    _int("TKOFF_ALT", 50, 0, 200, MAV_PARAM_TYPE_INT16),
+    _int("LAND_DISARMDELAY", 20, 0, 127, MAV_PARAM_TYPE_INT8),
+    _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
     *_AP_STREAMS,
 )
 
@@ -536,5 +548,8 @@ def flavour(autopilot: str, vehicle: str = "multirotor") -> Flavour:
             arm_denied_result=MAV_RESULT_FAILED,
             mode_denied_result=MAV_RESULT_FAILED,
             announces_commands=True,
+            init_s=1.0,
+            origin_at=0.45,
+            arms_on_origin=not fixedwing,
         )
     raise ValueError(f"unknown autopilot {autopilot!r}")

@@ -18,7 +18,9 @@ from dataclasses import dataclass, field
 
 from mavplan.mission import (
     MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_DO_JUMP,
     MAV_CMD_NAV_LAND,
+    MAV_CMD_NAV_LOITER_TIME,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
@@ -36,8 +38,6 @@ from mavplan.sim.autopilots import (
 )
 from mavplan.sim.params import ParamStore
 
-MAV_CMD_NAV_LOITER_TIME = 19
-MAV_CMD_DO_JUMP = 177
 NAV_COMMANDS = frozenset(
     {
         MAV_CMD_NAV_WAYPOINT,
@@ -52,6 +52,7 @@ DO_COMMANDS = frozenset({MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_DO_JUMP})
 SUPPORTED_COMMANDS = NAV_COMMANDS | DO_COMMANDS
 
 MAV_SEVERITY_CRITICAL = 2
+MAV_SEVERITY_WARNING = 4
 MAV_SEVERITY_INFO = 6
 
 LANDED_ON_GROUND = 1
@@ -167,10 +168,18 @@ class FlightController:
     def mission_state(self) -> int:
         return self.m.state
 
-    def set_ready(self) -> None:
-        """GPS fix, position estimate and home: called by the vehicle's boot timeline."""
-        self.ready = True
+    def set_origin(self) -> None:
+        """The estimator's origin, which is home: called by the vehicle's boot timeline (on
+        PX4 together with the position estimate)."""
         self.set_home(self.s.x, self.s.y, self.s.z)
+        if self.f.autopilot == "ardupilot":
+            self._text("EKF3 IMU0 origin set")
+
+    def set_ready(self) -> None:
+        """GPS fix and absolute position estimate: called by the vehicle's boot timeline."""
+        self.ready = True
+        if not self.home_set:
+            self.set_origin()
         self._text(self.f.ready_text())
         if self.f.ready_mode is not None and self.mode is self.f.boot_mode:
             self.mode = self.f.ready_mode
@@ -189,7 +198,7 @@ class FlightController:
         reason = None
         if not self.s.on_ground:
             reason = "Arming denied: vehicle in air" if px4 else "Arm: Vehicle in air"
-        elif not force and not self.ready:
+        elif not force and not (self.home_set if self.f.arms_on_origin else self.ready):
             reason = (
                 "Arming denied: Resolve system health failures first"
                 if px4
@@ -234,7 +243,9 @@ class FlightController:
             return MAV_RESULT_ACCEPTED, None
         needs_position = (Mode.MISSION, Mode.RTL, Mode.LAND, Mode.TAKEOFF, Mode.HOLD, Mode.GUIDED)
         if mode in needs_position and not self.ready:
-            return self._deny_mode(mode, "no position estimate")
+            return self._deny_mode(
+                mode, "no position estimate" if self.f.autopilot == "px4" else "requires position"
+            )
         if mode is Mode.MISSION:
             if not self._nav_indices():
                 return self._deny_mode(mode, "no mission")
@@ -256,7 +267,8 @@ class FlightController:
 
     def _deny_mode(self, mode: Mode, why: str) -> tuple[int, str]:
         text = f"Mode change to {self.f.mode_name(mode)} failed: {why}"
-        self._text(text, MAV_SEVERITY_CRITICAL)
+        px4 = self.f.autopilot == "px4"
+        self._text(text, MAV_SEVERITY_CRITICAL if px4 else MAV_SEVERITY_WARNING)
         return self.f.mode_denied_result, text
 
     def takeoff(self, altitude_rel_m: float | None) -> tuple[int, str | None]:
@@ -341,7 +353,7 @@ class FlightController:
             MISSION_STATE_NOT_STARTED if self._nav_indices() else MISSION_STATE_NO_MISSION
         )
         self.m.current = -1
-        self._set_current(1 if self.f.mission_home_at_seq0 and len(items) > 1 else 0)
+        self._set_current(0)  # ArduPilot too: its current item is home until the mission runs
         if self.f.autopilot == "px4":
             self.speed_override = None
         if self.mode is Mode.MISSION and self.armed and not self.s.on_ground:
@@ -448,7 +460,7 @@ class FlightController:
     def _mission_advance(self, start: bool = False) -> None:
         """Start the current item (``start``) or the one after it, running DO items on the way."""
         items = self.m.items
-        seq = self.m.current if start else self.m.current + 1
+        seq = max(self.m.current if start else self.m.current + 1, self._first_seq())
         for _ in range(10 * len(items) + 10):  # bounded: a DO_JUMP loop cannot hang us
             if not 0 <= seq < len(items) or items[seq].command in NAV_COMMANDS:
                 break

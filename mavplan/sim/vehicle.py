@@ -21,6 +21,7 @@ import numpy as np
 from mavplan.errors import InputError
 from mavplan.geodesy import LocalFrame, Origin
 from mavplan.sim.autopilots import (
+    AP_STREAM_PREFIX,
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_DENIED,
     MAV_RESULT_FAILED,
@@ -58,6 +59,7 @@ MSG_GLOBAL_POSITION_INT = 33
 MSG_MISSION_CURRENT = 42
 MSG_VFR_HUD = 74
 MSG_AUTOPILOT_VERSION = 148
+MSG_EKF_STATUS_REPORT = 193
 MSG_HOME_POSITION = 242
 MSG_EXTENDED_SYS_STATE = 245
 
@@ -73,7 +75,7 @@ PX4_RATES_HZ = {
     MSG_HOME_POSITION: 0.5,
     MSG_MISSION_CURRENT: 1.0,
 }
-# ArduPilot streams by group, at the rate of that group's SR0_* parameter.
+# ArduPilot streams by group, at the rate of that group's MAV1_* parameter.
 AP_GROUPS = {
     MSG_SYS_STATUS: "EXT_STAT",
     MSG_GPS_RAW_INT: "EXT_STAT",
@@ -83,6 +85,7 @@ AP_GROUPS = {
     MSG_ATTITUDE: "EXTRA1",
     MSG_VFR_HUD: "EXTRA2",
     MSG_EXTENDED_SYS_STATE: "EXTRA3",
+    MSG_EKF_STATUS_REPORT: "EXTRA3",
 }
 AP_STREAM_IDS = {
     2: ("EXT_STAT",),
@@ -98,6 +101,12 @@ AP_STREAM_IDS[0] = tuple(g for groups in AP_STREAM_IDS.values() for g in groups)
 _SENSORS_BASE = 1 | 2 | 4 | 8 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 0x200000 | 0x2000000
 _SENSOR_GPS = 32
 _SENSOR_PREARM = 0x10000000
+# EKF_STATUS_REPORT flags as ArduCopter 4.7 SITL sends them: attitude, velocities and vertical
+# position (in constant-position mode) until GPS is used, then horizontal position (relative,
+# absolute, predicted) as well.
+EKF_FLAGS_NO_POSITION = 0xA7
+EKF_FLAGS_POSITION = 0x33F
+MAV_STATE_BOOT = 1
 
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
 MAV_CMD_NAV_LAND = 21
@@ -261,7 +270,11 @@ class SimVehicle:
     def _open(self) -> None:
         self._link = Link(self.url, self.system_id, COMPONENT_ID, self.loss, self.seed)
         self._mission = MissionServer(
-            self.flavour, self._link.mav, self._home_e7, self._on_mission_commit
+            self.flavour,
+            self._link.mav,
+            self._home_e7,
+            self._on_mission_commit,
+            booted=lambda: self.fc.t >= self.flavour.init_s,
         )
 
     # ================================================================= Python API
@@ -349,15 +362,21 @@ class SimVehicle:
     def _boot_timeline(self) -> None:
         t = self.fc.t
         if not self._gps_fix and t >= self.boot_s * (
-            0.5 if self.flavour.autopilot == "px4" else 0.85
+            0.5 if self.flavour.autopilot == "px4" else 0.3
         ):
             self._gps_fix = True
+        if not self.fc.home_set and t >= self.boot_s * self.flavour.origin_at:
+            self._gps_fix = True
+            self.fc.set_origin()
         if not self.fc.ready and t >= self.boot_s:
             self._gps_fix = True
             self.fc.set_ready()
 
     def _drain_events(self) -> None:
         mav = self._link.mav
+        texts, self._mission.texts = self._mission.texts, []
+        for text in texts:
+            self._statustext(4, text)
         events, self.fc.events = self.fc.events, []
         for ev in events:
             kind = ev[0]
@@ -393,7 +412,7 @@ class SimVehicle:
             rate = PX4_RATES_HZ.get(msg_id)
         else:
             group = AP_GROUPS.get(msg_id)
-            rate = self.params.get(f"SR0_{group}") if group else None
+            rate = self.params.get(f"{AP_STREAM_PREFIX}{group}") if group else None
         return 1.0 / rate if rate else None
 
     def _telemetry(self, now: float) -> None:
@@ -431,6 +450,8 @@ class SimVehicle:
         if msg_id == MSG_HEARTBEAT:
             base = f.base_mode_flags(fc.mode) | (128 if fc.armed else 0)
             state = 4 if fc.armed else 3  # MAV_STATE_ACTIVE / STANDBY
+            if fc.t < f.init_s:
+                state = MAV_STATE_BOOT
             mav.heartbeat_send(f.mav_type, f.mav_autopilot, base, f.custom_mode(fc.mode), state, 3)
         elif msg_id == MSG_SYS_STATUS:
             health = _SENSORS_BASE | (_SENSOR_GPS if self._gps_fix else 0)
@@ -471,7 +492,10 @@ class SimVehicle:
             else:
                 mav.gps_raw_int_send(int(fc.t * 1e6), 1, 0, 0, 0, 9999, 9999, 0, 65535, 3)
         elif msg_id == MSG_GLOBAL_POSITION_INT:
-            if not fc.ready:
+            if f.autopilot == "ardupilot" and not fc.home_set:
+                mav.global_position_int_send(t_ms, 0, 0, 0, 0, 0, 0, 0, _cdeg(s))  # no origin
+                return True
+            if not fc.ready and f.autopilot == "px4":
                 return False
             lat, lon, alt = self._geo()
             mav.global_position_int_send(
@@ -523,11 +547,16 @@ class SimVehicle:
                 0.0,
                 int(fc.t * 1e6),
             )
+        elif msg_id == MSG_EKF_STATUS_REPORT:
+            if f.autopilot != "ardupilot":
+                return False
+            flags = EKF_FLAGS_POSITION if fc.ready else EKF_FLAGS_NO_POSITION
+            mav.ekf_status_report_send(flags, 0.01, 0.01, 0.01, 0.01, 0.0)
         elif msg_id == MSG_MISSION_CURRENT:
             items = fc.mission_items
             mav.mission_current_send(
                 max(fc.mission_current, 0),
-                len(items),
+                len(items) - 1 if f.mission_home_at_seq0 and items else len(items),
                 fc.mission_state,
                 1 if fc.mode is Mode.MISSION else 0,
             )
@@ -688,7 +717,7 @@ class SimVehicle:
             return
         rate = msg.req_message_rate if msg.start_stop else 0
         for group in AP_STREAM_IDS.get(msg.req_stream_id, ()):
-            self.params.set(f"SR0_{group}", min(rate, 50))
+            self.params.set(f"{AP_STREAM_PREFIX}{group}", min(rate, 50))
 
     # ----------------------------------------------------------------- parameters
     def _param_value(self, name: str) -> None:
@@ -774,6 +803,7 @@ _STREAMED = (
     MSG_VFR_HUD,
     MSG_HOME_POSITION,
     MSG_MISSION_CURRENT,
+    MSG_EKF_STATUS_REPORT,
 )
 _REQUESTABLE = frozenset(_STREAMED) | {MSG_AUTOPILOT_VERSION}
 

@@ -1,7 +1,9 @@
 """Fly an uploaded mission: arm, take off, start, and follow it to its end while logging.
 
 The sequence works on PX4 and ArduPilot alike: wait for a home position (ArduPilot's
-``is_global_position_ok`` never turns true under MAVSDK, so arming is retried instead), arm,
+``is_global_position_ok`` never turns true under MAVSDK, so on ArduPilot the EKF's own
+EKF_STATUS_REPORT is awaited: ArduCopter arms on a predicted position, with home set, seconds
+before its EKF has the absolute one that GUIDED and take-off need), arm,
 start the mission, and wait until it has completed and the vehicle has landed (land/RTL) or
 reached its final loiter point. An ArduCopter first takes off to the mission altitude in its own
 takeoff mode, as it starts AUTO from the air; PX4 takes off from the mission's NAV_TAKEOFF item
@@ -25,6 +27,12 @@ if TYPE_CHECKING:
 T = TypeVar("T")
 
 HOME_TIMEOUT_S = 90.0
+POSITION_TIMEOUT_S = 90.0
+MSG_EKF_STATUS_REPORT = 193
+EKF_STATUS_INTERVAL_US = 200_000
+EKF_POS_HORIZ_ABS = 16
+EKF_CONST_POS_MODE = 128
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
 ARM_TIMEOUT_S = 30.0
 CLIMB_RATE_FLOOR_M_S = 0.5
 """Slowest climb the takeoff wait allows for before giving up (wall-clock seconds per metre)."""
@@ -50,8 +58,39 @@ async def first(
         await stream.aclose()
 
 
+async def wait_for_ekf_position(link: Link) -> None:
+    """ArduPilot: ask for EKF_STATUS_REPORT at 5 Hz and wait until its flags show an absolute
+    horizontal position outside constant-position mode (what GUIDED, AUTO and take-off need)."""
+    import json
+
+    from mavsdk.plugins.mavlink_direct import MavlinkMessage
+
+    target = await link.system.get_system_id()
+    fields = {"target_system": target, "target_component": 1, "confirmation": 0}
+    fields |= {"command": MAV_CMD_SET_MESSAGE_INTERVAL, "param1": MSG_EKF_STATUS_REPORT}
+    fields |= {"param2": EKF_STATUS_INTERVAL_US, "param3": 0, "param4": 0, "param5": 0}
+    fields |= {"param6": 0, "param7": 0}
+    ack = await link.mavlink_direct.send_command(
+        MavlinkMessage("COMMAND_LONG", 0, 0, target, 1, json.dumps(fields))
+    )
+    if json.loads(ack.fields_json or "{}").get("result") != 0:
+        raise LinkError(f"{link.name} refused to send EKF_STATUS_REPORT: {ack.fields_json}")
+
+    def located(m: Any) -> bool:
+        flags = json.loads(m.fields_json)["flags"]
+        return bool(flags & EKF_POS_HORIZ_ABS) and not flags & EKF_CONST_POS_MODE
+
+    await first(
+        link.mavlink_direct.subscribe_message("EKF_STATUS_REPORT"),
+        located,
+        POSITION_TIMEOUT_S,
+        f"{link.name}'s EKF to have an absolute position",
+    )
+
+
 async def arm(link: Link) -> None:
-    """Wait for a home position, then arm, retrying while the autopilot still refuses."""
+    """Wait for a home position (and on ArduPilot an EKF position), then arm, retrying while
+    the autopilot still refuses."""
     from mavsdk.plugins.action import ActionError
 
     await first(
@@ -60,6 +99,8 @@ async def arm(link: Link) -> None:
         HOME_TIMEOUT_S,
         f"{link.name} to report a home position",
     )
+    if link.firmware == "ardupilot":
+        await wait_for_ekf_position(link)
     loop = asyncio.get_running_loop()
     deadline = loop.time() + ARM_TIMEOUT_S
     while True:

@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 
 SCHEMES = ("udpin", "udpout", "tcpin", "tcpout", "serial", "serial_flowcontrol")
 DEFAULT_TIMEOUT_S = 10.0
+MAV_STATE_BOOT = 1
 MAVSDK_DEFAULT_TIMEOUT_S = 0.5
 """MAVSDK's wait for each answer before it retries."""
 ARDUPILOT_UPLOAD_TIMEOUT_S = 1.5
@@ -75,7 +76,9 @@ class Link:
 
     On entry it waits at most ``timeout_s`` seconds for an autopilot heartbeat and raises
     LinkError when none comes. ``firmware`` is "px4" or "ardupilot" from the heartbeat's
-    autopilot type; ``vehicle`` "multirotor" or "fixedwing".
+    autopilot type; ``vehicle`` "multirotor" or "fixedwing". An ArduPilot that is still
+    initialising (heartbeat state MAV_STATE_BOOT: it refuses missions with "Only 0 items are
+    supported") is waited for, as long again.
     """
 
     def __init__(self, url: str, timeout_s: float = DEFAULT_TIMEOUT_S) -> None:
@@ -142,6 +145,30 @@ class Link:
             )
         kind = await self.system.vehicle_type()
         self.vehicle = "fixedwing" if kind == Vehicle.FIXED_WING else "multirotor"
+        if self.firmware == "ardupilot":
+            await self._wait_booted()
+
+    async def _wait_booted(self) -> None:
+        import json
+
+        stream = self.mavlink_direct.subscribe_message("HEARTBEAT")
+        target = await self.system.get_system_id()
+
+        async def booted() -> None:
+            async for m in stream:
+                if m.system_id == target and json.loads(m.fields_json)["system_status"] != (
+                    MAV_STATE_BOOT
+                ):
+                    return
+
+        try:
+            await asyncio.wait_for(booted(), self.timeout_s)
+        except TimeoutError:
+            raise LinkError(
+                f"ArduPilot on {self.url} was still initialising after {self.timeout_s:g} s"
+            ) from None
+        finally:
+            await stream.aclose()
 
     @contextlib.contextmanager
     def mission_upload_timeouts(self):

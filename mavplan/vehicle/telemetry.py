@@ -3,8 +3,9 @@
 Positions are the vehicle's GLOBAL_POSITION_INT messages, taken whole through MAVSDK's
 MavlinkDirect plugin so that each sample carries the vehicle's own ``time_boot_ms`` (a sped-up
 simulator then logs vehicle time, as a .tlog of the same flight would). The stream only flows
-after its rate is requested (``Telemetry.set_rate_position``). Each line is written and flushed
-on its own: a killed logger leaves every line it wrote.
+after its rate is requested (``Telemetry.set_rate_position``). Samples at latitude = longitude
+= 0 are not positions (ArduPilot sends them before its EKF has an origin) and are not logged.
+Each line is written and flushed on its own: a killed logger leaves every line it wrote.
 """
 
 from __future__ import annotations
@@ -115,9 +116,10 @@ async def record(
                         f"no position from the vehicle on {link.url} for {stall_timeout_s:g} s: "
                         f"link lost ({log.samples} samples logged to {log.path})"
                     )
-                sample = FlightSample.from_global_position_int(
-                    json.loads(nxt.result().fields_json), item.current
-                )
+                fields = json.loads(nxt.result().fields_json)
+                if fields["lat"] == 0 and fields["lon"] == 0:
+                    continue  # no position yet: ArduPilot sends zeros until its EKF has an origin
+                sample = FlightSample.from_global_position_int(fields, item.current)
                 log.write(sample)
                 x, y = frame.to_enu(sample.lat_deg, sample.lon_deg)
                 for sid, t in coverage.update(sample.t_s, float(x), float(y)):
