@@ -58,31 +58,54 @@ async def first(
         await stream.aclose()
 
 
-async def wait_for_ekf_position(link: Link) -> None:
-    """ArduPilot: ask for EKF_STATUS_REPORT at 5 Hz and wait until its flags show an absolute
-    horizontal position outside constant-position mode (what GUIDED, AUTO and take-off need)."""
+async def command_long(link: Link, command: int, *params: float) -> int:
+    """Send COMMAND_LONG ``command`` with up to seven params (the rest 0) to the autopilot and
+    return the MAV_RESULT of its COMMAND_ACK; LinkError when none comes."""
     import json
 
-    from mavsdk.plugins.mavlink_direct import MavlinkMessage
+    from mavsdk.plugins.mavlink_direct import MavlinkDirectError, MavlinkMessage
 
     target = await link.system.get_system_id()
-    fields = {"target_system": target, "target_component": 1, "confirmation": 0}
-    fields |= {"command": MAV_CMD_SET_MESSAGE_INTERVAL, "param1": MSG_EKF_STATUS_REPORT}
-    fields |= {"param2": EKF_STATUS_INTERVAL_US, "param3": 0, "param4": 0, "param5": 0}
-    fields |= {"param6": 0, "param7": 0}
-    ack = await link.mavlink_direct.send_command(
-        MavlinkMessage("COMMAND_LONG", 0, 0, target, 1, json.dumps(fields))
+    fields: dict[str, float] = {"target_system": target, "target_component": 1}
+    fields |= {"command": command, "confirmation": 0}
+    fields |= {f"param{k}": float(v) for k, v in enumerate((*params, 0, 0, 0, 0, 0, 0, 0)[:7], 1)}
+    try:
+        ack = await link.mavlink_direct.send_command(
+            MavlinkMessage("COMMAND_LONG", 0, 0, target, 1, json.dumps(fields))
+        )
+    except MavlinkDirectError as exc:
+        raise LinkError(f"{link.name} did not answer command {command}: {exc}") from None
+    return int(json.loads(ack.fields_json)["result"])
+
+
+async def ekf_flags(link: Link) -> AsyncGenerator[int, None]:
+    """ArduPilot's EKF_STATUS_REPORT flags, asked for at 5 Hz, as they arrive."""
+    import json
+
+    result = await command_long(
+        link, MAV_CMD_SET_MESSAGE_INTERVAL, MSG_EKF_STATUS_REPORT, EKF_STATUS_INTERVAL_US
     )
-    if json.loads(ack.fields_json or "{}").get("result") != 0:
-        raise LinkError(f"{link.name} refused to send EKF_STATUS_REPORT: {ack.fields_json}")
+    if result != 0:
+        raise LinkError(f"{link.name} refused to send EKF_STATUS_REPORT (MAV_RESULT {result})")
+    stream = link.mavlink_direct.subscribe_message("EKF_STATUS_REPORT")
+    try:
+        async for m in stream:
+            yield int(json.loads(m.fields_json)["flags"])
+    finally:
+        await stream.aclose()
 
-    def located(m: Any) -> bool:
-        flags = json.loads(m.fields_json)["flags"]
-        return bool(flags & EKF_POS_HORIZ_ABS) and not flags & EKF_CONST_POS_MODE
 
+def has_position(flags: int) -> bool:
+    """EKF_STATUS_REPORT flags with an absolute horizontal position, not in constant-position
+    mode: what ArduPilot's GUIDED, AUTO and take-off need."""
+    return bool(flags & EKF_POS_HORIZ_ABS) and not flags & EKF_CONST_POS_MODE
+
+
+async def wait_for_ekf_position(link: Link) -> None:
+    """ArduPilot: wait until its EKF has an absolute horizontal position (``has_position``)."""
     await first(
-        link.mavlink_direct.subscribe_message("EKF_STATUS_REPORT"),
-        located,
+        ekf_flags(link),
+        has_position,
         POSITION_TIMEOUT_S,
         f"{link.name}'s EKF to have an absolute position",
     )

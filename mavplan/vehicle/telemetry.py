@@ -3,9 +3,10 @@
 Positions are the vehicle's GLOBAL_POSITION_INT messages, taken whole through MAVSDK's
 MavlinkDirect plugin so that each sample carries the vehicle's own ``time_boot_ms`` (a sped-up
 simulator then logs vehicle time, as a .tlog of the same flight would). The stream only flows
-after its rate is requested (``Telemetry.set_rate_position``). Samples at latitude = longitude
-= 0 are not positions (ArduPilot sends them before its EKF has an origin) and are not logged.
-Each line is written and flushed on its own: a killed logger leaves every line it wrote.
+after its rate is requested (``Telemetry.set_rate_position``). Samples before the vehicle has a
+home position are not logged: ArduPilot sends positions about 0°N 0°E until its EKF has an
+origin (ArduCopter exactly 0, 0; ArduPlane drifting near it). Each line is written and flushed
+on its own: a killed logger leaves every line it wrote.
 """
 
 from __future__ import annotations
@@ -74,6 +75,19 @@ class _MissionItem:
             self.current, self.total = progress.current, progress.total
 
 
+class _Home:
+    """Whether the vehicle has reported a home position yet (its positions mean nothing before)."""
+
+    def __init__(self) -> None:
+        self.known = False
+
+    async def follow(self, link: Link) -> None:
+        async for health in link.telemetry.subscribe_health():
+            if health.is_home_position_ok:
+                self.known = True
+                return
+
+
 async def record(
     link: Link,
     plan: Plan,
@@ -97,8 +111,9 @@ async def record(
         say(f"warning: {link.name} refused a {rate_hz:g} Hz position rate: {exc.result.name}")
     frame = plan.scenario.frame()
     coverage = Coverage(plan)
-    item = _MissionItem()
+    item, home = _MissionItem(), _Home()
     follower = asyncio.create_task(item.follow(link))
+    home_follower = asyncio.create_task(home.follow(link))
     stream = link.mavlink_direct.subscribe_message("GLOBAL_POSITION_INT")
     stopped = asyncio.ensure_future((stop or asyncio.Event()).wait())
     nxt: asyncio.Future | None = None
@@ -116,10 +131,11 @@ async def record(
                         f"no position from the vehicle on {link.url} for {stall_timeout_s:g} s: "
                         f"link lost ({log.samples} samples logged to {log.path})"
                     )
-                fields = json.loads(nxt.result().fields_json)
-                if fields["lat"] == 0 and fields["lon"] == 0:
-                    continue  # no position yet: ArduPilot sends zeros until its EKF has an origin
-                sample = FlightSample.from_global_position_int(fields, item.current)
+                if not home.known:
+                    continue
+                sample = FlightSample.from_global_position_int(
+                    json.loads(nxt.result().fields_json), item.current
+                )
                 log.write(sample)
                 x, y = frame.to_enu(sample.lat_deg, sample.lon_deg)
                 for sid, t in coverage.update(sample.t_s, float(x), float(y)):
@@ -133,7 +149,7 @@ async def record(
                     f"{sample.ground_speed_m_s:.1f} m/s  alt {sample.rel_alt_m:.0f} m",
                 )
     finally:
-        for task in (stopped, follower, nxt):
+        for task in (stopped, follower, home_follower, nxt):
             if task is not None and not task.done():
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
