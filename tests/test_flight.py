@@ -156,7 +156,10 @@ def test_a_flight_collects_the_planned_sensors_within_v_max(vehicles, tmp_path, 
     assert up.warning is None and up.speed.effective_m_s == V_MAX_M_S
     assert result.end == "landed"
     assert sim.wait_for(lambda s: not s.armed, 10.0)  # it disarms by itself once landed
-    assert sim.status().mission_state == 5 and sim.status().landed_state == 1
+    # ArduCopter rewinds its mission to item 1 on disarming, which leaves it active (3)
+    end = (3, 1) if firmware == "ardupilot" else (5, len(m.items) - 1)
+    assert (sim.status().mission_state, sim.status().mission_current) == end
+    assert sim.status().landed_state == 1
     # the report on the telemetry log
     r = report.analyse(report.read_flight(log), plan)
     assert r["k_flown"] == r["k_planned"] == plan.k

@@ -292,11 +292,18 @@ def test_upload_with_20_percent_loss_completes(vehicle):
 
 
 # =================================================================== flying
-def _fly(sim, gcs, items, start) -> list:
+def _fly(sim, gcs, items, start, end_state: int = 5) -> list:
+    """Upload, ``start``, and wait until disarmed with MISSION_STATE ``end_state`` (ArduCopter
+    rewinds its mission on disarming, which leaves it active, 3)."""
     assert sim.wait_for(lambda s: s.ready, 10.0)
     assert gcs.upload(items) == 0
     start()
-    assert gcs.pump_until(lambda: sim.status().mission_state == 5 and not sim.status().armed, 60)
+
+    def done() -> bool:
+        status = sim.status()
+        return status.mission_state == end_state and not status.armed
+
+    assert gcs.pump_until(done, 60)
     return [m for m in gcs.log if m.get_type() in ("MISSION_ITEM_REACHED", "STATUSTEXT")]
 
 
@@ -340,7 +347,8 @@ def test_ardupilot_mission_needs_takeoff_and_mission_start(vehicle):
         assert sim.status().landed_state == 1 and sim.status().armed
         assert gcs.command(300) == 0  # ... until MISSION_START
 
-    seen = _fly(sim, gcs, items, start)
+    seen = _fly(sim, gcs, items, start, end_state=3)
+    assert sim.status().mission_current == 1  # rewound to the first item after home
     texts = [m.text for m in seen if m.get_type() == "STATUSTEXT"]
     assert "Mission: 1 Takeoff" in texts and "Reached command #5" in texts
     assert {m.seq for m in seen if m.get_type() == "MISSION_ITEM_REACHED"} == set(range(1, 7))
@@ -575,5 +583,7 @@ def test_mavsdk_flies_a_mission(autopilot):
     ]  # fmt: skip
     assert out["progress"][-1] == (len(up), len(up))
     assert out["landed_state"] == 1 and not out["in_air"]
-    assert status.mission_state == 5 and not status.armed
+    # ArduCopter rewinds its mission to item 1 on disarming, which leaves it active
+    end = (3, 1) if autopilot == "ardupilot" else (5, len(up) - 1)
+    assert (status.mission_state, status.mission_current) == end and not status.armed
     assert out["position"].latitude_deg == pytest.approx(sim.origin.lat_deg, abs=1e-3)

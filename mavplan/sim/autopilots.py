@@ -124,6 +124,8 @@ class Flavour:
     origin_at: float = 1.0
     """Fraction of ``boot_s`` at which the estimator sets its origin and home (ArduPilot before
     it has an absolute position; PX4 together with it)."""
+    rewinds_mission_on_disarm: bool = False
+    """ArduCopter goes back to its first mission item on disarming (after the landing too)."""
     arms_on_origin: bool = False
     """ArduCopter arms once its EKF has an origin, on a predicted position; GUIDED and AUTO
     still wait for the absolute one ("Mode change to GUIDED failed: requires position")."""
@@ -551,5 +553,6 @@ def flavour(autopilot: str, vehicle: str = "multirotor") -> Flavour:
             init_s=1.0,
             origin_at=0.45,
             arms_on_origin=not fixedwing,
+            rewinds_mission_on_disarm=not fixedwing,
         )
     raise ValueError(f"unknown autopilot {autopilot!r}")

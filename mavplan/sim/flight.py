@@ -233,6 +233,16 @@ class FlightController:
         self._task = None
         self._rtl_stage = None
         self._text(f"Disarmed by {reason}" if self.f.autopilot == "px4" else "Disarming motors")
+        if self.f.rewinds_mission_on_disarm and self.m.state in (
+            MISSION_STATE_ACTIVE,
+            MISSION_STATE_COMPLETE,
+        ):
+            # ArduCopter resets its mission on disarming (before its LAND item completes):
+            # MISSION_CURRENT then shows the first item, still active
+            self.m.jumps.clear()
+            self.m.stage = ""
+            self.m.state = MISSION_STATE_ACTIVE
+            self._set_current(self._first_seq())
         return MAV_RESULT_ACCEPTED
 
     def set_mode(self, mode: Mode) -> tuple[int, str | None]:
