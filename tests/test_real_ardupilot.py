@@ -40,8 +40,9 @@ from mavplan.vehicle.link import Link
 from mavplan.vehicle.upload import RawItem
 
 HOME = Origin(-35.363261, 149.165230, 584.0)
-SPEEDUP = {"arducopter": 10.0, "arduplane": 10.0}
-"""Real SITL speed-ups (wall time measured in the module docstring of each session)."""
+SPEEDUP = {"arducopter": 20.0, "arduplane": 10.0}
+"""Real SITL speed-ups, measured on 2 shared cores (load 15): the copter session took 87 s at 10,
+73 s at 20 (it keeps up at about 8x); the plane's 46 s at 10 and 75 s at 20 (it fell behind)."""
 BUILTIN_SPEEDUP = {"arducopter": 25.0, "arduplane": 20.0}
 """Built-in vehicle speed-ups: ArduCopter disarms 10 simulated s after arming on the ground,
 so at 25 our take-off has 0.4 wall s to follow the arming; the plane's log keeps 5 samples per
