@@ -24,6 +24,7 @@ import asyncio
 import contextlib
 import dataclasses
 import math
+import threading
 import time
 from pathlib import Path
 
@@ -50,6 +51,8 @@ simulated second at 20 (the vehicle sends at most 100 messages a wall second).""
 BUILTIN_BOOT_S = 50.0
 """Simulated boot of the built-in vehicle: origin at 22 s, position at 50 s, so there is about
 a wall second to arm before the position, as on the real one."""
+SESSION_TIMEOUT_S = 400.0
+"""Wall seconds a vehicle lives (sessions take under 100)."""
 COPTER_V_MAX_M_S = 12.0
 PLANE_V_MAX_M_S = 20.0
 MAV_CMD_REQUEST_MESSAGE = 512
@@ -148,25 +151,44 @@ def plane_plan():
 
 @contextlib.contextmanager
 def started(name: str, side: str, m: mission.Mission, heading_deg: float):
-    """The vehicle ``name`` at ``m``'s home, fresh from power-on: yields its MAVSDK URL."""
+    """The vehicle ``name`` at ``m``'s home, fresh from power-on: yields its MAVSDK URL. It is
+    stopped after SESSION_TIMEOUT_S, so a flight that never ends fails on the lost link instead
+    of hanging the suite."""
     home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
     if side == "real":
-        with sitl.autopilot(
-            name, home, speedup=SPEEDUP[name], heading_deg=heading_deg, ready=False
-        ) as ap:
+        with (
+            sitl.autopilot(
+                name, home, speedup=SPEEDUP[name], heading_deg=heading_deg, ready=False
+            ) as ap,
+            _watchdog(ap.stop),
+        ):
             yield ap.url
         return
     port = free_udp_port()
     kind = "fixedwing" if name == "arduplane" else "multirotor"
-    with SimVehicle(
-        autopilot="ardupilot",
-        vehicle=kind,
-        url=f"udpout://127.0.0.1:{port}",
-        home=home,
-        speedup=BUILTIN_SPEEDUP[name],
-        boot_s=BUILTIN_BOOT_S,
+    with (
+        SimVehicle(
+            autopilot="ardupilot",
+            vehicle=kind,
+            url=f"udpout://127.0.0.1:{port}",
+            home=home,
+            speedup=BUILTIN_SPEEDUP[name],
+            boot_s=BUILTIN_BOOT_S,
+        ) as sim,
+        _watchdog(sim.stop),
     ):
         yield f"udpin://127.0.0.1:{port}"
+
+
+@contextlib.contextmanager
+def _watchdog(stop):
+    timer = threading.Timer(SESSION_TIMEOUT_S, stop)
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 async def _mission_current(link: Link) -> tuple[int, int, int]:
@@ -224,11 +246,13 @@ async def _early(url: str) -> dict:
             await flight.first(
                 link.telemetry.subscribe_health(), lambda h: h.is_home_position_ok, 60, "home"
             )
-            while True:
+            for _ in range(300):  # at most a minute
                 with contextlib.suppress(ActionError):
                     await link.action.arm()
                     break
                 await asyncio.sleep(0.2)
+            else:
+                raise AssertionError("never armed")
             out["flags_at_arm"] = out.get("flags")
             try:
                 await link.action.set_takeoff_altitude(10.0)

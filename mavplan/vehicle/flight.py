@@ -34,6 +34,10 @@ EKF_POS_HORIZ_ABS = 16
 EKF_CONST_POS_MODE = 128
 MAV_CMD_SET_MESSAGE_INTERVAL = 511
 ARM_TIMEOUT_S = 30.0
+LOITER_REACH = 1.5
+"""A fixed wing is at its final loiter once within this many loiter radii of the centre: real
+ArduPlane (SITL plane at 21 m/s) circles an 80 m loiter at 94 m, and may have passed the
+centre before the last item is reported."""
 CLIMB_RATE_FLOOR_M_S = 0.5
 """Slowest climb the takeoff wait allows for before giving up (wall-clock seconds per metre)."""
 
@@ -186,7 +190,7 @@ async def wait_for_end(link: Link, mission: mv.Mission) -> str:
 
     at = LocalFrame(Origin(last.lat_deg, last.lon_deg, 0.0))
     profile = mission.profile
-    loiter = profile.loiter_radius_m if profile.vehicle == "fixedwing" else 0.0
+    loiter = profile.loiter_radius_m * LOITER_REACH if profile.vehicle == "fixedwing" else 0.0
     reach = max(profile.acceptance_radius_m, loiter) + 1.0
 
     def near(p: Any) -> bool:
