@@ -242,6 +242,8 @@ def test_px4_params_bytewise_ints_and_speed_limits(vehicle):
 def test_mission_round_trip(vehicle, autopilot):
     sim, gcs = vehicle(autopilot=autopilot, speedup=10, boot_s=20.0)
     items, _ = square_mission(sim)
+    # ArduPilot takes a mission only once initialised (heartbeat no longer MAV_STATE_BOOT)
+    assert gcs.recv("HEARTBEAT", 5.0, lambda m: m.system_status != 1)
     assert gcs.upload(items) == 0  # MAV_MISSION_ACCEPTED
     got = gcs.download()
     assert len(got) == len(items)
@@ -270,7 +272,7 @@ def test_mission_rejects_bad_items(vehicle):
     bad_command = [{"seq": 0, "command": 31000, "x": 1, "y": 1}]
     assert gcs.upload(bad_command) == 3  # MAV_MISSION_UNSUPPORTED
     bad_lat = [{"seq": 0, "command": 16, "x": 910_000_000, "y": 0, "z": 5.0}]
-    assert gcs.upload(bad_lat) == 11  # MAV_MISSION_INVALID_PARAM5_X
+    assert gcs.upload(bad_lat) == 10  # MAV_MISSION_INVALID_PARAM5_X
     assert len(gcs.download()) == 0  # nothing half-stored
 
 
@@ -290,11 +292,18 @@ def test_upload_with_20_percent_loss_completes(vehicle):
 
 
 # =================================================================== flying
-def _fly(sim, gcs, items, start) -> list:
+def _fly(sim, gcs, items, start, end_state: int = 5) -> list:
+    """Upload, ``start``, and wait until disarmed with MISSION_STATE ``end_state`` (ArduCopter
+    rewinds its mission on disarming, which leaves it active, 3)."""
     assert sim.wait_for(lambda s: s.ready, 10.0)
     assert gcs.upload(items) == 0
     start()
-    assert gcs.pump_until(lambda: sim.status().mission_state == 5 and not sim.status().armed, 60)
+
+    def done() -> bool:
+        status = sim.status()
+        return status.mission_state == end_state and not status.armed
+
+    assert gcs.pump_until(done, 60)
     return [m for m in gcs.log if m.get_type() in ("MISSION_ITEM_REACHED", "STATUSTEXT")]
 
 
@@ -338,7 +347,8 @@ def test_ardupilot_mission_needs_takeoff_and_mission_start(vehicle):
         assert sim.status().landed_state == 1 and sim.status().armed
         assert gcs.command(300) == 0  # ... until MISSION_START
 
-    seen = _fly(sim, gcs, items, start)
+    seen = _fly(sim, gcs, items, start, end_state=3)
+    assert sim.status().mission_current == 1  # rewound to the first item after home
     texts = [m.text for m in seen if m.get_type() == "STATUSTEXT"]
     assert "Mission: 1 Takeoff" in texts and "Reached command #5" in texts
     assert {m.seq for m in seen if m.get_type() == "MISSION_ITEM_REACHED"} == set(range(1, 7))
@@ -517,6 +527,8 @@ async def _mavsdk_flight(sim: SimVehicle, port: int) -> dict:
         out["downloaded"] = [
             (i.seq, i.command, i.frame, i.x, i.y, i.z) for i in await mission.download_mission()
         ]
+        # ArduCopter arms on its EKF origin but flies AUTO only with an absolute position
+        assert sim.wait_for(lambda s: s.ready, 10.0)
         for _ in range(50):  # ArduPilot: no SYS_STATUS unasked, so retry arming (as in SITL)
             try:
                 await action.arm()
@@ -571,5 +583,7 @@ def test_mavsdk_flies_a_mission(autopilot):
     ]  # fmt: skip
     assert out["progress"][-1] == (len(up), len(up))
     assert out["landed_state"] == 1 and not out["in_air"]
-    assert status.mission_state == 5 and not status.armed
+    # ArduCopter rewinds its mission to item 1 on disarming, which leaves it active
+    end = (3, 1) if autopilot == "ardupilot" else (5, len(up) - 1)
+    assert (status.mission_state, status.mission_current) == end and not status.armed
     assert out["position"].latitude_deg == pytest.approx(sim.origin.lat_deg, abs=1e-3)

@@ -1,7 +1,9 @@
 """Fly an uploaded mission: arm, take off, start, and follow it to its end while logging.
 
 The sequence works on PX4 and ArduPilot alike: wait for a home position (ArduPilot's
-``is_global_position_ok`` never turns true under MAVSDK, so arming is retried instead), arm,
+``is_global_position_ok`` never turns true under MAVSDK, so on ArduPilot the EKF's own
+EKF_STATUS_REPORT is awaited: ArduCopter arms on a predicted position, with home set, seconds
+before its EKF has the absolute one that GUIDED and take-off need), arm,
 start the mission, and wait until it has completed and the vehicle has landed (land/RTL) or
 reached its final loiter point. An ArduCopter first takes off to the mission altitude in its own
 takeoff mode, as it starts AUTO from the air; PX4 takes off from the mission's NAV_TAKEOFF item
@@ -25,7 +27,17 @@ if TYPE_CHECKING:
 T = TypeVar("T")
 
 HOME_TIMEOUT_S = 90.0
+POSITION_TIMEOUT_S = 90.0
+MSG_EKF_STATUS_REPORT = 193
+EKF_STATUS_INTERVAL_US = 200_000
+EKF_POS_HORIZ_ABS = 16
+EKF_CONST_POS_MODE = 128
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
 ARM_TIMEOUT_S = 30.0
+LOITER_REACH = 1.5
+"""A fixed wing is at its final loiter once within this many loiter radii of the centre: real
+ArduPlane (SITL plane at 21 m/s) circles an 80 m loiter at 94 m, and may have passed the
+centre before the last item is reported."""
 CLIMB_RATE_FLOOR_M_S = 0.5
 """Slowest climb the takeoff wait allows for before giving up (wall-clock seconds per metre)."""
 
@@ -50,8 +62,62 @@ async def first(
         await stream.aclose()
 
 
+async def command_long(link: Link, command: int, *params: float) -> int:
+    """Send COMMAND_LONG ``command`` with up to seven params (the rest 0) to the autopilot and
+    return the MAV_RESULT of its COMMAND_ACK; LinkError when none comes."""
+    import json
+
+    from mavsdk.plugins.mavlink_direct import MavlinkDirectError, MavlinkMessage
+
+    target = await link.system.get_system_id()
+    fields: dict[str, float] = {"target_system": target, "target_component": 1}
+    fields |= {"command": command, "confirmation": 0}
+    fields |= {f"param{k}": float(v) for k, v in enumerate((*params, 0, 0, 0, 0, 0, 0, 0)[:7], 1)}
+    try:
+        ack = await link.mavlink_direct.send_command(
+            MavlinkMessage("COMMAND_LONG", 0, 0, target, 1, json.dumps(fields))
+        )
+    except MavlinkDirectError as exc:
+        raise LinkError(f"{link.name} did not answer command {command}: {exc}") from None
+    return int(json.loads(ack.fields_json)["result"])
+
+
+async def ekf_flags(link: Link) -> AsyncGenerator[int, None]:
+    """ArduPilot's EKF_STATUS_REPORT flags, asked for at 5 Hz, as they arrive."""
+    import json
+
+    result = await command_long(
+        link, MAV_CMD_SET_MESSAGE_INTERVAL, MSG_EKF_STATUS_REPORT, EKF_STATUS_INTERVAL_US
+    )
+    if result != 0:
+        raise LinkError(f"{link.name} refused to send EKF_STATUS_REPORT (MAV_RESULT {result})")
+    stream = link.mavlink_direct.subscribe_message("EKF_STATUS_REPORT")
+    try:
+        async for m in stream:
+            yield int(json.loads(m.fields_json)["flags"])
+    finally:
+        await stream.aclose()
+
+
+def has_position(flags: int) -> bool:
+    """EKF_STATUS_REPORT flags with an absolute horizontal position, not in constant-position
+    mode: what ArduPilot's GUIDED, AUTO and take-off need."""
+    return bool(flags & EKF_POS_HORIZ_ABS) and not flags & EKF_CONST_POS_MODE
+
+
+async def wait_for_ekf_position(link: Link) -> None:
+    """ArduPilot: wait until its EKF has an absolute horizontal position (``has_position``)."""
+    await first(
+        ekf_flags(link),
+        has_position,
+        POSITION_TIMEOUT_S,
+        f"{link.name}'s EKF to have an absolute position",
+    )
+
+
 async def arm(link: Link) -> None:
-    """Wait for a home position, then arm, retrying while the autopilot still refuses."""
+    """Wait for a home position (and on ArduPilot an EKF position), then arm, retrying while
+    the autopilot still refuses."""
     from mavsdk.plugins.action import ActionError
 
     await first(
@@ -60,6 +126,8 @@ async def arm(link: Link) -> None:
         HOME_TIMEOUT_S,
         f"{link.name} to report a home position",
     )
+    if link.firmware == "ardupilot":
+        await wait_for_ekf_position(link)
     loop = asyncio.get_running_loop()
     deadline = loop.time() + ARM_TIMEOUT_S
     while True:
@@ -122,7 +190,7 @@ async def wait_for_end(link: Link, mission: mv.Mission) -> str:
 
     at = LocalFrame(Origin(last.lat_deg, last.lon_deg, 0.0))
     profile = mission.profile
-    loiter = profile.loiter_radius_m if profile.vehicle == "fixedwing" else 0.0
+    loiter = profile.loiter_radius_m * LOITER_REACH if profile.vehicle == "fixedwing" else 0.0
     reach = max(profile.acceptance_radius_m, loiter) + 1.0
 
     def near(p: Any) -> bool:
