@@ -8,21 +8,16 @@ vehicle's own true track (``SimVehicle.track``), which no ground-side code has t
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import functools
 import json
-import select
 import signal
-import socket
-import struct
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
 from mavplan import cli, formats, geometry, mission, planning, report, vehicle
 from mavplan.errors import UploadError
@@ -101,37 +96,6 @@ def entered_ids(plan, xy: np.ndarray) -> set[str]:
 def true_max_speed(sim: SimVehicle) -> float:
     t = sim.track()
     return float(np.hypot(t[:, 4], t[:, 5]).max())
-
-
-def assert_valid_log(path: Path) -> list[dict]:
-    """Every line of the JSONL log is a whole sample and the file ends with a whole line."""
-    text = path.read_text(encoding="utf-8")
-    assert text.endswith("\n")
-    lines = text.splitlines()
-    samples = [report.FlightSample.from_json(line) for line in lines]
-    t = [s.t_s for s in samples]
-    assert t == sorted(t)
-    return [json.loads(line) for line in lines]
-
-
-def mavplan_process(*args: str) -> subprocess.Popen:
-    """The mavplan command line in its own process (stdout and stderr piped, text)."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "mavplan.cli", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-
-
-def wait_for_lines(path: Path, n: int, timeout_s: float, proc: subprocess.Popen) -> int:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if path.exists() and (count := path.read_bytes().count(b"\n")) >= n:
-            return count
-        assert proc.poll() is None, proc.communicate()
-        time.sleep(0.05)
-    raise AssertionError(f"{path} did not reach {n} lines in {timeout_s} s")
 
 
 # =================================================================== flights through our code
@@ -228,59 +192,6 @@ def test_the_logger_keeps_10_samples_per_second_of_vehicle_time(vehicles, tmp_pa
 
 
 # =================================================================== loggers beside the flight
-
-
-class Router:
-    """A MAVLink UDP router, as mavlink-router or ``mavproxy --out`` run it: the vehicle sends to
-    :attr:`port`; every datagram goes on to each ground-station port, their answers go back to
-    the vehicle; everything the vehicle sent is recorded to a .tlog (8-byte big-endian µs
-    timestamp before each message), as QGroundControl and MAVProxy write it."""
-
-    def __init__(self, gcs_ports: list[int], tlog: Path) -> None:
-        from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
-        self.vehicle = self._socket()
-        self.port = self.vehicle.getsockname()[1]
-        self.gcs = [(self._socket(), ("127.0.0.1", p)) for p in gcs_ports]
-        self.parser = mavlink2.MAVLink(None)
-        self.parser.robust_parsing = True
-        self.tlog = tlog.open("wb")
-        self.vehicle_addr = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    @staticmethod
-    def _socket() -> socket.socket:
-        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        s.bind(("127.0.0.1", 0))
-        return s
-
-    def _run(self) -> None:
-        socks = [self.vehicle, *(s for s, _ in self.gcs)]
-        while not self._stop.is_set():
-            for s in select.select(socks, [], [], 0.05)[0]:
-                try:
-                    data, addr = s.recvfrom(65535)
-                except OSError:  # a ground station not listening yet (ICMP unreachable)
-                    continue
-                if s is self.vehicle:
-                    self.vehicle_addr = addr
-                    for msg in self.parser.parse_buffer(data) or []:
-                        stamp = struct.pack(">Q", int(time.time() * 1e6))
-                        self.tlog.write(stamp + msg.get_msgbuf())
-                    for g, dest in self.gcs:
-                        with contextlib.suppress(OSError):  # not listening yet
-                            g.sendto(data, dest)
-                elif self.vehicle_addr is not None:
-                    self.vehicle.sendto(data, self.vehicle_addr)
-
-    def close(self) -> None:
-        self._stop.set()
-        self._thread.join(5.0)
-        self.tlog.close()
-        for s in [self.vehicle, *(g for g, _ in self.gcs)]:
-            s.close()
 
 
 @pytest.fixture(scope="module")
