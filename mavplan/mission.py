@@ -30,6 +30,8 @@ EndAction = Literal["land", "rtl", "loiter"]
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_FRAME_GLOBAL_INT = 5
+MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_CMD_NAV_LOITER_UNLIM = 17
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
@@ -49,6 +51,27 @@ POSITION_COMMANDS = frozenset(
     {MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LAND, MAV_CMD_NAV_TAKEOFF}
 )
 """Commands whose x/y/z are a position (the others carry no location)."""
+
+# How PX4 stores a mission item and hands it back on download (mavlink_mission.cpp,
+# parse_mavlink_mission_item / format_mavlink_mission_item, seen on PX4 1.17 SIH): an item in a
+# global frame keeps its position, but only the params its command has a field for (the others
+# come back 0), its heading param4 is stored in radians wrapped to [0, 2π) and handed back in
+# degrees, and its frame comes back as the _INT twin, because MISSION_ITEM_INT carries it.
+# MISSION-frame items (DO_CHANGE_SPEED, RTL) come back as sent.
+PX4_INT_FRAME = {
+    MAV_FRAME_GLOBAL: MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+    MAV_FRAME_GLOBAL_INT: MAV_FRAME_GLOBAL_INT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+}
+"""Frame PX4 hands back over MISSION_ITEM_INT for each frame it takes a position in."""
+PX4_KEPT_PARAMS = {
+    MAV_CMD_NAV_WAYPOINT: (1, 2, 4),  # hold time, acceptance radius, yaw (not the pass radius)
+    MAV_CMD_NAV_LOITER_UNLIM: (3, 4),  # loiter radius, yaw
+    MAV_CMD_NAV_LAND: (2, 4),  # precision-land mode, yaw (not the abort altitude)
+    MAV_CMD_NAV_TAKEOFF: (4,),  # yaw only: the takeoff pitch is not kept
+}
+"""Positioned commands -> the params (1..4) PX4 stores and hands back; param4 is a heading."""
 
 SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
 FENCE_MARGIN_M = 200.0

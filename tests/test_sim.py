@@ -99,7 +99,8 @@ class Gcs:
             it.get("x", 0), it.get("y", 0), it.get("z", 0.0), mission_type,
         )  # fmt: skip
 
-    def download(self, mission_type: int = 0, timeout: float = 20.0) -> list:
+    def download(self, mission_type: int = 0, timeout: float = 20.0, integer: bool = True) -> list:
+        """The vehicle's items, asked for with MISSION_REQUEST_INT (or MISSION_REQUEST)."""
         deadline = time.monotonic() + timeout
         count = None
         while count is None and time.monotonic() < deadline:
@@ -108,9 +109,13 @@ class Gcs:
             count = None if msg is None else msg.count
         items = []
         while len(items) < (count or 0) and time.monotonic() < deadline:
-            self.mav.mission_request_int_send(1, 1, len(items), mission_type)
+            request = (
+                self.mav.mission_request_int_send if integer else self.mav.mission_request_send
+            )
+            request(1, 1, len(items), mission_type)
             n = len(items)
-            msg = self.recv("MISSION_ITEM_INT", RETRY_S, lambda m, n=n: m.seq == n)
+            kind = "MISSION_ITEM_INT" if integer else "MISSION_ITEM"
+            msg = self.recv(kind, RETRY_S, lambda m, n=n: m.seq == n)
             if msg is not None:
                 items.append(msg)
         assert count is not None and len(items) == count, "download did not finish"
@@ -246,10 +251,13 @@ def test_mission_round_trip(vehicle, autopilot):
     got = gcs.download()
     assert len(got) == len(items)
     first = 1 if autopilot == "ardupilot" else 0
+    frame = 6 if autopilot == "px4" else 3  # PX4 answers in the _INT twin of the frame sent
     for it, m in zip(items[first:], got[first:], strict=True):
         assert (m.seq, m.command, m.frame, m.x, m.y, m.z) == (
-            it["seq"], it["command"], 3, it.get("x", 0), it.get("y", 0), it.get("z", 0.0),
+            it["seq"], it["command"], frame, it.get("x", 0), it.get("y", 0), it.get("z", 0.0),
         )  # fmt: skip
+    if autopilot == "px4":  # ... and over MISSION_ITEM in the plain frame
+        assert [m.frame for m in gcs.download(integer=False)] == [3] * len(items)
     if autopilot == "ardupilot":
         # Home is seq 0: unknown yet, so 0,0 ...
         assert (got[0].x, got[0].y, got[0].frame) == (0, 0, 0)
@@ -565,9 +573,10 @@ def test_mavsdk_flies_a_mission(autopilot):
     assert out["param"] == pytest.approx(600.0 if autopilot == "ardupilot" else 6.0)
     up = out["uploaded"]
     first = 1 if autopilot == "ardupilot" else 0
+    int_frame = {3: 6, 0: 5} if autopilot == "px4" else {}  # PX4 answers in the _INT frames
     assert out["downloaded"][first:] == [
-        (it["seq"], it["command"], it.get("frame", 3), it.get("x", 0), it.get("y", 0),
-         it.get("z", 0.0)) for it in up[first:]
+        (it["seq"], it["command"], int_frame.get(it.get("frame", 3), it.get("frame", 3)),
+         it.get("x", 0), it.get("y", 0), it.get("z", 0.0)) for it in up[first:]
     ]  # fmt: skip
     assert out["progress"][-1] == (len(up), len(up))
     assert out["landed_state"] == 1 and not out["in_air"]

@@ -10,12 +10,15 @@ from __future__ import annotations
 import asyncio
 import socket
 import time
+from dataclasses import replace
 
+import px4_facts
 import pytest
 
 from mavplan import cli
 from mavplan import mission as mv
 from mavplan.errors import InputError, LinkError
+from mavplan.sim import SimVehicle
 from mavplan.vehicle import upload
 from mavplan.vehicle.link import Link, check_url
 from mavplan.vehicle.speed import SpeedParam, SpeedSetting, speed_params
@@ -157,7 +160,50 @@ def test_compare_accepts_an_identical_mission_and_ardupilots_own_home():
 
 def test_compare_names_every_difference():
     sent = _items()
-    moved = RawItem(**{**sent[2].__dict__, "x": sent[2].x + 1})
-    problems = compare(sent, [sent[0], sent[1], moved], "px4")
+    back = [replace(it, frame={0: 5, 3: 6}[it.frame]) for it in sent]  # PX4's _INT frames
+    moved = replace(back[2], x=sent[2].x + 1)
+    problems = compare(sent, [back[0], back[1], moved], "px4")
     assert problems == [f"item 2: x uploaded {sent[2].x}, downloaded {sent[2].x + 1}"]
-    assert compare(sent, sent[:2], "px4") == ["the vehicle holds 2 items, 3 were uploaded"]
+    assert compare(sent, back[:2], "px4") == ["the vehicle holds 2 items, 3 were uploaded"]
+
+
+def test_compare_accepts_exactly_what_px4_stores_and_nothing_looser():
+    sent, back = px4_facts.PROBE_MISSION, px4_facts.PX4_HANDS_BACK
+    assert compare(sent, back, "px4") == []
+    # an autopilot handing the items back as sent is not PX4: the frames and dropped params show
+    problems = compare(sent, sent, "px4")
+    assert "item 0: frame uploaded 3 (kept as 6), downloaded 3" in problems
+    assert "item 0: param1 uploaded 15.0 (kept as 0.0), downloaded 15.0" in problems
+    assert "item 3: frame uploaded 0 (kept as 5), downloaded 0" in problems
+    assert not any(p.startswith(("item 1:", "item 8:")) for p in problems)  # MISSION frame
+    # the heading is compared as an angle, to float32 rounding and no further
+    for yaw, ok in ((270.0, True), (-90.0, True), (270.0001, True), (270.01, False)):
+        got = [*back[:2], replace(back[2], param4=yaw), *back[3:]]
+        assert (compare(sent, got, "px4") == []) is ok, yaw
+    assert compare(sent, [*back[:6], replace(back[6], param4=0.0), *back[7:]], "px4") == [
+        "item 6: param4 uploaded nan, downloaded 0.0"
+    ]
+
+
+@pytest.fixture
+def builtin_px4():
+    """The URL of a built-in PX4 vehicle at px4_facts.HOME."""
+    port = free_udp_port()
+    url = f"udpout://127.0.0.1:{port}"
+    with SimVehicle(autopilot="px4", url=url, speedup=10, home=px4_facts.HOME):
+        yield f"udpin://127.0.0.1:{port}"
+
+
+def test_the_builtin_px4_hands_a_mission_back_as_real_px4_stores_it(builtin_px4):
+    got = px4_facts.mission_round_trip(builtin_px4)
+    assert px4_facts.same_items(got, px4_facts.PX4_HANDS_BACK)
+
+
+def test_the_builtin_px4_answers_parameter_requests_as_real_px4(builtin_px4):
+    assert px4_facts.param_facts(builtin_px4) == px4_facts.PX4_PARAM_FACTS
+
+
+def test_the_builtin_px4_refuses_the_missions_real_px4_refuses(builtin_px4):
+    assert px4_facts.upload_results(builtin_px4) == dict.fromkeys(
+        px4_facts.PX4_REFUSES, "UNSUPPORTED"
+    )

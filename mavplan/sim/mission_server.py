@@ -8,7 +8,9 @@ acknowledged again. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, then MISSIO
 An upload replaces the stored items only once complete and valid.
 
 ArduPilot keeps home at seq 0 of the mission: whatever is uploaded there, a download returns
-the current home (0, 0, 0 while home is unknown).
+the current home (0, 0, 0 while home is unknown). PX4 keeps an item as its own fields and hands
+back what they hold (:func:`px4_stored`): the _INT frame, only the params its command keeps, the
+heading wrapped to [0, 360) degrees in float32, as real PX4 1.17 SIH does.
 """
 
 from __future__ import annotations
@@ -17,7 +19,16 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from mavplan.mission import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL
+import numpy as np
+
+from mavplan.mission import (
+    MAV_CMD_NAV_RETURN_TO_LAUNCH,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_MISSION,
+    PX4_INT_FRAME,
+    PX4_KEPT_PARAMS,
+)
 from mavplan.sim.autopilots import Flavour
 from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
 
@@ -37,6 +48,9 @@ MAV_MISSION_INVALID_SEQUENCE = 13
 MAV_MISSION_OPERATION_CANCELLED = 15
 
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6})  # GLOBAL, GLOBAL_RELATIVE_ALT and their _INT twins
+_PX4_FLOAT_FRAME = {v: k for k, v in PX4_INT_FRAME.items() if k != v}
+PX4_MISSION_FRAME_COMMANDS = DO_COMMANDS | {MAV_CMD_NAV_RETURN_TO_LAUNCH}
+"""The commands PX4 takes in the MISSION frame (no position), and only there."""
 MAX_ITEMS = 1000
 REACK_WINDOW_S = 5.0
 
@@ -120,7 +134,15 @@ class MissionServer:
             return MAV_MISSION_ACCEPTED  # home: overwritten anyway
         if item.command not in NAV_COMMANDS | DO_COMMANDS:
             return MAV_MISSION_UNSUPPORTED
-        if item.command in DO_COMMANDS:
+        if self.f.autopilot == "px4":
+            # PX4 takes a position command only in a global frame, and RTL and DO commands only
+            # in the MISSION frame; anything else is unsupported.
+            no_position = item.command in PX4_MISSION_FRAME_COMMANDS
+            if item.frame == MAV_FRAME_MISSION:
+                return MAV_MISSION_ACCEPTED if no_position else MAV_MISSION_UNSUPPORTED
+            if no_position and item.frame in GLOBAL_FRAMES:
+                return MAV_MISSION_UNSUPPORTED
+        elif item.command in DO_COMMANDS:
             return MAV_MISSION_ACCEPTED
         if item.frame not in GLOBAL_FRAMES:
             return MAV_MISSION_UNSUPPORTED_FRAME
@@ -199,6 +221,8 @@ class MissionServer:
     def _commit(self, partner, mission_type: int, items: list[RawItem], now: float) -> None:
         if self.f.mission_home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION and items:
             items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *items[1:]]
+        if self.f.autopilot == "px4" and mission_type == MAV_MISSION_TYPE_MISSION:
+            items = [px4_stored(it) for it in items]
         self.stores[mission_type] = list(items)
         self._last_done = (partner, mission_type, len(items), now)
         self._ack(partner, MAV_MISSION_ACCEPTED, mission_type)
@@ -228,11 +252,14 @@ class MissionServer:
         it = items[msg.seq]
         send = self.mav.mission_item_int_send if integer else self.mav.mission_item_send
         x, y = (it.x, it.y) if integer else (it.x / 1e7, it.y / 1e7)
+        frame = it.frame
+        if self.f.autopilot == "px4" and not integer:  # PX4 answers MISSION_ITEM in float frames
+            frame = _PX4_FLOAT_FRAME.get(frame, frame)
         send(
             partner[0],
             partner[1],
             it.seq,
-            it.frame,
+            frame,
             it.command,
             it.current,
             it.autocontinue,
@@ -274,6 +301,30 @@ class MissionServer:
             up.last_request = now
             self.requests_resent += 1
             self._request(up, len(up.items))
+
+
+def px4_heading_deg(deg: float) -> float:
+    """A heading as PX4 stores and returns it: float32 radians wrapped to [0, 2π) (matrix::wrap),
+    back in degrees; NaN ("keep the heading") stays NaN."""
+    f = np.float32
+    rad = f(deg) * (f(math.pi) / f(180))
+    two_pi = f(2 * math.pi)
+    if not f(0) <= rad < two_pi:
+        rad = rad - two_pi * np.floor(rad * (f(1) / two_pi))
+    return float(rad * (f(180) / f(math.pi)))
+
+
+def px4_stored(item: RawItem) -> RawItem:
+    """A received mission item as PX4 stores it and hands it back over MISSION_ITEM_INT."""
+    if item.frame not in PX4_INT_FRAME:
+        return item
+    kept = PX4_KEPT_PARAMS.get(item.command, (1, 2, 3, 4))
+    p = [getattr(item, f"param{i}") if i in kept else 0.0 for i in (1, 2, 3, 4)]
+    if item.command in PX4_KEPT_PARAMS:
+        p[3] = px4_heading_deg(p[3])
+    return replace(
+        item, frame=PX4_INT_FRAME[item.frame], param1=p[0], param2=p[1], param3=p[2], param4=p[3]
+    )
 
 
 def _raw(msg, integer: bool) -> RawItem:

@@ -2,18 +2,22 @@
 
 MissionRaw carries MISSION_ITEM_INT fields unchanged, so it works on PX4 and ArduPilot alike.
 ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only checked to
-exist; every other item must come back identical (command, frame, params, lat/lon integers,
-altitude, autocontinue).
+exist. PX4 hands an item back as it stores it (``mission.PX4_INT_FRAME``,
+``mission.PX4_KEPT_PARAMS``): the _INT twin of its frame, 0 for the params its command has no
+field for, its heading wrapped to [0, 360) degrees through float32 radians. Apart from exactly
+those, every item must come back identical (command, frame, params, lat/lon integers, altitude,
+autocontinue).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mavplan import mission as mv
 from mavplan.errors import UploadError
 
 if TYPE_CHECKING:
@@ -106,13 +110,34 @@ _FIELDS = (
 )
 
 
+_F32_EPS = float(np.finfo(np.float32).eps)
+
+
 def _same(a: float, b: float) -> bool:
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
 
+def _same_heading(a: float, b: float) -> bool:
+    """``b`` is heading ``a`` (degrees) after PX4's float32 degrees -> radians -> [0, 2π) ->
+    degrees round trip: the same angle to within a few float32 roundings of it."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs((b - a + 180.0) % 360.0 - 180.0) <= 4 * _F32_EPS * max(abs(a), 360.0)
+
+
+def px4_stored(item: RawItem) -> RawItem:
+    """``item`` as PX4 stores it and hands it back (heading not yet wrapped: see _same_heading)."""
+    if item.frame not in mv.PX4_INT_FRAME:
+        return item
+    kept = mv.PX4_KEPT_PARAMS.get(item.command, (1, 2, 3, 4))
+    params = {f"param{i}": getattr(item, f"param{i}") if i in kept else 0.0 for i in (1, 2, 3, 4)}
+    return replace(item, frame=mv.PX4_INT_FRAME[item.frame], **params)
+
+
 def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list[str]:
     """Differences between the uploaded and the downloaded mission, one line each; empty when
-    they agree. On ArduPilot seq 0 (home) is only required to be present."""
+    they agree. On ArduPilot seq 0 (home) is only required to be present; PX4's items are
+    expected as it stores them (:func:`px4_stored`)."""
     problems = []
     if len(got) != len(sent):
         problems.append(f"the vehicle holds {len(got)} items, {len(sent)} were uploaded")
@@ -122,10 +147,14 @@ def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list
             continue
         if firmware == "ardupilot" and a.seq == 0:
             continue
+        want = px4_stored(a) if firmware == "px4" else a
+        heading = want is not a and a.command in mv.PX4_KEPT_PARAMS
         for name in _FIELDS:
-            va, vb = getattr(a, name), getattr(b, name)
-            if not _same(va, vb):
-                problems.append(f"item {a.seq}: {name} uploaded {va!r}, downloaded {vb!r}")
+            va, vw, vb = getattr(a, name), getattr(want, name), getattr(b, name)
+            same = _same_heading if heading and name == "param4" else _same
+            if not same(vw, vb):
+                kept = "" if _same(va, vw) else f" (kept as {vw!r})"
+                problems.append(f"item {a.seq}: {name} uploaded {va!r}{kept}, downloaded {vb!r}")
     return problems
 
 

@@ -1,0 +1,161 @@
+"""What real PX4 (1.17 SIH, seen through MAVSDK) does, as data and as checks that run against any
+PX4 on a MAVLink URL: the built-in vehicle in the normal suite, the real one in test_real_px4.py.
+When the two disagree, the built-in vehicle is wrong (DESIGN.md, "Real autopilots in tests")."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from dataclasses import dataclass
+
+from mavplan.vehicle.link import Link
+from mavplan.vehicle.upload import RawItem
+
+HOME = (47.3977, 8.5456, 488.0)
+"""Where the vehicles of these checks stand (lat, lon degrees, alt m AMSL)."""
+_LAT, _LON = 473977000, 85456000
+NAN = math.nan
+
+# seq, frame, command, autocontinue, param1..4, x, y, z
+PROBE_MISSION = [
+    RawItem(0, 3, 22, 1, 15.0, 3.0, 4.0, 400.0, _LAT, _LON, 30.0),  # TAKEOFF, pitch 15
+    RawItem(1, 2, 178, 1, 1.0, 10.0, -1.0, 1.0, 3, 4, 5.0),  # DO_CHANGE_SPEED, MISSION frame
+    RawItem(2, 3, 16, 1, 2.0, 5.0, 7.0, -90.0, _LAT + 10000, _LON, 30.0),  # WAYPOINT, yaw -90
+    RawItem(3, 0, 16, 1, 0.0, 0.0, 0.0, 45.0, _LAT + 20000, _LON, 520.0),  # GLOBAL (AMSL) frame
+    RawItem(4, 3, 16, 1, 0.0, 0.0, 0.0, 10.0, _LAT + 30000, _LON, 30.0),
+    RawItem(5, 3, 16, 1, 0.0, 0.0, 0.0, 360.0, _LAT + 30000, _LON + 100, 30.0),
+    RawItem(6, 3, 16, 1, 0.0, 5.0, 0.0, NAN, _LAT + 30000, _LON + 200, 30.0),  # as mavplan builds
+    RawItem(7, 6, 17, 1, 5.0, 6.0, 80.0, 10.0, _LAT + 40000, _LON, 30.0),  # LOITER_UNLIM, _INT
+    RawItem(8, 2, 20, 1, 1.0, 2.0, 3.0, 4.0, 0, 0, 0.0),  # RTL, MISSION frame
+    RawItem(9, 3, 21, 1, 3.0, 1.0, 4.0, -180.0, _LAT, _LON, 0.0),  # LAND, abort alt 3
+]
+PX4_HANDS_BACK = [
+    RawItem(0, 6, 22, 1, 0.0, 0.0, 0.0, 39.9999885559082, _LAT, _LON, 30.0),
+    PROBE_MISSION[1],
+    RawItem(2, 6, 16, 1, 2.0, 5.0, 0.0, 270.0, _LAT + 10000, _LON, 30.0),
+    RawItem(3, 5, 16, 1, 0.0, 0.0, 0.0, 45.0, _LAT + 20000, _LON, 520.0),
+    RawItem(4, 6, 16, 1, 0.0, 0.0, 0.0, 9.999999046325684, _LAT + 30000, _LON, 30.0),
+    RawItem(5, 6, 16, 1, 0.0, 0.0, 0.0, 0.0, _LAT + 30000, _LON + 100, 30.0),
+    RawItem(6, 6, 16, 1, 0.0, 5.0, 0.0, NAN, _LAT + 30000, _LON + 200, 30.0),
+    RawItem(7, 6, 17, 1, 0.0, 0.0, 80.0, 9.999999046325684, _LAT + 40000, _LON, 30.0),
+    PROBE_MISSION[8],
+    RawItem(9, 6, 21, 1, 0.0, 1.0, 0.0, 180.0, _LAT, _LON, 0.0),
+]
+"""PROBE_MISSION as real PX4 1.17 SIH handed it back on download over MISSION_ITEM_INT."""
+
+
+def same_items(a: list[RawItem], b: list[RawItem]) -> bool:
+    """Field-for-field equal, NaN equal to NaN."""
+
+    def key(it: RawItem) -> tuple:
+        return tuple(
+            "nan" if isinstance(v, float) and math.isnan(v) else v for v in vars(it).values()
+        )
+
+    return [key(it) for it in a] == [key(it) for it in b]
+
+
+def mission_round_trip(url: str, items: list[RawItem] = PROBE_MISSION) -> list[RawItem]:
+    """Upload ``items`` raw through MAVSDK (first one current) and download them again."""
+
+    async def main() -> list[RawItem]:
+        async with Link(url) as link:
+            wire = [it.to_mavsdk(current=(i == 0)) for i, it in enumerate(items)]
+            await link.mission_raw.upload_mission(wire)
+            return [RawItem.from_mavsdk(m) for m in await link.mission_raw.download_mission()]
+
+    return asyncio.run(main())
+
+
+@dataclass(frozen=True)
+class ParamFacts:
+    """How the vehicle answers parameter requests through MAVSDK."""
+
+    above_range_kept: float
+    """MPC_XY_VEL_MAX read back after setting 25 m/s (documented range 0..20)."""
+    below_range_kept: float
+    """MPC_XY_CRUISE read back after setting 2 m/s (documented range 3..20)."""
+    float_as_int: str
+    """MAVSDK's result reading the float MPC_XY_VEL_MAX as an integer."""
+    int_as_float: str
+    """MAVSDK's result reading the integer MAV_SYS_ID as a float."""
+    defaults: dict[str, float]
+
+
+PX4_PARAM_FACTS = ParamFacts(
+    25.0,
+    2.0,
+    "WRONG_TYPE",
+    "WRONG_TYPE",
+    {"NAV_ACC_RAD": 2.0, "MIS_TAKEOFF_ALT": 2.5, "COM_DISARM_LAND": 2.0, "MPC_ACC_HOR": 3.0},
+)
+"""What real PX4 1.17 SIH answered: out-of-range values are stored as set (the controllers clamp
+them in use), types are enforced, and these are its defaults."""
+
+
+def param_facts(url: str) -> ParamFacts:
+    """Ask the vehicle on ``url`` what PX4_PARAM_FACTS records, and restore the two speeds."""
+    from mavsdk.plugins.param import ParamError
+
+    async def result_of(call) -> str:
+        try:
+            await call
+        except ParamError as exc:
+            return exc.result.name
+        return "SUCCESS"
+
+    async def main() -> ParamFacts:
+        async with Link(url) as link:
+            p = link.param
+            kept = {n: await p.get_param_float(n) for n in ("MPC_XY_VEL_MAX", "MPC_XY_CRUISE")}
+            await p.set_param_float("MPC_XY_VEL_MAX", 25.0)
+            await p.set_param_float("MPC_XY_CRUISE", 2.0)
+            facts = ParamFacts(
+                await p.get_param_float("MPC_XY_VEL_MAX"),
+                await p.get_param_float("MPC_XY_CRUISE"),
+                await result_of(p.get_param_int("MPC_XY_VEL_MAX")),
+                await result_of(p.get_param_float("MAV_SYS_ID")),
+                {n: await p.get_param_float(n) for n in PX4_PARAM_FACTS.defaults},
+            )
+            for name, value in kept.items():
+                await p.set_param_float(name, value)
+            return facts
+
+    return asyncio.run(main())
+
+
+_TAKEOFF = RawItem(0, 3, 22, 1, 0.0, 0.0, 0.0, 0.0, _LAT, _LON, 30.0)
+PX4_REFUSES = {
+    "RTL in a global frame": [_TAKEOFF, RawItem(1, 3, 20, 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0)],
+    "DO_CHANGE_SPEED in a global frame": [
+        _TAKEOFF,
+        RawItem(1, 3, 178, 1, 1.0, 10.0, -1.0, 0.0, 0, 0, 0.0),
+    ],
+    "a waypoint in the MISSION frame": [
+        _TAKEOFF,
+        RawItem(1, 2, 16, 1, 0.0, 0.0, 0.0, 0.0, _LAT, _LON, 30.0),
+    ],
+    "a local frame": [RawItem(0, 1, 16, 1, 0.0, 0.0, 0.0, 0.0, 1, 1, 30.0)],
+    "an unknown command": [RawItem(0, 3, 31000, 1, 0.0, 0.0, 0.0, 0.0, _LAT, _LON, 30.0)],
+}
+"""Missions real PX4 1.17 SIH refused (MAVSDK: UNSUPPORTED); it took PROBE_MISSION whole, with
+RTL and DO_CHANGE_SPEED in the MISSION frame."""
+
+
+def upload_results(url: str, missions: dict[str, list[RawItem]] = PX4_REFUSES) -> dict[str, str]:
+    """MAVSDK's result of uploading each of ``missions`` to the vehicle on ``url``."""
+    from mavsdk.plugins.mission_raw import MissionRawError
+
+    async def main() -> dict[str, str]:
+        out = {}
+        async with Link(url) as link:
+            for name, items in missions.items():
+                wire = [it.to_mavsdk(current=(i == 0)) for i, it in enumerate(items)]
+                try:
+                    await link.mission_raw.upload_mission(wire)
+                    out[name] = "SUCCESS"
+                except MissionRawError as exc:
+                    out[name] = exc.result.name
+        return out
+
+    return asyncio.run(main())
