@@ -193,6 +193,15 @@ def _wait_ready(ap: Autopilot, deadline: float) -> None:
         conn.close()
 
 
+def _wait_launcher(ap: Autopilot, deadline: float) -> None:
+    """Until the launcher prints its "ready" line: px4_sih.sh sets sitl/px4/speed.params only
+    once PX4 answers, after its MAVLink is up, so a speed set before then would be overwritten."""
+    while not any(line.startswith("ready") for line in ap.output.read_text().splitlines()):
+        if ap.process.poll() is not None or time.monotonic() > deadline:
+            raise RuntimeError(f"{ap.name}: its launcher never said ready:\n{_tail(ap.output)}")
+        time.sleep(0.1)
+
+
 @contextlib.contextmanager
 def autopilot(
     name: str,
@@ -238,7 +247,9 @@ def autopilot(
         ap = Autopilot(name, url, work, process, instance, output)
         try:
             if ready:
-                _wait_ready(ap, time.monotonic() + READY_TIMEOUT_S)
+                deadline = time.monotonic() + READY_TIMEOUT_S
+                _wait_ready(ap, deadline)
+                _wait_launcher(ap, deadline)
             yield ap
         finally:
             ap.stop()
