@@ -94,18 +94,27 @@ class SpeedSetting:
         )
 
 
+PARAM_ATTEMPTS = 3
+"""Set-and-read attempts per parameter when MAVSDK times out (it retries each message too): on a
+lossy link, or a sped-up SITL on a busy machine, one attempt can lose every answer."""
+
+
 async def apply_speed_limit(link: Link, v_max_m_s: float) -> SpeedSetting:
     """Set the speed parameters on the vehicle, read them back, and return what it kept."""
     from mavsdk.plugins.param import ParamError
 
     kept = []
     for p in speed_params(link.firmware, v_max_m_s, link.vehicle):
-        try:
-            await link.param.set_param_float(p.name, p.value)
-            value = await link.param.get_param_float(p.name)
-        except ParamError as exc:
-            raise UploadError(
-                f"{link.name} did not take {p.name} = {p.value:g}: {exc.result.name}"
-            ) from None
+        for attempt in range(1, PARAM_ATTEMPTS + 1):
+            try:
+                await link.param.set_param_float(p.name, p.value)
+                value = await link.param.get_param_float(p.name)
+                break
+            except ParamError as exc:
+                if exc.result.name != "TIMEOUT" or attempt == PARAM_ATTEMPTS:
+                    tries = f" after {attempt} attempts" if attempt > 1 else ""
+                    raise UploadError(
+                        f"{link.name} did not take {p.name} = {p.value:g}{tries}: {exc.result.name}"
+                    ) from None
         kept.append(SpeedParam(p.name, float(value), p.m_s_per_unit))
     return SpeedSetting(float(v_max_m_s), min(p.m_s for p in kept), tuple(kept))
