@@ -4,7 +4,6 @@ process, and the check that a JSONL flight log is whole."""
 
 from __future__ import annotations
 
-import contextlib
 import json
 import random
 import select
@@ -18,12 +17,17 @@ from pathlib import Path
 
 from mavplan import report
 
+NOT_LISTENING_RETRY_S = 0.5
+"""A ground station found not listening is sent nothing for this long (wall seconds), so that
+idle ports cost the router no time on a busy machine."""
+
 
 class Router:
     """A MAVLink UDP router, as mavlink-router or ``mavproxy --out`` run it: the vehicle sends to
     :attr:`port` (``port`` = 0: one the OS picks); every datagram goes on to each ground-station
     port, their answers go back to the vehicle; everything the vehicle sent is recorded to a .tlog
-    (8-byte big-endian µs timestamp before each message), as QGroundControl and MAVProxy write it.
+    (8-byte big-endian µs timestamp before each message), as QGroundControl and MAVProxy write it,
+    when the router is closed (parsing it on the way would slow the forwarding on a busy machine).
 
     ``loss`` maps a ground-station port to the fraction of datagrams dropped each way between it
     and the vehicle (seeded by ``seed`` and the port); :meth:`cut` stops all traffic with one, as
@@ -47,9 +51,11 @@ class Router:
         self._rng = {(p, d): random.Random(f"{seed}-{p}-{d}") for p in gcs_ports for d in "ud"}
         self.dropped = {(p, d): 0 for p in gcs_ports for d in ("up", "down")}
         self._cut: set[int] = set()
+        self.vehicle.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
         self.parser = mavlink2.MAVLink(None)
         self.parser.robust_parsing = True
-        self.tlog = tlog.open("wb")
+        self.tlog = tlog
+        self._received: list[tuple[float, bytes]] = []
         self.vehicle_addr = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -78,28 +84,35 @@ class Router:
     def _run(self) -> None:
         owner = {s: p for p, (s, _) in self.gcs.items()}
         socks = [self.vehicle, *owner]
+        silent_until = dict.fromkeys(self.gcs, 0.0)
         while not self._stop.is_set():
             for s in select.select(socks, [], [], 0.05)[0]:
                 try:
                     data, addr = s.recvfrom(65535)
-                except OSError:  # a ground station not listening yet (ICMP unreachable)
+                except OSError:  # a ground station not listening (yet): ICMP unreachable
+                    silent_until[owner[s]] = time.monotonic() + NOT_LISTENING_RETRY_S
                     continue
                 if s is self.vehicle:
                     self.vehicle_addr = addr
-                    for msg in self.parser.parse_buffer(data) or []:
-                        stamp = struct.pack(">Q", int(time.time() * 1e6))
-                        self.tlog.write(stamp + msg.get_msgbuf())
+                    self._received.append((time.time(), data))
+                    now = time.monotonic()
                     for p, (g, dest) in self.gcs.items():
-                        if self._passes(p, "down"):
-                            with contextlib.suppress(OSError):  # not listening yet
+                        if now >= silent_until[p] and self._passes(p, "down"):
+                            try:
                                 g.sendto(data, dest)
+                            except OSError:
+                                silent_until[p] = now + NOT_LISTENING_RETRY_S
                 elif self.vehicle_addr is not None and self._passes(owner[s], "up"):
                     self.vehicle.sendto(data, self.vehicle_addr)
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(5.0)
-        self.tlog.close()
+        with self.tlog.open("wb") as fh:
+            for t, data in self._received:
+                stamp = struct.pack(">Q", int(t * 1e6))
+                for msg in self.parser.parse_buffer(data) or []:
+                    fh.write(stamp + msg.get_msgbuf())
         for s in [self.vehicle, *(g for g, _ in self.gcs.values())]:
             s.close()
 
