@@ -44,6 +44,25 @@ PX4_HANDS_BACK = [
 """PROBE_MISSION as real PX4 1.17 SIH handed it back on download over MISSION_ITEM_INT."""
 
 
+TRIES = 3
+
+
+def _run(main, tries: int = TRIES):
+    """``asyncio.run(main())``, again after MAVSDK timed out or PX4 abandoned the transfer: PX4
+    gives up after 5 s of its own time, 1 s of ours at speed-up 5, which a ground process on a
+    busy machine can overrun."""
+    from mavsdk.plugins.mission_raw import MissionRawError
+    from mavsdk.plugins.param import ParamError
+
+    for attempt in range(1, tries + 1):
+        try:
+            return asyncio.run(main())
+        except (MissionRawError, ParamError) as exc:
+            if exc.result.name not in ("TIMEOUT", "PROTOCOL_ERROR") or attempt == tries:
+                raise
+    raise AssertionError("unreachable")
+
+
 def same_items(a: list[RawItem], b: list[RawItem]) -> bool:
     """Field-for-field equal, NaN equal to NaN."""
 
@@ -55,6 +74,16 @@ def same_items(a: list[RawItem], b: list[RawItem]) -> bool:
     return [key(it) for it in a] == [key(it) for it in b]
 
 
+def download(url: str) -> list[RawItem]:
+    """The mission the vehicle on ``url`` holds, downloaded through MAVSDK."""
+
+    async def main() -> list[RawItem]:
+        async with Link(url) as link:
+            return [RawItem.from_mavsdk(m) for m in await link.mission_raw.download_mission()]
+
+    return _run(main)
+
+
 def mission_round_trip(url: str, items: list[RawItem] = PROBE_MISSION) -> list[RawItem]:
     """Upload ``items`` raw through MAVSDK (first one current) and download them again."""
 
@@ -64,7 +93,7 @@ def mission_round_trip(url: str, items: list[RawItem] = PROBE_MISSION) -> list[R
             await link.mission_raw.upload_mission(wire)
             return [RawItem.from_mavsdk(m) for m in await link.mission_raw.download_mission()]
 
-    return asyncio.run(main())
+    return _run(main)
 
 
 @dataclass(frozen=True)
@@ -121,7 +150,7 @@ def param_facts(url: str) -> ParamFacts:
                 await p.set_param_float(name, value)
             return facts
 
-    return asyncio.run(main())
+    return _run(main)
 
 
 _TAKEOFF = RawItem(0, 3, 22, 1, 0.0, 0.0, 0.0, 0.0, _LAT, _LON, 30.0)
@@ -158,4 +187,4 @@ def upload_results(url: str, missions: dict[str, list[RawItem]] = PX4_REFUSES) -
                     out[name] = exc.result.name
         return out
 
-    return asyncio.run(main())
+    return _run(main)
