@@ -188,3 +188,51 @@ def upload_results(url: str, missions: dict[str, list[RawItem]] = PX4_REFUSES) -
         return out
 
     return _run(main)
+
+
+@dataclass(frozen=True)
+class MissionEnd:
+    """What a vehicle reported last in a .tlog of a flight whose mission ends with NAV_LAND."""
+
+    current: int
+    """MISSION_CURRENT.seq"""
+    total: int
+    mission_state: int
+    """MISSION_CURRENT.mission_state: 3 active, 5 complete."""
+    custom_mode: int
+    """HEARTBEAT.custom_mode (PX4: main mode << 16 | sub mode << 24)."""
+    armed: bool
+    home_at_landing: bool
+    """HOME_POSITION within 2 m of the last GLOBAL_POSITION_INT."""
+
+
+def px4_mission_end(items: int) -> MissionEnd:
+    """How real PX4 1.17 SIH ended an ``items``-item mission that lands: still in AUTO.MISSION
+    on its last item, reported active, disarmed, and home moved to where it landed."""
+    return MissionEnd(items - 1, items, 3, (4 << 16) | (4 << 24), False, True)
+
+
+def mission_end(tlog) -> MissionEnd:
+    """The MissionEnd recorded in the .tlog ``tlog`` (read with pymavlink)."""
+    from pymavlink import mavutil
+
+    from mavplan.geodesy import LocalFrame, Origin
+
+    conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
+    last = {}
+    while (msg := conn.recv_match()) is not None:
+        if msg.get_type() != "HEARTBEAT" or msg.autopilot != 8:  # not a ground station's
+            last[msg.get_type()] = msg
+    cur, beat, home, pos = (
+        last[k] for k in ("MISSION_CURRENT", "HEARTBEAT", "HOME_POSITION", "GLOBAL_POSITION_INT")
+    )
+    at = LocalFrame(Origin(pos.lat * 1e-7, pos.lon * 1e-7, 0.0))
+    x, y = at.to_enu(home.latitude * 1e-7, home.longitude * 1e-7)
+    return MissionEnd(
+        cur.seq,
+        cur.total,
+        cur.mission_state,
+        beat.custom_mode,
+        bool(beat.base_mode & 128),
+        math.hypot(float(x), float(y)) <= 2.0,
+    )

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import px4_facts
 import pytest
 from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
@@ -250,6 +251,11 @@ def routed_flight(tmp_path_factory):
 def test_the_routed_flight_landed_with_every_planned_sensor(routed_flight):
     result, plan = routed_flight["result"], routed_flight["plan"]
     assert result.end == "landed" and set(result.log.entries) == set(plan.visited)
+
+
+def test_the_builtin_px4_ends_a_landing_mission_as_real_px4(routed_flight):
+    end = px4_facts.mission_end(routed_flight["dir"] / "flight.tlog")
+    assert end == px4_facts.px4_mission_end(len(build(routed_flight["plan"], "px4").items))
 
 
 def test_a_killed_logger_leaves_a_valid_log_up_to_its_last_line(routed_flight):

@@ -207,3 +207,8 @@ def test_a_logger_whose_link_is_cut_mid_flight_ends_cleanly_with_its_log_whole(r
     sent = dict(zip(tlog.t_s.tolist(), zip(tlog.lat_deg, tlog.lon_deg, strict=True), strict=True))
     for s in samples:
         assert sent[s["t_s"]] == pytest.approx((s["lat_deg"], s["lon_deg"]), abs=1e-9)
+
+
+def test_real_px4_ends_a_landing_mission_as_the_builtin_vehicle_does(real_px4):
+    end = px4_facts.mission_end(real_px4["dir"] / "flight.tlog")
+    assert end == px4_facts.px4_mission_end(len(real_px4["mission"].items))

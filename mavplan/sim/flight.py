@@ -26,10 +26,13 @@ from mavplan.mission import (
 )
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import (
+    LANDED_ON_GROUND,
     MAV_RESULT_ACCEPTED,
     MAV_RESULT_DENIED,
     MAV_RESULT_FAILED,
     MAV_RESULT_TEMPORARILY_REJECTED,
+    MISSION_STATE_ACTIVE,
+    MISSION_STATE_COMPLETE,
     Flavour,
     Limits,
     Mode,
@@ -54,16 +57,13 @@ SUPPORTED_COMMANDS = NAV_COMMANDS | DO_COMMANDS
 MAV_SEVERITY_CRITICAL = 2
 MAV_SEVERITY_INFO = 6
 
-LANDED_ON_GROUND = 1
 LANDED_IN_AIR = 2
 LANDED_TAKEOFF = 3
 LANDED_LANDING = 4
 
 MISSION_STATE_NO_MISSION = 1
 MISSION_STATE_NOT_STARTED = 2
-MISSION_STATE_ACTIVE = 3
 MISSION_STATE_PAUSED = 4
-MISSION_STATE_COMPLETE = 5
 
 ROLLOUT_DECEL_M_S2 = 3.0
 STOPPED_M_S = 0.3
@@ -223,6 +223,8 @@ class FlightController:
         self._auto_armed = False
         self._task = None
         self._rtl_stage = None
+        if self._took_off and self.s.on_ground and self.f.moves_home_on_landing():
+            self.set_home(self.s.x, self.s.y, self.s.z)
         self._text(f"Disarmed by {reason}" if self.f.autopilot == "px4" else "Disarming motors")
         return MAV_RESULT_ACCEPTED
 
