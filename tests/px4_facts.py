@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 from dataclasses import dataclass
 
 from mavplan.vehicle.link import Link
@@ -45,12 +46,14 @@ PX4_HANDS_BACK = [
 
 
 TRIES = 3
+RETRY_PAUSE_S = 2.0
+"""Wall seconds before trying again: PX4 keeps a broken transfer open, answering "Busy", until
+5 s of its own time have passed (1 s of ours at speed-up 5)."""
 
 
 def _run(main, tries: int = TRIES):
-    """``asyncio.run(main())``, again after MAVSDK timed out or PX4 abandoned the transfer: PX4
-    gives up after 5 s of its own time, 1 s of ours at speed-up 5, which a ground process on a
-    busy machine can overrun."""
+    """``asyncio.run(main())``, again after MAVSDK timed out or PX4 abandoned the transfer, which
+    a ground process on a busy machine can make happen to a sped-up PX4."""
     from mavsdk.plugins.mission_raw import MissionRawError
     from mavsdk.plugins.param import ParamError
 
@@ -58,8 +61,9 @@ def _run(main, tries: int = TRIES):
         try:
             return asyncio.run(main())
         except (MissionRawError, ParamError) as exc:
-            if exc.result.name not in ("TIMEOUT", "PROTOCOL_ERROR") or attempt == tries:
+            if exc.result.name not in ("TIMEOUT", "PROTOCOL_ERROR", "BUSY") or attempt == tries:
                 raise
+            time.sleep(RETRY_PAUSE_S)
     raise AssertionError("unreachable")
 
 
@@ -197,8 +201,6 @@ class MissionEnd:
     current: int
     """MISSION_CURRENT.seq"""
     total: int
-    mission_state: int
-    """MISSION_CURRENT.mission_state: 3 active, 5 complete."""
     custom_mode: int
     """HEARTBEAT.custom_mode (PX4: main mode << 16 | sub mode << 24)."""
     armed: bool
@@ -208,15 +210,22 @@ class MissionEnd:
 
 def px4_mission_end(items: int) -> MissionEnd:
     """How real PX4 1.17 SIH ended an ``items``-item mission that lands: still in AUTO.MISSION
-    on its last item, reported active, disarmed, and home moved to where it landed."""
-    return MissionEnd(items - 1, items, 3, (4 << 16) | (4 << 24), False, True)
+    on its last item (not one past it), disarmed, and home moved to where it landed. (Its
+    MISSION_CURRENT.mission_state turned from 3, active, to 5, complete, only a moment after
+    the landing, so it is not part of this check.)"""
+    return MissionEnd(items - 1, items, (4 << 16) | (4 << 24), False, True)
+
+
+def _distance_m(lat_a: float, lon_a: float, lat_b: float, lon_b: float) -> float:
+    from mavplan.geodesy import LocalFrame, Origin
+
+    x, y = LocalFrame(Origin(lat_a, lon_a, 0.0)).to_enu(lat_b, lon_b)
+    return math.hypot(float(x), float(y))
 
 
 def mission_end(tlog) -> MissionEnd:
     """The MissionEnd recorded in the .tlog ``tlog`` (read with pymavlink)."""
     from pymavlink import mavutil
-
-    from mavplan.geodesy import LocalFrame, Origin
 
     conn = mavutil.mavlink_connection(str(tlog), dialect="ardupilotmega")
     last = {}
@@ -226,13 +235,28 @@ def mission_end(tlog) -> MissionEnd:
     cur, beat, home, pos = (
         last[k] for k in ("MISSION_CURRENT", "HEARTBEAT", "HOME_POSITION", "GLOBAL_POSITION_INT")
     )
-    at = LocalFrame(Origin(pos.lat * 1e-7, pos.lon * 1e-7, 0.0))
-    x, y = at.to_enu(home.latitude * 1e-7, home.longitude * 1e-7)
-    return MissionEnd(
-        cur.seq,
-        cur.total,
-        cur.mission_state,
-        beat.custom_mode,
-        bool(beat.base_mode & 128),
-        math.hypot(float(x), float(y)) <= 2.0,
-    )
+    here = _distance_m(pos.lat * 1e-7, pos.lon * 1e-7, home.latitude * 1e-7, home.longitude * 1e-7)
+    return MissionEnd(cur.seq, cur.total, beat.custom_mode, bool(beat.base_mode & 128), here <= 2.0)
+
+
+def wait_settled(url: str, timeout_s: float = 60.0) -> None:
+    """Wait (at most ``timeout_s`` wall seconds each) until the vehicle on ``url`` has disarmed
+    after its landing and reports its home where it stands: the state mission_end reads."""
+    from mavplan.vehicle.flight import first
+
+    async def main() -> None:
+        async with Link(url) as link:
+            t = link.telemetry
+            await first(t.subscribe_armed(), lambda armed: not armed, timeout_s, "the disarm")
+            p = await first(t.subscribe_position(), lambda _: True, timeout_s, "a position")
+            await first(
+                t.subscribe_home(),
+                lambda h: (
+                    _distance_m(p.latitude_deg, p.longitude_deg, h.latitude_deg, h.longitude_deg)
+                    <= 2.0
+                ),
+                timeout_s,
+                "home at the landing point",
+            )
+
+    asyncio.run(main())

@@ -51,9 +51,6 @@ _CAPS_COMMON = (
 )
 
 GRAVITY_M_S2 = 9.80665
-LANDED_ON_GROUND = 1  # MAV_LANDED_STATE
-MISSION_STATE_ACTIVE = 3
-MISSION_STATE_COMPLETE = 5
 
 
 class Mode(enum.Enum):
@@ -288,17 +285,10 @@ class Flavour:
             return Mode.RTL
         return Mode.HOLD
 
-    def mission_current_report(
-        self, seq: int, count: int, state: int, landed_state: int
-    ) -> tuple[int, int]:
-        """(seq, mission_state) MISSION_CURRENT carries for the controller's current item ``seq``
-        of ``count`` and its MISSION_STATE. Real PX4 1.17 SIH stays on its last item once done
-        and, landed at the end of its mission, still reports it active (3), not complete (5)."""
-        if self.autopilot != "px4" or count == 0:
-            return seq, state
-        if state == MISSION_STATE_COMPLETE and landed_state == LANDED_ON_GROUND:
-            state = MISSION_STATE_ACTIVE
-        return min(seq, count - 1), state
+    def mission_current_seq(self, seq: int, count: int) -> int:
+        """MISSION_CURRENT.seq for the controller's current item ``seq`` of ``count``: real PX4
+        1.17 SIH stays on its last item once the mission is done; ArduPilot reports as is."""
+        return min(seq, count - 1) if self.autopilot == "px4" and count else seq
 
     def moves_home_on_landing(self) -> bool:
         """Real PX4 1.17 SIH sets home where it stands once landed and disarmed after a flight."""

@@ -525,10 +525,12 @@ class SimVehicle:
             )
         elif msg_id == MSG_MISSION_CURRENT:
             items = fc.mission_items
-            seq, state = f.mission_current_report(
-                max(fc.mission_current, 0), len(items), fc.mission_state, fc.landed_state
+            mav.mission_current_send(
+                f.mission_current_seq(max(fc.mission_current, 0), len(items)),
+                len(items),
+                fc.mission_state,
+                1 if fc.mode is Mode.MISSION else 0,
             )
-            mav.mission_current_send(seq, len(items), state, 1 if fc.mode is Mode.MISSION else 0)
         elif msg_id == MSG_AUTOPILOT_VERSION:
             major, minor, patch = f.version
             version = (
