@@ -22,12 +22,33 @@ NOT_LISTENING_RETRY_S = 0.5
 idle ports cost the router no time on a busy machine."""
 
 
+def mavlink_frames(data: bytes) -> list[bytes]:
+    """The MAVLink 1 and 2 frames a datagram holds, cut by their length fields (a frame cut
+    short at the end is dropped)."""
+    frames, i = [], 0
+    while i + 2 <= len(data):
+        magic, n = data[i], data[i + 1]
+        if magic == 0xFD:
+            size = 12 + n + (13 if i + 2 < len(data) and data[i + 2] & 1 else 0)
+        elif magic == 0xFE:
+            size = 8 + n
+        else:
+            i += 1  # not the start of a frame: look further
+            continue
+        if i + size > len(data):
+            break
+        frames.append(data[i : i + size])
+        i += size
+    return frames
+
+
 class Router:
     """A MAVLink UDP router, as mavlink-router or ``mavproxy --out`` run it: the vehicle sends to
     :attr:`port` (``port`` = 0: one the OS picks); every datagram goes on to each ground-station
     port, their answers go back to the vehicle; everything the vehicle sent is recorded to a .tlog
-    (8-byte big-endian µs timestamp before each message), as QGroundControl and MAVProxy write it,
-    when the router is closed (parsing it on the way would slow the forwarding on a busy machine).
+    (8-byte big-endian µs timestamp before each message), as QGroundControl and MAVProxy write it.
+    Messages are only cut apart by their length fields on the way (decoding every one of a
+    sped-up PX4's would slow the forwarding on a busy machine); pymavlink reads the .tlog.
 
     ``loss`` maps a ground-station port to the fraction of datagrams dropped each way between it
     and the vehicle (seeded by ``seed`` and the port); :meth:`cut` stops all traffic with one, as
@@ -42,8 +63,6 @@ class Router:
         loss: dict[int, float] | None = None,
         seed: int = 0,
     ) -> None:
-        from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
         self.vehicle = self._socket(port)
         self.port = self.vehicle.getsockname()[1]
         self.gcs = {p: (self._socket(), ("127.0.0.1", p)) for p in gcs_ports}
@@ -52,10 +71,7 @@ class Router:
         self.dropped = {(p, d): 0 for p in gcs_ports for d in ("up", "down")}
         self._cut: set[int] = set()
         self.vehicle.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
-        self.parser = mavlink2.MAVLink(None)
-        self.parser.robust_parsing = True
-        self.tlog = tlog
-        self._received: list[tuple[float, bytes]] = []
+        self.tlog = tlog.open("wb")
         self.vehicle_addr = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -94,7 +110,8 @@ class Router:
                     continue
                 if s is self.vehicle:
                     self.vehicle_addr = addr
-                    self._received.append((time.time(), data))
+                    stamp = struct.pack(">Q", int(time.time() * 1e6))
+                    self.tlog.write(b"".join(stamp + m for m in mavlink_frames(data)))
                     now = time.monotonic()
                     for p, (g, dest) in self.gcs.items():
                         if now >= silent_until[p] and self._passes(p, "down"):
@@ -108,11 +125,7 @@ class Router:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(5.0)
-        with self.tlog.open("wb") as fh:
-            for t, data in self._received:
-                stamp = struct.pack(">Q", int(t * 1e6))
-                for msg in self.parser.parse_buffer(data) or []:
-                    fh.write(stamp + msg.get_msgbuf())
+        self.tlog.close()
         for s in [self.vehicle, *(g for g, _ in self.gcs.values())]:
             s.close()
 
