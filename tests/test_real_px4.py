@@ -32,7 +32,9 @@ SPEEDUP = 5.0
 """PX4_SIM_SPEED_FACTOR. Measured on 2 busy shared cores: at 5 the 256 s flight takes 66 s of wall
 time (4.3x), at 10 only a little less (4.7x: SIH cannot keep up), while PX4's mission-protocol
 timeouts, kept in its own time, shrink to a tenth of a second's wall time and break transfers."""
-V_MAX_M_S = 12.0
+V_MAX_M_S = 10.0
+"""The SIH quadrotor's own top speed: 45° of tilt (MPC_TILTMAX_AIR) against its drag (SIH_KDV
+1 N per m/s on 1 kg) holds it near 10 m/s, whatever MPC_XY_VEL_MAX allows (at 12 it flew 10.1)."""
 LOSS = 0.1
 """Fraction of the datagrams dropped each way on the lossy ground station's link."""
 FLIGHT_TIMEOUT_S = 400.0
@@ -40,10 +42,10 @@ FLIGHT_TIMEOUT_S = 400.0
 
 
 def copter_plan() -> planning.Plan:
-    """15 sensors over 1.5 km by Lake Geneva, r = 150 m, V_max = 12 m/s, T = 220 s, H = 30 m,
+    """15 sensors over 1.5 km by Lake Geneva, r = 150 m, V_max = 10 m/s, T = 240 s, H = 30 m,
     planned greedily 10 m inside the disks: K = 12, 2.4 km of path."""
     sc = random_scenario(
-        15, 1500.0, 2, v_max_m_s=V_MAX_M_S, flight_time_s=220.0, radius_m=150.0, altitude_m=30.0
+        15, 1500.0, 2, v_max_m_s=V_MAX_M_S, flight_time_s=240.0, radius_m=150.0, altitude_m=30.0
     )
     sc = dataclasses.replace(sc, origin=Origin(46.5197, 6.6323, 400.0))
     return planning.plan(sc, "greedy", margin_m=10.0)
@@ -115,6 +117,7 @@ def real_px4(tmp_path_factory):
             cutter = threading.Thread(target=cut_mid_flight, daemon=True)
             cutter.start()
             out["result"] = vehicle.fly(m, plan, url["fly"], d / "fly.jsonl")
+            px4_facts.wait_settled(url["checks"])  # so that the tlog holds the end of the flight
             cutter.join(10.0)
             stdout, stderr = logger.communicate(timeout=60.0)  # it ends on the lost link
             out["logger"] = (logger.returncode, stdout, stderr)
@@ -152,7 +155,7 @@ def test_cli_upload_of_each_mission_file_is_verified_on_real_px4(real_px4, ext):
     rc, stdout, stderr = real_px4[f"cli_{ext}"]
     assert rc == 0, stderr
     assert f"uploaded   {len(m.items)} items to px4 multirotor, verified by download" in stdout
-    assert "MPC_XY_VEL_MAX = 12" in stdout and "MPC_XY_CRUISE = 12" in stdout
+    assert "MPC_XY_VEL_MAX = 10" in stdout and "MPC_XY_CRUISE = 10" in stdout
     sent = (
         formats.waypoints.read(path, firmware="px4") if ext == "waypoints" else formats.read(path)
     )
@@ -187,6 +190,7 @@ def test_the_real_flight_collects_every_planned_sensor_within_v_max(real_px4):
     assert r["k_flown"] == r["k_planned"] == plan.k
     assert r["missed"] == [] and set(r["flown"]) == set(plan.visited)
     assert r["max_ground_speed_m_s"] <= 1.05 * V_MAX_M_S
+    assert r["flight_time_s"] <= 1.25 * plan.length_m / V_MAX_M_S  # it flew at V_max
     assert r["reached_end"]
     assert set(result.log.entries) == set(plan.visited)  # the live tracker agrees
     assert len(assert_valid_log(real_px4["dir"] / "fly.jsonl")) == result.log.samples
