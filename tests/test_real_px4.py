@@ -35,7 +35,7 @@ timeouts, kept in its own time, shrink to a tenth of a second's wall time and br
 V_MAX_M_S = 10.0
 """The SIH quadrotor's own top speed: 45° of tilt (MPC_TILTMAX_AIR) against its drag (SIH_KDV
 1 N per m/s on 1 kg) holds it near 10 m/s, whatever MPC_XY_VEL_MAX allows (at 12 it flew 10.1)."""
-LOSS = 0.1
+LOSS = 0.2
 """Fraction of the datagrams dropped each way on the lossy ground station's link."""
 FLIGHT_TIMEOUT_S = 400.0
 """Wall seconds after which the real autopilot is stopped, so a flight that never ends fails."""
