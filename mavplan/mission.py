@@ -73,6 +73,18 @@ PX4_KEPT_PARAMS = {
 }
 """Positioned commands -> the params (1..4) PX4 stores and hands back; param4 is a heading."""
 
+
+def px4_stored_form(
+    frame: int, command: int, params: tuple[float, float, float, float]
+) -> tuple[int, tuple[float, float, float, float]]:
+    """(frame, param1..4) PX4 hands an item back with, the heading param4 not yet wrapped."""
+    if frame not in PX4_INT_FRAME:
+        return frame, params
+    kept = PX4_KEPT_PARAMS.get(command, (1, 2, 3, 4))
+    p1, p2, p3, p4 = (v if i in kept else 0.0 for i, v in enumerate(params, 1))
+    return PX4_INT_FRAME[frame], (p1, p2, p3, p4)
+
+
 SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
 FENCE_MARGIN_M = 200.0
 """The geofence is the bounding box of the area and the path, grown by this much (plus the loiter

@@ -28,6 +28,7 @@ from mavplan.mission import (
     MAV_FRAME_MISSION,
     PX4_INT_FRAME,
     PX4_KEPT_PARAMS,
+    px4_stored_form,
 )
 from mavplan.sim.autopilots import Flavour
 from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
@@ -316,15 +317,12 @@ def px4_heading_deg(deg: float) -> float:
 
 def px4_stored(item: RawItem) -> RawItem:
     """A received mission item as PX4 stores it and hands it back over MISSION_ITEM_INT."""
-    if item.frame not in PX4_INT_FRAME:
-        return item
-    kept = PX4_KEPT_PARAMS.get(item.command, (1, 2, 3, 4))
-    p = [getattr(item, f"param{i}") if i in kept else 0.0 for i in (1, 2, 3, 4)]
-    if item.command in PX4_KEPT_PARAMS:
-        p[3] = px4_heading_deg(p[3])
-    return replace(
-        item, frame=PX4_INT_FRAME[item.frame], param1=p[0], param2=p[1], param3=p[2], param4=p[3]
+    frame, (p1, p2, p3, p4) = px4_stored_form(
+        item.frame, item.command, (item.param1, item.param2, item.param3, item.param4)
     )
+    if item.frame in PX4_INT_FRAME and item.command in PX4_KEPT_PARAMS:
+        p4 = px4_heading_deg(p4)
+    return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
 
 
 def _raw(msg, integer: bool) -> RawItem:

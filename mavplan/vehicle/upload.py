@@ -127,11 +127,10 @@ def _same_heading(a: float, b: float) -> bool:
 
 def px4_stored(item: RawItem) -> RawItem:
     """``item`` as PX4 stores it and hands it back (heading not yet wrapped: see _same_heading)."""
-    if item.frame not in mv.PX4_INT_FRAME:
-        return item
-    kept = mv.PX4_KEPT_PARAMS.get(item.command, (1, 2, 3, 4))
-    params = {f"param{i}": getattr(item, f"param{i}") if i in kept else 0.0 for i in (1, 2, 3, 4)}
-    return replace(item, frame=mv.PX4_INT_FRAME[item.frame], **params)
+    frame, (p1, p2, p3, p4) = mv.px4_stored_form(
+        item.frame, item.command, (item.param1, item.param2, item.param3, item.param4)
+    )
+    return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
 
 
 def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list[str]:
@@ -148,7 +147,9 @@ def compare(sent: list[RawItem], got: list[RawItem], firmware: Firmware) -> list
         if firmware == "ardupilot" and a.seq == 0:
             continue
         want = px4_stored(a) if firmware == "px4" else a
-        heading = want is not a and a.command in mv.PX4_KEPT_PARAMS
+        heading = (
+            firmware == "px4" and a.frame in mv.PX4_INT_FRAME and a.command in mv.PX4_KEPT_PARAMS
+        )
         for name in _FIELDS:
             va, vw, vb = getattr(a, name), getattr(want, name), getattr(b, name)
             same = _same_heading if heading and name == "param4" else _same
