@@ -29,9 +29,9 @@ from mavplan.sim import free_udp_port
 pytestmark = pytest.mark.sitl
 
 SPEEDUP = 5.0
-"""PX4_SIM_SPEED_FACTOR. Measured on 2 busy shared cores: at 5 the 256 s flight takes 66 s of wall
-time (4.3x), at 10 only a little less (4.7x: SIH cannot keep up), while PX4's mission-protocol
-timeouts, kept in its own time, shrink to a tenth of a second's wall time and break transfers."""
+"""PX4_SIM_SPEED_FACTOR. Measured on 2 busy shared cores: at 5 the 256 s flight takes 66-81 s of
+wall time, at 10 hardly less (SIH cannot keep up), while PX4's 5 s mission-transfer timeout, kept
+in its own time, shrinks to half a second of wall time and transfers failed."""
 V_MAX_M_S = 10.0
 """The SIH quadrotor's own top speed: 45° of tilt (MPC_TILTMAX_AIR) against its drag (SIH_KDV
 1 N per m/s on 1 kg) holds it near 10 m/s, whatever MPC_XY_VEL_MAX allows (at 12 it flew 10.1)."""
@@ -206,7 +206,7 @@ def test_a_logger_whose_link_is_cut_mid_flight_ends_cleanly_with_its_log_whole(r
     assert len(samples) >= real_px4["lines_at_cut"] > 0
     # it stopped with the cut, long before the landing; every line is a position PX4 really sent
     fly = report.read_flight(d / "fly.jsonl")
-    assert samples[-1]["t_s"] < fly.t_s[-1] and samples[-1]["item"] < len(real_px4["mission"].items)
+    assert samples[-1]["t_s"] < fly.t_s[-1] and samples[-1]["item"] < fly.item[-1]
     tlog = report.read_flight(d / "flight.tlog")
     sent = dict(zip(tlog.t_s.tolist(), zip(tlog.lat_deg, tlog.lon_deg, strict=True), strict=True))
     for s in samples:
