@@ -11,6 +11,7 @@ autocontinue).
 
 from __future__ import annotations
 
+import asyncio
 import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
@@ -28,6 +29,9 @@ TRANSFER_ATTEMPTS = 3
 """Whole-transfer attempts when MAVSDK gives up on a lossy link (it retries each message too)."""
 
 _RETRYABLE = ("TIMEOUT", "PROTOCOL_ERROR", "BUSY", "TRANSFER_CANCELLED")
+TRANSFER_RETRY_PAUSE_S = 2.0
+"""Seconds to wait before another transfer after a failed one: PX4 keeps a broken transfer
+open, refusing the next with "Busy", until 5 s of its own time have passed (seen on PX4 SIH)."""
 
 
 @dataclass(frozen=True)
@@ -180,6 +184,7 @@ async def _download(link: Link) -> list[Any]:
             if exc.result.name not in _RETRYABLE or attempt == TRANSFER_ATTEMPTS:
                 tries = f" after {attempt} attempts" if attempt > 1 else ""
                 raise UploadError(f"mission download failed{tries}: {exc.result.name}") from None
+        await asyncio.sleep(TRANSFER_RETRY_PAUSE_S)
     raise AssertionError("unreachable")
 
 
@@ -214,6 +219,8 @@ async def upload_and_verify(link: Link, mission: Mission) -> int:
     failure = None
     for _ in range(TRANSFER_ATTEMPTS):
         failure = await _send(link, wire)
+        if failure is not None:
+            await asyncio.sleep(TRANSFER_RETRY_PAUSE_S)
         got = await _download(link)
         problems = compare(sent, [RawItem.from_mavsdk(m) for m in got], link.firmware)
         if not problems:
