@@ -295,6 +295,15 @@ class Flavour:
             return Mode.RTL
         return Mode.HOLD
 
+    def mission_current_seq(self, seq: int, count: int) -> int:
+        """MISSION_CURRENT.seq for the controller's current item ``seq`` of ``count``: real PX4
+        1.17 SIH stays on its last item once the mission is done; ArduPilot reports as is."""
+        return min(seq, count - 1) if self.autopilot == "px4" and count else seq
+
+    def moves_home_on_landing(self) -> bool:
+        """Real PX4 1.17 SIH sets home where it stands once landed and disarmed after a flight."""
+        return self.autopilot == "px4"
+
     def disarm_after_landing_s(self, p) -> float:
         if self.autopilot == "px4":
             return p.get("COM_DISARM_LAND")

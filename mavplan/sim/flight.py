@@ -232,6 +232,8 @@ class FlightController:
         self._auto_armed = False
         self._task = None
         self._rtl_stage = None
+        if self._took_off and self.s.on_ground and self.f.moves_home_on_landing():
+            self.set_home(self.s.x, self.s.y, self.s.z)
         self._text(f"Disarmed by {reason}" if self.f.autopilot == "px4" else "Disarming motors")
         if self.f.rewinds_mission_on_disarm and self.m.state in (
             MISSION_STATE_ACTIVE,

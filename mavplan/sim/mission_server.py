@@ -11,7 +11,9 @@ ArduPilot keeps home at seq 0 of the mission: whatever is uploaded there, a down
 the current home (0, 0, 0 while home is unknown). It stores each other item as
 ``mission.ardupilot_stored`` says (params dropped or cut to whole numbers, frames normalised,
 current 0, autocontinue 1) and hands that back. While it is still initialising it refuses any
-upload with MAV_MISSION_NO_SPACE ("Only 0 items are supported").
+upload with MAV_MISSION_NO_SPACE ("Only 0 items are supported"). PX4 keeps an item as its own
+fields and hands back what they hold (:func:`px4_stored`): the _INT frame, only the params its
+command keeps, the heading wrapped to [0, 360) degrees in float32, as real PX4 1.17 SIH does.
 """
 
 from __future__ import annotations
@@ -20,13 +22,19 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from mavplan.mission import (
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
+    MAV_FRAME_MISSION,
+    PX4_INT_FRAME,
+    PX4_KEPT_PARAMS,
     ardupilot_stored,
+    px4_stored_form,
 )
 from mavplan.sim.autopilots import Flavour
 from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
@@ -51,6 +59,9 @@ MAV_MISSION_OPERATION_CANCELLED = 15
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6})  # GLOBAL, GLOBAL_RELATIVE_ALT and their _INT twins
 AP_LOCATION_FRAMES = GLOBAL_FRAMES | {2}  # ArduPilot reads MISSION as GLOBAL
 AP_NAN_PARAM4 = frozenset({MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND, MAV_CMD_NAV_TAKEOFF})
+_PX4_FLOAT_FRAME = {v: k for k, v in PX4_INT_FRAME.items() if k != v}
+PX4_MISSION_FRAME_COMMANDS = DO_COMMANDS | {MAV_CMD_NAV_RETURN_TO_LAUNCH}
+"""The commands PX4 takes in the MISSION frame (no position), and only there."""
 MAX_ITEMS = 1000
 REACK_WINDOW_S = 5.0
 
@@ -141,7 +152,13 @@ class MissionServer:
             return MAV_MISSION_UNSUPPORTED
         if self.f.autopilot == "ardupilot":
             return self._validate_ardupilot(item)
-        if item.command in DO_COMMANDS:
+        # PX4 takes a position command only in a global frame, and RTL and DO commands only in
+        # the MISSION frame; anything else is unsupported.
+        no_position = item.command in PX4_MISSION_FRAME_COMMANDS
+        if item.frame == MAV_FRAME_MISSION:
+            return MAV_MISSION_ACCEPTED if no_position else MAV_MISSION_UNSUPPORTED
+        if no_position and item.frame in GLOBAL_FRAMES:
+            return MAV_MISSION_UNSUPPORTED
             return MAV_MISSION_ACCEPTED
         if item.frame not in GLOBAL_FRAMES:
             return MAV_MISSION_UNSUPPORTED_FRAME
@@ -244,6 +261,8 @@ class MissionServer:
     def _commit(self, partner, mission_type: int, items: list[RawItem], now: float) -> None:
         if self.f.mission_home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION and items:
             items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *map(self._stored, items[1:])]
+        if self.f.autopilot == "px4" and mission_type == MAV_MISSION_TYPE_MISSION:
+            items = [px4_stored(it) for it in items]
         self.stores[mission_type] = list(items)
         self._last_done = (partner, mission_type, len(items), now)
         self._ack(partner, MAV_MISSION_ACCEPTED, mission_type)
@@ -285,11 +304,14 @@ class MissionServer:
         it = items[msg.seq]
         send = self.mav.mission_item_int_send if integer else self.mav.mission_item_send
         x, y = (it.x, it.y) if integer else (it.x / 1e7, it.y / 1e7)
+        frame = it.frame
+        if self.f.autopilot == "px4" and not integer:  # PX4 answers MISSION_ITEM in float frames
+            frame = _PX4_FLOAT_FRAME.get(frame, frame)
         send(
             partner[0],
             partner[1],
             it.seq,
-            it.frame,
+            frame,
             it.command,
             it.current,
             it.autocontinue,
@@ -331,6 +353,27 @@ class MissionServer:
             up.last_request = now
             self.requests_resent += 1
             self._request(up, len(up.items))
+
+
+def px4_heading_deg(deg: float) -> float:
+    """A heading as PX4 stores and returns it: float32 radians wrapped to [0, 2π) (matrix::wrap),
+    back in degrees; NaN ("keep the heading") stays NaN."""
+    f = np.float32
+    rad = f(deg) * (f(math.pi) / f(180))
+    two_pi = f(2 * math.pi)
+    if not f(0) <= rad < two_pi:
+        rad = rad - two_pi * np.floor(rad * (f(1) / two_pi))
+    return float(rad * (f(180) / f(math.pi)))
+
+
+def px4_stored(item: RawItem) -> RawItem:
+    """A received mission item as PX4 stores it and hands it back over MISSION_ITEM_INT."""
+    frame, (p1, p2, p3, p4) = px4_stored_form(
+        item.frame, item.command, (item.param1, item.param2, item.param3, item.param4)
+    )
+    if item.frame in PX4_INT_FRAME and item.command in PX4_KEPT_PARAMS:
+        p4 = px4_heading_deg(p4)
+    return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
 
 
 def _raw(msg, integer: bool) -> RawItem:

@@ -555,7 +555,7 @@ class SimVehicle:
         elif msg_id == MSG_MISSION_CURRENT:
             items = fc.mission_items
             mav.mission_current_send(
-                max(fc.mission_current, 0),
+                f.mission_current_seq(max(fc.mission_current, 0), len(items)),
                 len(items) - 1 if f.mission_home_at_seq0 and items else len(items),
                 fc.mission_state,
                 1 if fc.mode is Mode.MISSION else 0,

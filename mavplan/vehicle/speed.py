@@ -100,24 +100,42 @@ class SpeedSetting:
         )
 
 
-async def set_param(link: Link, name: str, value: float) -> float:
-    """Set the parameter ``name`` in its own type (an integer one to ``floor(value)``) and return
-    the value the vehicle reports back; UploadError when it refuses."""
+PARAM_ATTEMPTS = 3
+"""Set-and-read attempts per parameter when MAVSDK times out (it retries each message too): on a
+lossy link, or a sped-up SITL on a busy machine, one attempt can lose every answer."""
+
+
+async def _set_and_read(link: Link, name: str, value: float) -> float:
     from mavsdk.plugins.param import ParamError
 
     try:
-        try:
-            await link.param.get_param_float(name)
-        except ParamError as exc:
-            if exc.result.name != "WRONG_TYPE":
-                raise
-            await link.param.set_param_int(name, math.floor(value + 1e-9))
-            return float(await link.param.get_param_int(name))
-        await link.param.set_param_float(name, value)
-        return float(await link.param.get_param_float(name))
+        await link.param.get_param_float(name)
     except ParamError as exc:
-        result = exc.result.name
-        raise UploadError(f"{link.name} did not take {name} = {value:g}: {result}") from None
+        if exc.result.name != "WRONG_TYPE":
+            raise
+        await link.param.set_param_int(name, math.floor(value + 1e-9))
+        return float(await link.param.get_param_int(name))
+    await link.param.set_param_float(name, value)
+    return float(await link.param.get_param_float(name))
+
+
+async def set_param(link: Link, name: str, value: float) -> float:
+    """Set the parameter ``name`` in its own type (an integer one to ``floor(value)``) and return
+    the value the vehicle reports back, trying again after a timeout; UploadError when it
+    refuses."""
+    from mavsdk.plugins.param import ParamError
+
+    for attempt in range(1, PARAM_ATTEMPTS + 1):
+        try:
+            return await _set_and_read(link, name, value)
+        except ParamError as exc:
+            if exc.result.name != "TIMEOUT" or attempt == PARAM_ATTEMPTS:
+                tries = f" after {attempt} attempts" if attempt > 1 else ""
+                result = exc.result.name
+                raise UploadError(
+                    f"{link.name} did not take {name} = {value:g}{tries}: {result}"
+                ) from None
+    raise AssertionError("unreachable")
 
 
 async def apply_speed_limit(link: Link, v_max_m_s: float) -> SpeedSetting:

@@ -1,20 +1,25 @@
 """Upload a Mission with MAVSDK's MissionRaw, download it back and compare it item by item.
 
 MissionRaw carries MISSION_ITEM_INT fields unchanged, so it works on PX4 and ArduPilot alike.
-PX4 hands every item back identical (command, frame, params, lat/lon integers, altitude,
-autocontinue). ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only
-checked to exist; every other item must come back exactly as ArduPilot stores it
-(``mission.ardupilot_stored``: some params dropped or cut to whole numbers, frames normalised).
+ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only checked to
+exist. Every other item must come back exactly as the autopilot stores it: PX4 as
+``mission.px4_stored_form`` says (the _INT twin of its frame, 0 for the params its command has no
+field for, its heading wrapped to [0, 360) degrees through float32 radians), ArduPilot as
+``mission.ardupilot_stored`` says (some params dropped or cut to whole numbers, frames
+normalised). Apart from exactly those, every field must be identical (command, frame, params,
+lat/lon integers, altitude, autocontinue).
 """
 
 from __future__ import annotations
 
+import asyncio
 import math
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from mavplan import mission as mv
 from mavplan.errors import UploadError
 from mavplan.mission import COMMAND_NAMES, ardupilot_stored
 
@@ -26,6 +31,9 @@ TRANSFER_ATTEMPTS = 3
 """Whole-transfer attempts when MAVSDK gives up on a lossy link (it retries each message too)."""
 
 _RETRYABLE = ("TIMEOUT", "PROTOCOL_ERROR", "BUSY", "TRANSFER_CANCELLED")
+TRANSFER_RETRY_PAUSE_S = 2.0
+"""Seconds to wait before another transfer after a failed one: PX4 keeps a broken transfer
+open, refusing the next with "Busy", until 5 s of its own time have passed (seen on PX4 SIH)."""
 
 
 @dataclass(frozen=True)
@@ -108,16 +116,28 @@ _FIELDS = (
 )
 
 
+_F32_EPS = float(np.finfo(np.float32).eps)
+
+
 def _same(a: float, b: float) -> bool:
     return a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b))
 
 
+def _same_heading(a: float, b: float) -> bool:
+    """``b`` is heading ``a`` (degrees) after PX4's float32 degrees -> radians -> [0, 2π) ->
+    degrees round trip: the same angle to within a few float32 roundings of it."""
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return abs((b - a + 180.0) % 360.0 - 180.0) <= 4 * _F32_EPS * max(abs(a), 360.0)
+
+
 def expected_back(item: RawItem, firmware: Firmware, vehicle: VehicleKind) -> RawItem:
-    """The item as the autopilot hands it back after storing it: unchanged on PX4 (and for
-    commands ``ardupilot_stored`` does not model), as ArduPilot stores it otherwise."""
-    if firmware != "ardupilot":
-        return item
+    """The item as the autopilot hands it back after storing it (PX4's heading not yet wrapped:
+    see _same_heading); unchanged for ArduPilot commands ``ardupilot_stored`` does not model."""
     params = (item.param1, item.param2, item.param3, item.param4)
+    if firmware == "px4":
+        frame, (p1, p2, p3, p4) = mv.px4_stored_form(item.frame, item.command, params)
+        return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
     kept = ardupilot_stored(vehicle, item.command, item.frame, params, item.x, item.y, item.z)
     if kept is None:
         return item
@@ -143,11 +163,15 @@ def compare(
             continue
         if firmware == "ardupilot" and a.seq == 0:
             continue
-        e = expected_back(a, firmware, vehicle)
+        want = expected_back(a, firmware, vehicle)
+        heading = (
+            firmware == "px4" and a.frame in mv.PX4_INT_FRAME and a.command in mv.PX4_KEPT_PARAMS
+        )
         for name in _FIELDS:
-            va, ve, vb = getattr(a, name), getattr(e, name), getattr(b, name)
-            if not _same(ve, vb):
-                kept = "" if _same(va, ve) else f", kept as {ve!r}"
+            va, vw, vb = getattr(a, name), getattr(want, name), getattr(b, name)
+            same = _same_heading if heading and name == "param4" else _same
+            if not same(vw, vb):
+                kept = "" if _same(va, vw) else f", kept as {vw!r}"
                 problems.append(f"item {a.seq}: {name} uploaded {va!r}{kept}, downloaded {vb!r}")
     return problems
 
@@ -202,6 +226,7 @@ async def _download(link: Link) -> list[Any]:
             if exc.result.name not in _RETRYABLE or attempt == TRANSFER_ATTEMPTS:
                 tries = f" after {attempt} attempts" if attempt > 1 else ""
                 raise UploadError(f"mission download failed{tries}: {exc.result.name}") from None
+        await asyncio.sleep(TRANSFER_RETRY_PAUSE_S)
     raise AssertionError("unreachable")
 
 
@@ -236,6 +261,8 @@ async def upload_and_verify(link: Link, mission: Mission) -> int:
     failure = None
     for _ in range(TRANSFER_ATTEMPTS):
         failure = await _send(link, wire)
+        if failure is not None:
+            await asyncio.sleep(TRANSFER_RETRY_PAUSE_S)
         got = await _download(link)
         problems = compare(sent, [RawItem.from_mavsdk(m) for m in got], link.firmware, link.vehicle)
         if not problems:
