@@ -6,7 +6,8 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test bench bench-search lint clean
 
-$(STAMP): pyproject.toml
+# setup.py compiles the kernels ahead of time: reinstall when they change
+$(STAMP): pyproject.toml setup.py mavplan/planning/kernels.py
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
@@ -33,4 +34,4 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check mavplan tests benchmarks
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out mavplan/planning/_kernels.*.so

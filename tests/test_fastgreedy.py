@@ -17,9 +17,10 @@ import pytest
 from mavplan.cli import main
 from mavplan.errors import InputError
 from mavplan.planning import plan
-from mavplan.planning.fastgreedy import FastGreedy, d_max, lens_point, plan_fast_greedy
+from mavplan.planning.fastgreedy import FastGreedy, d_max, plan_fast_greedy
 from mavplan.planning.fastp4 import best_points
 from mavplan.planning.greedy import plan_greedy
+from mavplan.planning.moves import lens_point
 from mavplan.planning.order import open_path_order
 from mavplan.planning.touring import solve_p4
 from mavplan.scenario import Scenario, clustered, load, random_scenario

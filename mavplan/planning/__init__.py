@@ -50,7 +50,7 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
 
 
 def _plan_search(scenario: Scenario, **options: Any) -> Plan:
-    from mavplan.planning.search import plan_search  # numba: only when asked for
+    from mavplan.planning.search import plan_search
 
     return plan_search(scenario, **options)
 

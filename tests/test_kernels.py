@@ -1,0 +1,31 @@
+"""The ahead-of-time compiled kernels: the numbers of their Python source (to rounding: the C
+library's hypot and CPython's math.hypot may differ in the last bit), and arrays of the wrong
+kind refused instead of misread."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mavplan.planning import kernels, moves
+
+
+def test_compiled_kernels_give_the_numbers_of_their_python_source():
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        args = (*(float(x) for x in rng.uniform(-50, 50, 6)), float(rng.uniform(0, 30)))
+        assert moves.best_point(*args) == pytest.approx(kernels.best_point(*args), rel=1e-13)
+        args = (*args, *(float(x) for x in rng.uniform(-10, 10, 2)), float(rng.uniform(0, 30)))
+        assert moves.lens_point(*args) == pytest.approx(kernels.lens_point(*args), rel=1e-13)
+        path = rng.uniform(0, 1000, (int(rng.integers(4, 30)), 2))
+        assert moves.path_length(path) == pytest.approx(kernels.path_length(path), rel=1e-14)
+
+
+def test_arrays_of_the_wrong_kind_are_refused():
+    path = np.zeros((4, 2))
+    assert moves.path_length(path) == 0.0
+    for bad in (path.astype(np.float32), np.zeros((8, 2))[::2], path.ravel(), path.tolist()):
+        with pytest.raises(TypeError, match="path_length: argument 0 must be a C-contiguous"):
+            moves.path_length(bad)
+    with pytest.raises(TypeError, match="two_opt: argument 1"):
+        moves.two_opt(path, np.zeros(4, np.int32), 0.0)
