@@ -19,6 +19,17 @@ def test_compiled_kernels_give_the_numbers_of_their_python_source():
         assert moves.lens_point(*args) == pytest.approx(kernels.lens_point(*args), rel=1e-13)
         path = rng.uniform(0, 1000, (int(rng.integers(4, 30)), 2))
         assert moves.path_length(path) == pytest.approx(kernels.path_length(path), rel=1e-14)
+        # routes are decided on a distance matrix alone: no rounding apart, the same routes
+        dist = np.linalg.norm(path[:, None] - path[None], axis=-1)
+        route = np.r_[0, 1 + rng.permutation(len(path) - 2), len(path) - 1]
+        compiled = moves.route_improve(dist, route, 3)
+        assert compiled.tolist() == kernels.route_improve(dist, route, 3).tolist()
+        todo = np.arange(1, len(path) - 1)
+        inserted = moves.route_cheapest_insertion(dist, np.array([0, len(path) - 1]), todo)
+        assert (
+            inserted.tolist()
+            == kernels.route_cheapest_insertion(dist, np.array([0, len(path) - 1]), todo).tolist()
+        )
 
 
 def test_arrays_of_the_wrong_kind_are_refused():

@@ -19,14 +19,13 @@ from mavplan.planning.greedy import (
     step_for_budget,
     trajectory_plan,
 )
+from mavplan.planning.moves import route_or_opt, route_two_opt
 from mavplan.planning.order import (
     cheapest_insertion,
     improve,
     open_path_order,
-    or_opt_move,
     pairwise_distances,
     route_length,
-    two_opt_move,
 )
 from mavplan.planning.sweep import Band, full_half_height, sweep_path, tallest_band
 from mavplan.planning.touring import project_into_disks, solve_p4
@@ -66,13 +65,15 @@ def test_local_search_moves_fix_a_crossing_and_a_misplaced_node():
     nodes = np.array([[0.0, 0], [1, 0], [2, 0], [3, 0], [4, 0], [5, 0]])
     dist = pairwise_distances(nodes)
     crossed = np.array([0, 3, 2, 1, 4, 5])
-    fixed = two_opt_move(dist, crossed)
-    assert fixed.tolist() == [0, 1, 2, 3, 4, 5]
+    assert route_two_opt(dist, crossed) and crossed.tolist() == [0, 1, 2, 3, 4, 5]
     misplaced = np.array([0, 2, 3, 4, 1, 5])
-    moved = or_opt_move(dist, misplaced)
+    moved = misplaced.copy()
+    assert route_or_opt(dist, moved, 3)
     assert route_length(dist, moved) < route_length(dist, misplaced)
     assert improve(dist, misplaced).tolist() == [0, 1, 2, 3, 4, 5]
-    assert two_opt_move(dist, np.arange(6)) is None and or_opt_move(dist, np.arange(6)) is None
+    straight = np.arange(6)
+    assert not route_two_opt(dist, straight) and not route_or_opt(dist, straight, 3)
+    assert straight.tolist() == list(range(6))
 
 
 def test_cheapest_insertion_keeps_the_endpoints_fixed():
