@@ -9,10 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 from mavplan import __version__
 from mavplan.errors import InputError, MavplanError
+
+_STARTED = time.perf_counter()  # start-up = time from here to a plan, less the plan's runtime
 
 
 # --------------------------------------------------------------------------- scenario
@@ -68,8 +71,8 @@ def _plan_scenario(args: argparse.Namespace, sc=None):
         return planning.plan(sc, method, progress=bar, margin_m=args.margin_m, **options)
 
 
-def summary(plan) -> str:
-    """The one-screen text summary of a plan."""
+def summary(plan, startup_s: float | None = None) -> str:
+    """The one-screen text summary of a plan; ``startup_s``: the process's time before it, s."""
     sc = plan.scenario
     mse = "inf (nothing collected)" if plan.k == 0 else f"{plan.mse:.6g}"
     lines = [
@@ -82,6 +85,8 @@ def summary(plan) -> str:
         f"MSE        {mse}",
         f"runtime    {plan.runtime_s:.3f} s",
     ]
+    if startup_s is not None:
+        lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
     st = plan.stats
     if st.get("objective") == "min-time":
         lines[4] = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
@@ -105,6 +110,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from mavplan import plots
 
     plan = _plan_scenario(args)
+    startup_s = time.perf_counter() - _STARTED - plan.runtime_s
     out = Path(args.output)
     plan.save(out / "plan.json")
     plots.save_plan_figure(plan, out / "plan.png")
@@ -112,7 +118,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(plan.to_dict(), indent=2))
     else:
-        print(summary(plan))
+        print(summary(plan, startup_s))
         print(f"wrote      {out / 'plan.json'}, {out / 'plan.png'}")
         print(f"missions   {', '.join(str(m) for m in missions)}")
     return 0
@@ -376,9 +382,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not args.keep_v_max:
         sc = _fit_to_vehicle(sc, args.firmware, args.vehicle)
     plan = _plan_scenario(args, sc)
+    startup_s = time.perf_counter() - _STARTED - plan.runtime_s
     plan.save(out / "plan.json")
     plots.save_plan_figure(plan, out / "plan.png")
-    print(summary(plan))
+    print(summary(plan, startup_s))
     files = _write_missions(plan, args, out)
     print(f"missions   {', '.join(str(m) for m in files)}")
     flown = formats.read(out / "mission.plan")  # fly what a user would load, as written

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -41,11 +43,13 @@ def scenario_file(tmp_path_factory) -> Path:
 
 def test_plan_writes_plan_json_and_png(scenario_file, tmp_path):
     out = tmp_path / "out"
+    t0 = time.perf_counter()
     done = subprocess.run(
         [*MAVPLAN, "plan", str(scenario_file), "--flight-time", "250", "-o", str(out)],
         capture_output=True,
         text=True,
     )
+    wall = time.perf_counter() - t0
     assert done.returncode == 0, done.stderr
     doc = json.loads((out / "plan.json").read_text())
     assert set(doc) >= KEYS
@@ -55,6 +59,13 @@ def test_plan_writes_plan_json_and_png(scenario_file, tmp_path):
     assert doc["waypoints_m"][0] == [-2000, -2000] and doc["waypoints_m"][-1] == [2000, 2000]
     assert f"K = {len(doc['visited'])} of 12" in done.stdout
     assert (out / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the printed runtime is the plan's own; the start-up before it is printed apart
+    runtime, startup = (
+        float(re.search(rf"^{label}\s+([0-9.]+) s", done.stdout, re.M).group(1))
+        for label in ("runtime", "start-up")
+    )
+    assert runtime == pytest.approx(doc["runtime_s"], abs=5e-4)
+    assert startup > 0 and runtime + startup < wall
 
 
 @pytest.mark.parametrize("method", ["strip", "zigzag"])

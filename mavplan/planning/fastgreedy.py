@@ -37,6 +37,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from mavplan.planning.fastp4 import shortest_path_through_disks
 from mavplan.planning.moves import (
     choose,
     descend,
@@ -47,6 +48,8 @@ from mavplan.planning.moves import (
     remove,
     swap,
 )
+from mavplan.planning.order import improve as reorder
+from mavplan.planning.order import open_path_order, pairwise_distances
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
 
@@ -182,8 +185,6 @@ class FastGreedy:
     def exact_p4(self) -> bool:
         """Replace the waypoints by the certified (P4) optimum of the order; True if that
         shortened the path by more than the tolerance of the moves."""
-        from mavplan.planning.fastp4 import shortest_path_through_disks
-
         order = self.order
         if self.certified or len(order) == 0:
             return False
@@ -253,17 +254,12 @@ class FastGreedy:
 
     def _centre_order(self, seq: np.ndarray) -> np.ndarray:
         """The reference's Algorithm 2 order of these sensors (open path over the centres)."""
-        from mavplan.planning.order import open_path_order
-
         return seq[open_path_order(self.p[0], self.p[self.npts - 1], self.c[seq])]
 
     def polish(self) -> bool:
         """Other orders of the same sensors, each re-optimised: the open-path heuristic of
         order.py over the current waypoints and, up to ``CENTRE_ORDER_MAX`` sensors, over the
         disk centres (the reference's Algorithm 2 order). True if one was shorter."""
-        from mavplan.planning.order import improve as reorder
-        from mavplan.planning.order import pairwise_distances
-
         if self.m < 3 or self.inside.all():  # nothing left to make room for
             return False
         n, seq = self.npts, self.order.copy()
@@ -282,8 +278,6 @@ class FastGreedy:
         candidates priced as the reference does, the Algorithm 2 order of C ∪ {u} over the
         centres with its (P4): by descent from the centres, and exactly when that is within
         ``NEAR_REL`` above the limit. The shortest below ``limit`` is adopted. True if one was."""
-        from mavplan.planning.fastp4 import shortest_path_through_disks
-
         if self.inside.all() or self.m >= CENTRE_ORDER_MAX:
             return False
         n, ends = self.npts + 1, self.p[[0, self.npts - 1]]

@@ -21,7 +21,9 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import clarabel
 import numpy as np
+import scipy.sparse as sp
 
 from mavplan.errors import PlannerBugError
 
@@ -131,9 +133,6 @@ def directions(path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @lru_cache(maxsize=256)
 def _structure(k: int):
     """Constant part of the conic form for K disks: A (CSC), objective q, cone list."""
-    import clarabel
-    import scipy.sparse as sp
-
     nq, nt = 2 * k, k + 1
     rows, cols, vals = [], [], []
     seg = np.arange(k + 1)
@@ -166,8 +165,6 @@ def _structure(k: int):
 
 
 def _settings(regularization: float = 1e-8):
-    import clarabel
-
     s = clarabel.DefaultSettings()
     s.verbose = False
     s.tol_gap_abs = _SOLVER_TOL
@@ -192,8 +189,6 @@ def _cone_solve(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clarabel on the prebuilt conic form, in coordinates shifted to the start and scaled to
     unit size. Returns waypoints (K, 2) and dual directions λ (K + 1, 2)."""
-    import clarabel
-
     k = len(centers)
     scale = max(
         float(np.abs(end - start).max()),

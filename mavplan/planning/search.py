@@ -38,6 +38,7 @@ import numpy as np
 
 from mavplan.errors import InputError
 from mavplan.planning import moves
+from mavplan.planning.fastp4 import shortest_path_through_disks
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
 
@@ -122,8 +123,6 @@ class Tour:
         """Replace the waypoints by the exact (P4) optimum for the order if that is shorter."""
         if len(self.order) == 0:
             return
-        from mavplan.planning.fastp4 import shortest_path_through_disks
-
         p = self.prob
         pts, _length = shortest_path_through_disks(
             p.start, p.end, p.centers[self.order], p.radii[self.order], x0=self.path[1:-1]
