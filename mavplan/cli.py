@@ -456,7 +456,7 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         type=float,
         default=5.0,
         metavar="S",
-        help="seconds --method search may run (default 5)",
+        help="seconds --method search iterates after its greedy start (default 5)",
     )
     p.add_argument(
         "--iterations",

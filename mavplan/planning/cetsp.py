@@ -115,8 +115,9 @@ def solve(
     rng = np.random.default_rng(seed)
     it = last = 0
     runs, patience = 1, max(MIN_RUN, len(centers))
+    started = time.perf_counter()  # the time limit is on the iterations
     while iterations is None or it < iterations:
-        elapsed = time.perf_counter() - t0
+        elapsed = time.perf_counter() - started
         if elapsed >= time_limit_s:
             break
         it += 1

@@ -249,8 +249,9 @@ def search(
 ) -> tuple[Tour, dict]:
     """Iterated local search from the given feasible visiting orders (disk index arrays).
 
-    Stops after ``iterations`` iterations or ``time_limit_s`` seconds, whichever comes first.
-    Returns the best tour found (never worse than the best seed) and statistics.
+    Stops after ``iterations`` iterations or ``time_limit_s`` seconds of them (counted from the
+    first, after the seeds' local search), whichever comes first. Returns the best tour found
+    (never worse than the best seed) and statistics; history times are from the call, seconds.
     """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
@@ -264,8 +265,9 @@ def search(
     history = [[round(time.perf_counter() - t0, 4), 0, best.value]]
     current = best.copy()
     run, stall, it = 1, 0, 0
+    started = time.perf_counter()
     while iterations is None or it < iterations:
-        elapsed = time.perf_counter() - t0
+        elapsed = time.perf_counter() - started
         if elapsed >= time_limit_s:
             break
         it += 1
@@ -343,7 +345,8 @@ def plan_search(
     """``max-weight``: maximise the collected weight within V_max·T by iterated local search,
     seeded with the paper's greedy plan (so never worse than it; see the module docstring).
     ``min-time``: the shortest flight entering every disk (cetsp.py); T is then its duration.
-    The search stops after ``iterations`` or ``time_limit_s`` seconds, whichever is first.
+    The search stops after ``iterations`` or ``time_limit_s`` seconds of iterations (after the
+    greedy seed), whichever is first.
 
     ``greedy`` is the greedy plan of this scenario when the caller has it already;
     ``warm_start`` plans (of the same sensors, e.g. for a shorter T) seed the search as well,
@@ -377,7 +380,7 @@ def plan_search(
         prob,
         seeds,
         seed=seed,
-        time_limit_s=max(time_limit_s - (time.perf_counter() - t0), 1e-3),
+        time_limit_s=time_limit_s,
         iterations=iterations,
         progress=report,
     )
