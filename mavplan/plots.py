@@ -74,8 +74,8 @@ def draw_scenario(ax, scenario: Scenario, visited: Sequence[str] = ()) -> None:
         ax.scatter(c[~hit, 0], c[~hit, 1], s=14, zorder=3, label="sensor", **free)
         ax.scatter(c[hit, 0], c[hit, 1], s=14, c="k", zorder=3, label="visited sensor")
     s, e = scenario.start, scenario.end
-    ax.plot(*s, marker="^", ms=9, color="tab:green", ls="none", zorder=4, label="start $q_0$")
-    ax.plot(*e, marker="s", ms=8, color="tab:red", ls="none", zorder=4, label="end $q_F$")
+    ax.plot(*s, marker="^", ms=9, color="tab:green", ls="none", zorder=4, label="start q0")
+    ax.plot(*e, marker="s", ms=8, color="tab:red", ls="none", zorder=4, label="end qF")
     pad = 0.04 * max(xmax - xmin, ymax - ymin)
     ax.set_xlim(min(xmin, s[0], e[0]) - pad, max(xmax, s[0], e[0]) + pad)
     ax.set_ylim(min(ymin, s[1], e[1]) - pad, max(ymax, s[1], e[1]) + pad)
