@@ -9,8 +9,8 @@ nodes fit (the K/N column shows how near); N = 40 also runs the bundled paper sc
 (the median of up to 5 runs while they take under 1 s in all, so a 15 ms plan is not one
 sample's noise);
 memory is the process's peak resident set so far (rows are run fast first, by increasing N).
-The fast planner's kernels are numba-compiled and cached on disk: the warm-up's time (compile on
-a first run, load afterwards) is reported apart.
+The fast planner's kernels are compiled when mavplan is installed; its first call in a process
+(the warm-up) is reported apart. ``benchmarks/startup.py`` measures whole processes.
 
     .venv/bin/python benchmarks/planner_speed.py            # the full table, into RESULTS.md
     .venv/bin/python benchmarks/planner_speed.py --quick    # N = 40 and 100 only, no RESULTS.md
@@ -88,8 +88,8 @@ def help_time_s(repeats: int = 5) -> float:
 
 
 def warm_up() -> float:
-    """Imports, numba's compile (or cache load), Clarabel, cvxpy's first compile: none of it
-    belongs to a timed run. Returns the fast planner's warm-up time, seconds."""
+    """Imports, Clarabel's and cvxpy's first solves: none of it belongs to a timed run. Returns
+    the fast planner's warm-up time, seconds."""
     sc = random_scenario(6, 4000, 0, flight_time_s=200.0)
     t0 = time.perf_counter()
     plan(sc, "greedy", solver="fast")
@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> int:
             f"K lost against the reference: {len(lost)} of {len(ref)} instances where both ran"
             + (f" ({', '.join(f'{a} N={b}' for a, b in lost)})" if lost else "")
             + f". `mavplan --help`: {help_s:.3f} s (best of 5). Fast planner's first call"
-            + f" (numba compile, or load from its disk cache): {warm_s:.1f} s.",
+            + f" in the process: {warm_s:.2f} s.",
         ]
     )
     print(body)
