@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -471,8 +472,19 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that takes any word starting with a minus and a digit as a value, not
+    an option: ``--home -35.36,149.17,584`` and ``--flight-time -1e3`` (Python 3.11's argparse
+    knows only plain negative numbers; this is the rule of Python 3.13's). No option of mavplan
+    starts with a digit; subcommand parsers inherit the class."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"-\.?\d")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="mavplan",
         description="Plan UAV data-collection flights over sensor networks, write the missions "
         "ground stations load, fly them on PX4/ArduPilot (or the built-in vehicle) and report.",
