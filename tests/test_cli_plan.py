@@ -122,3 +122,32 @@ def test_bad_scenario_file_exit_2(tmp_path, capsys):
     assert main(["plan", str(bad), "-o", str(tmp_path / "o")]) == 2
     assert "unknown key 'flight_time'" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.fixture(scope="module")
+def closed_loop_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("loop") / "loop.yaml"
+    path.write_text(
+        "name: loop\nuav: {start_m: [0, 0], end_m: [0, 0], v_max_m_s: 10, flight_time_s: 300}\n"
+        "defaults: {radius_m: 50}\nsensors:\n"
+        + "".join(
+            f"  - {{id: '{i}', x_m: {x}, y_m: {y}}}\n"
+            for i, (x, y) in enumerate([(400, 0), (-400, 0), (0, 400), (0, -400), (300, 300)])
+        )
+    )
+    return path
+
+
+@pytest.mark.parametrize("method", ["strip", "zigzag"])
+def test_sweeps_refuse_a_closed_loop_with_exit_2(closed_loop_file, tmp_path, capsys, method):
+    out = tmp_path / "out"
+    assert main(["plan", str(closed_loop_file), "--method", method, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "start = end = [0.0, 0.0] m is a closed loop" in err and err.count("\n") == 1
+    assert "--method greedy or search" in err and not out.exists()
+
+
+def test_greedy_plans_the_closed_loop_the_sweeps_refuse(closed_loop_file, tmp_path, capsys):
+    assert main(["plan", str(closed_loop_file), "--json", "-o", str(tmp_path / "out")]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["waypoints_m"][0] == doc["waypoints_m"][-1] == [0, 0] and doc["k"] >= 2

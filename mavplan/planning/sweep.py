@@ -20,6 +20,10 @@ the path. At h = 0 both patterns are the straight line q0 -> qF; at the full hei
 covers the area) every sensor of the area whose position lies between q0 and qF along the line
 is visited.
 
+A closed loop (q0 = qF) has no line q0 -> qF to cut strips across, so it has no sweep: any
+direction we chose would be our invention, not the paper's baseline. It is an InputError that
+says so; greedy and search plan closed loops.
+
 The path length grows with h, so bisection on h finds the tallest band within V_max·T.
 The visited set is claimed from the pattern's own model (sensors within r_n of one of its
 pieces, measured in the band's frame) and checked by the referee like every plan.
@@ -36,6 +40,7 @@ from functools import cached_property
 
 import numpy as np
 
+from mavplan.errors import InputError
 from mavplan.geometry import BOUNDARY_TOL_M, path_length
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
@@ -59,9 +64,16 @@ class Band:
 
     @classmethod
     def of(cls, scenario: Scenario) -> Band:
+        """The band of ``scenario``; InputError for a closed loop (start = end)."""
         q0, qf = scenario.start, scenario.end
         d = float(np.linalg.norm(qf - q0))
-        u = (qf - q0) / d if d > 0 else np.array([1.0, 0.0])
+        if d == 0:
+            raise InputError(
+                f"strip and zig-zag sweeps cut strips across the line from start to end, and "
+                f"start = end = {list(scenario.uav.start_m)} m is a closed loop without one: "
+                "plan it with --method greedy or search"
+            )
+        u = (qf - q0) / d
         r = float(scenario.radii.min()) if scenario.n else max(d, 1.0)
         xmin, ymin, xmax, ymax = scenario.area_m
         area = (
