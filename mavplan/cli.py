@@ -99,7 +99,33 @@ def summary(plan) -> str:
             f"margin     {plan.stats['margin_m']:g} m: K = {plan.stats['k_within_margin']} "
             "entered at least that deep",
         )
+        warning = _margin_warning(sc, plan.stats["margin_m"])
+        if warning:
+            lines.insert(4, warning)
     return "\n".join(lines)
+
+
+def _margin_warning(sc, margin_m: float) -> str | None:
+    """A warning line when ``margin_m`` (m) shrinks disks of ``sc`` by more than half their
+    radius (radii below twice the margin, e.g. a scenario in other units than metres), else None."""
+    from mavplan.planning import shrink_radii
+
+    true, planned = sc.radii, shrink_radii(sc, margin_m).radii
+    hit = planned < true / 2
+    if not hit.any():
+        return None
+    cut = 100 * (1 - planned[hit] / true[hit])
+    return (
+        f"warning    --margin-m {margin_m:g} shrinks {int(hit.sum())} of {sc.n} disks by more "
+        f"than half: by {_span(cut, '.0f')} % (radius {_span(true[hit])} m planned as "
+        f"{_span(planned[hit])} m); --margin-m 0 plans the true disks"
+    )
+
+
+def _span(values, spec: str = ".3g") -> str:
+    """``"a"`` or ``"a–b"``: the least and greatest of ``values`` formatted by ``spec``."""
+    lo, hi = format(min(values), spec), format(max(values), spec)
+    return lo if lo == hi else f"{lo}–{hi}"
 
 
 def cmd_plan(args: argparse.Namespace) -> int:

@@ -151,3 +151,27 @@ def test_greedy_plans_the_closed_loop_the_sweeps_refuse(closed_loop_file, tmp_pa
     assert main(["plan", str(closed_loop_file), "--json", "-o", str(tmp_path / "out")]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["waypoints_m"][0] == doc["waypoints_m"][-1] == [0, 0] and doc["k"] >= 2
+
+
+def test_summary_warns_when_the_margin_swallows_small_disks(tmp_path, capsys):
+    # benchmark units: disks of radius 0.5 and 15 shrink to 0.05 and 5 under the default 10 m
+    path = tmp_path / "units.yaml"
+    path.write_text(
+        "name: units\nuav: {start_m: [0, 0], end_m: [10, 10], v_max_m_s: 1, flight_time_s: 40}\n"
+        "defaults: {radius_m: 0.5}\nsensors:\n  - {id: a, x_m: 2, y_m: 3}\n"
+        "  - {id: b, x_m: 5, y_m: 4}\n  - {id: c, x_m: 7, y_m: 8, radius_m: 15}\n"
+        "  - {id: d, x_m: 3, y_m: 9, radius_m: 30}\n"
+    )
+    assert main(["plan", str(path), "--method", "strip", "-o", str(tmp_path / "a")]) == 0
+    warnings = [line for line in capsys.readouterr().out.splitlines() if "warning" in line]
+    assert warnings == [
+        "warning    --margin-m 10 shrinks 3 of 4 disks by more than half: by 67–90 % (radius "
+        "0.5–15 m planned as 0.05–5 m); --margin-m 0 plans the true disks"
+    ]
+    assert main(["plan", str(path), "--margin-m", "0.4", "-o", str(tmp_path / "b")]) == 0
+    assert "shrinks 2 of 4 disks by more than half: by 80 % (radius 0.5 m planned as 0.1 m)" in (
+        capsys.readouterr().out
+    )
+    for margin in ("0.25", "0"):  # 0.25 shrinks by half, not more
+        assert main(["plan", str(path), "--margin-m", margin, "-o", str(tmp_path / "c")]) == 0
+        assert "warning" not in capsys.readouterr().out
