@@ -185,13 +185,13 @@ def cmd_export(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- reproduce
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from mavplan import experiments
-    from mavplan.progress import ProgressLine
+    from mavplan.progress import ProgressLine, say
 
     if args.layouts < 1:
         raise InputError(f"--layouts must be at least 1, got {args.layouts}")
     setup = experiments.Setup(layouts=args.layouts, solver=args.solver)
     with ProgressLine("reproducing") as bar:
-        summary = experiments.reproduce(args.output, setup, progress=bar)
+        summary = experiments.reproduce(args.output, setup, progress=bar, on_figure=say)
     out = Path(args.output)
     f2 = summary["fig2"]
     print(

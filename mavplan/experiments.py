@@ -13,7 +13,8 @@ the repaired fast greedy of ``mavplan plan``. Every point is a refereed plan. Gr
 curve comes from one run of Algorithm 1 to completion per layout (its choices do not depend on
 T); the sweeps are planned per T, each bisection starting from the band of the previous,
 smaller T (their length grows with height).
-Fig. 3(b) needs a greedy run per radius; it stops as soon as the budget is spent.
+Fig. 3(b) needs a greedy run per radius; it stops as soon as the budget is spent. The layouts
+run in a process pool, one worker per CPU.
 
 The fourth curve, ``search`` (beyond the paper), is a fixed number of iterations of the
 iterated local search per point, seeded with greedy's plan of that point and warm-started from
@@ -28,6 +29,7 @@ import io
 import math
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -205,6 +207,17 @@ def k_versus_r(
     return {m: np.array(k) for m, k in out.items()}
 
 
+def _k_versus_t(
+    scenario: Scenario, steps: list[GreedyStep], times_s: np.ndarray, search_iterations: int
+) -> dict[str, np.ndarray]:
+    """Fig. 3(a)'s curves of one layout: K of each method at each ascending flight time (s)."""
+    curves = {"greedy": greedy_k_versus_t(scenario, steps, times_s)}
+    curves.update({m: sweep_k_versus_t(scenario, m, times_s) for m in ("strip", "zigzag")})
+    if search_iterations:
+        curves["search"] = search_k_versus_t(scenario, steps, times_s, search_iterations)
+    return curves
+
+
 def _csv(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -267,10 +280,15 @@ def compare(x: np.ndarray, curves: dict[str, np.ndarray], n: int) -> dict[str, A
 
 
 def reproduce(
-    out_dir: str | Path, setup: Setup = Setup(), progress: Progress | None = None
+    out_dir: str | Path,
+    setup: Setup = Setup(),
+    progress: Progress | None = None,
+    on_figure: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Compute Fig. 2, 3(a) and 3(b), write their PNG and CSV files and summary.json to
-    ``out_dir``, and return the summary."""
+    ``out_dir``, and return the summary. The layouts are planned in a process pool, one worker
+    per CPU; every result is placed by layout, so the output does not depend on which worker
+    finished first. ``on_figure`` gets one line as each figure's files are written."""
     from mavplan import plots
 
     t0 = time.perf_counter()
@@ -287,39 +305,65 @@ def reproduce(
         if progress is not None:
             progress(done / units, text)
 
-    # Fig. 2: the three trajectories on the bundled layout at T = 400 s
-    fig2 = [paper_plan(one, m, setup.solver) for m in METHODS]
-    title2 = f"Fig. 2: trajectories at T = {setup.t_fig2_s:g} s, r = {setup.r_fig3a_m:g} m"
-    plots.save_trajectories_figure(fig2, out / "fig2.png", title2)
-    write_text_atomic(out / "fig2.csv", _fig2_csv(fig2))
-    tick("Fig. 2")
+    def written(figure: str, name: str) -> None:
+        if on_figure is not None:
+            took = time.perf_counter() - t0
+            on_figure(f"{figure} written: {out / name}.png and .csv after {took:.0f} s")
 
-    # Fig. 3(a): one greedy run to completion per layout gives its whole K(T) curve
-    steps = []
-    for i, sc in enumerate(layouts):
-        steps.append(greedy_sequence(sc, solver=setup.solver))
-        tick(f"greedy sequence, layout {i + 1}/{len(layouts)}")
-    t_end = max(covering_time_s(sc, st) for sc, st in zip(layouts, steps, strict=True))
-    times = time_grid(one, t_end, setup.t_step_s)
-    ka = []
-    for i, (sc, st) in enumerate(zip(layouts, steps, strict=True)):
-        curves = {"greedy": greedy_k_versus_t(sc, st, times)}
-        curves.update({m: sweep_k_versus_t(sc, m, times) for m in ("strip", "zigzag")})
-        if iters:
-            curves["search"] = search_k_versus_t(sc, st, times, iters)
-        ka.append(curves)
-        tick(f"K vs T, layout {i + 1}/{len(layouts)}")
+    with ProcessPoolExecutor() as pool:
+        # Fig. 2 first (short); then greedy's sequences, which the K(T) grid waits for; then
+        # K versus r; K versus T last, once the grid is known
+        fig2_jobs = [pool.submit(paper_plan, one, m, setup.solver) for m in METHODS]
+        step_jobs = [pool.submit(greedy_sequence, sc, solver=setup.solver) for sc in layouts]
+        r_jobs = [
+            pool.submit(k_versus_r, sc, setup.radii_m, setup.t_fig3b_s, setup.solver, iters)
+            for sc in layouts
+        ]
 
-    # Fig. 3(b): K versus r at T = 200 s, a budgeted greedy run per radius
-    kb = []
-    for i, sc in enumerate(layouts):
-        kb.append(k_versus_r(sc, setup.radii_m, setup.t_fig3b_s, setup.solver, iters))
-        tick(f"K vs r, layout {i + 1}/{len(layouts)}")
+        # Fig. 2: the three trajectories on the bundled layout at T = 400 s
+        fig2 = [job.result() for job in fig2_jobs]
+        title2 = f"Fig. 2: trajectories at T = {setup.t_fig2_s:g} s, r = {setup.r_fig3a_m:g} m"
+        plots.save_trajectories_figure(fig2, out / "fig2.png", title2)
+        write_text_atomic(out / "fig2.csv", _fig2_csv(fig2))
+        tick("Fig. 2")
+        written("Fig. 2", "fig2")
 
+        # Fig. 3(a): one greedy run to completion per layout gives its whole K(T) curve
+        steps = []
+        for i, job in enumerate(step_jobs):
+            steps.append(job.result())
+            tick(f"greedy sequence, layout {i + 1}/{len(layouts)}")
+        t_end = max(covering_time_s(sc, st) for sc, st in zip(layouts, steps, strict=True))
+        times = time_grid(one, t_end, setup.t_step_s)
+        t_jobs = [
+            pool.submit(_k_versus_t, sc, st, times, iters)
+            for sc, st in zip(layouts, steps, strict=True)
+        ]
+
+        n, avg, own = setup.n_sensors, f"mean of {len(many)} random layouts", "bundled layout"
+        # Fig. 3(b): K versus r at T = 200 s, a budgeted greedy run per radius
+        kb = []
+        for i, job in enumerate(r_jobs):
+            kb.append(job.result())
+            tick(f"K vs r, layout {i + 1}/{len(layouts)}")
+        mean_b = {m: np.mean([k[m] for k in kb[1:]], axis=0) for m in methods}
+        radii = np.asarray(setup.radii_m, float)
+        plots.save_curves_figure(
+            radii,
+            [(own, kb[0]), (avg, mean_b)],
+            out / "fig3b.png",
+            "communication range r (m)",
+            f"Fig. 3(b): K versus r, T = {setup.t_fig3b_s:g} s",
+            n,
+        )
+        write_text_atomic(out / "fig3b.csv", _curve_csv("r_m", radii, kb[0], mean_b))
+        written("Fig. 3(b)", "fig3b")
+
+        ka = []
+        for i, job in enumerate(t_jobs):
+            ka.append(job.result())
+            tick(f"K vs T, layout {i + 1}/{len(layouts)}")
     mean_a = {m: np.mean([k[m] for k in ka[1:]], axis=0) for m in methods}
-    mean_b = {m: np.mean([k[m] for k in kb[1:]], axis=0) for m in methods}
-    radii = np.asarray(setup.radii_m, float)
-    n, avg, own = setup.n_sensors, f"mean of {len(many)} random layouts", "bundled layout"
     plots.save_curves_figure(
         times,
         [(own, ka[0]), (avg, mean_a)],
@@ -328,16 +372,8 @@ def reproduce(
         f"Fig. 3(a): K versus T, r = {setup.r_fig3a_m:g} m",
         n,
     )
-    plots.save_curves_figure(
-        radii,
-        [(own, kb[0]), (avg, mean_b)],
-        out / "fig3b.png",
-        "communication range r (m)",
-        f"Fig. 3(b): K versus r, T = {setup.t_fig3b_s:g} s",
-        n,
-    )
     write_text_atomic(out / "fig3a.csv", _curve_csv("T_s", times, ka[0], mean_a))
-    write_text_atomic(out / "fig3b.csv", _curve_csv("r_m", radii, kb[0], mean_b))
+    written("Fig. 3(a)", "fig3a")
 
     all_at = {m: [first_time_all(times, k[m], n) for k in ka[1:]] for m in methods}
     summary = {

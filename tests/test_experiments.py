@@ -13,6 +13,8 @@ from mavplan.experiments import (
     first_time_all,
     greedy_k_versus_t,
     k_versus_r,
+    paper_plan,
+    paper_scenario,
     random_layouts,
     reproduce,
     time_grid,
@@ -24,8 +26,12 @@ TINY = Setup(layouts=2, n_sensors=8, t_step_s=50.0, radii_m=(100.0, 300.0), solv
 
 
 def test_reproduce_writes_every_figure_and_csv(tmp_path):
-    seen = []
-    summary = reproduce(tmp_path, TINY, progress=lambda f, text: seen.append(f))
+    seen, lines = [], []
+    summary = reproduce(
+        tmp_path, TINY, progress=lambda f, text: seen.append(f), on_figure=lines.append
+    )
+    assert [line.split(" written: ")[0] for line in lines] == ["Fig. 2", "Fig. 3(b)", "Fig. 3(a)"]
+    assert f"{tmp_path / 'fig3a'}.png and .csv after " in lines[-1]
     for name in ("fig2", "fig3a", "fig3b"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
     assert seen[-1] == 1.0 and seen == sorted(seen)
@@ -48,6 +54,18 @@ def test_reproduce_writes_every_figure_and_csv(tmp_path):
     assert {r["method"] for r in fig2} == {"greedy", "strip", "zigzag"}
     assert set(summary["fig3a_mean"]["greedy_vs_strip"]) == {"greater", "equal", "less"}
     assert summary["fig3a_mean"]["search_vs_greedy"]["less"] == 0
+
+    # the pool's results, placed by layout, are what the same functions give in this process
+    one = paper_scenario(TINY)
+    fig3b = list(csv.DictReader((tmp_path / "fig3b.csv").open()))
+    direct = k_versus_r(one, TINY.radii_m, TINY.t_fig3b_s, TINY.solver, TINY.search_iterations)
+    for m, k in direct.items():
+        assert [int(r[m]) for r in fig3b] == k.tolist()
+    times = [one.uav.t_min_s, *t[1:]]  # the CSV's T_min is rounded
+    greedy = greedy_k_versus_t(one, greedy_sequence(one, solver=TINY.solver), times)
+    assert [int(r["greedy"]) for r in rows] == greedy.tolist()
+    for p in (paper_plan(one, m, TINY.solver) for m in ("greedy", "strip", "zigzag")):
+        assert summary["fig2"][p.method] == {"k": p.k, "length_m": round(p.length_m, 3)}
 
 
 def test_the_search_curve_rises_above_greedy_on_a_paper_layout():
