@@ -9,6 +9,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+from mavplan.errors import InputError
+
 
 def write_atomic(
     path: str | os.PathLike, write: Callable[[IO], Any], *, binary: bool = False
@@ -46,3 +48,16 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 def write_json_atomic(path: str | os.PathLike, doc: Any) -> Path:
     """Write ``doc`` as indented JSON to ``path`` atomically."""
     return write_text_atomic(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+
+
+def read_text(path: str | os.PathLike) -> str:
+    """The UTF-8 text of the file ``path`` (a byte-order mark is dropped); InputError naming the
+    file when it cannot be read or is not UTF-8."""
+    try:
+        return Path(path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})"
+        ) from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None

@@ -26,6 +26,7 @@ import numpy as np
 
 from mavplan import geometry
 from mavplan.errors import InputError
+from mavplan.ioutil import read_text
 from mavplan.planning.result import Plan
 
 STATION_RADIUS_M = 3.0
@@ -133,7 +134,7 @@ def read_jsonl(path: str | Path) -> Track:
     """Read our JSONL flight log. A last line cut short by a killed logger is ignored; any other
     bad line is an InputError naming the line."""
     path = Path(path)
-    lines = path.read_text(encoding="utf-8").split("\n")
+    lines = read_text(path).split("\n")
     samples = []
     for n, line in enumerate(lines, start=1):
         if not line.strip():

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 from mavplan.errors import InputError
 from mavplan.formats import nan_to_none
 from mavplan.geodesy import WGS84
-from mavplan.ioutil import write_text_atomic
+from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import Mission, MissionItem, VehicleProfile
 
 if TYPE_CHECKING:
@@ -160,9 +160,7 @@ def read(path: str | Path) -> Mission:
     """Rebuild the Mission from a GeoJSON file this module wrote."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8-sig"))
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read GeoJSON file: {exc}") from None
+        doc = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(
             f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"

@@ -21,7 +21,7 @@ from typing import Any
 
 from mavplan.errors import InputError
 from mavplan.formats import infer_profile, nan_to_none, speed_of
-from mavplan.ioutil import write_text_atomic
+from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
@@ -156,11 +156,7 @@ def read(path: str | Path) -> Mission:
     """Read a .plan written by us, QGroundControl or any tool following its format."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read plan file: {exc}") from None
-    try:
-        root = json.loads(text)
+        root = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(
             f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from mavplan.errors import InputError
 from mavplan.formats import infer_profile, speed_of
-from mavplan.ioutil import write_text_atomic
+from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
@@ -84,11 +84,7 @@ def read(
     """Read a QGC WPL 110 file (ours, Mission Planner's with CRLF and 6-decimal home, MAVProxy's).
     For ``firmware="px4"`` row 0 becomes the mission's home and the items start at row 1."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read waypoints file: {exc}") from None
-    lines = text.splitlines()
+    lines = read_text(path).splitlines()
     if not lines or lines[0].strip() != HEADER:
         first = lines[0].strip() if lines else ""
         raise InputError(f"{path} line 1: expected the header {HEADER!r}, got {first!r}")
