@@ -9,6 +9,7 @@ relative to the scenario file, to a ``.csv`` (columns ``id,x_m,y_m[,radius_m][,w
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass, field, replace
@@ -19,11 +20,14 @@ import numpy as np
 
 from mavplan.errors import InfeasibleError, InputError
 from mavplan.geodesy import LocalFrame, Origin
+from mavplan.ioutil import read_text
 
 TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation"}
 UAV_KEYS = {"start_m", "end_m", "v_max_m_s", "flight_time_s", "altitude_m"}
 SENSOR_KEYS = {"id", "x_m", "y_m", "radius_m", "weight", "noise_var"}
 ESTIMATION_KEYS = {"noise_var", "signal_range", "bits"}
+EXTENT_M = 2.0e7
+"""Half the Earth's circumference: no coordinate or radius of a local frame is larger (m)."""
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,16 @@ class Estimation:
     noise_var: float = 1.0
     signal_range: float = 1.0
     bits: int = 10
+
+    def validate(self) -> None:
+        """Raise InputError naming the first bad field."""
+        v = self.noise_var
+        if not _is_number(v) or not math.isfinite(v) or v < 0:
+            raise InputError(f"estimation.noise_var must be a number >= 0, got {v!r}")
+        _finite_positive("estimation.signal_range", self.signal_range)
+        b = self.bits
+        if not isinstance(b, int) or isinstance(b, bool) or not 1 <= b <= 32:
+            raise InputError(f"estimation.bits must be an integer from 1 to 32, got {b!r}")
 
 
 @dataclass(frozen=True)
@@ -135,16 +149,21 @@ class Scenario:
             _finite_positive(f"uav.{name}", getattr(u, name))
         for name in ("start_m", "end_m"):
             _point(f"uav.{name}", getattr(u, name))
+        if not math.isfinite(u.budget_m):
+            raise InputError(
+                f"uav.v_max_m_s · flight_time_s must be a finite path length, got "
+                f"{u.v_max_m_s!r} m/s · {u.flight_time_s!r} s"
+            )
         if u.flight_time_s < u.t_min_s * (1 - 1e-12):
             raise InfeasibleError(
                 f"uav.flight_time_s = {u.flight_time_s:g} s is below the minimum "
                 f"T_min = |end − start| / v_max = {u.t_min_s:.6g} s"
             )
         xmin, ymin, xmax, ymax = self.area_m
-        if not all(math.isfinite(v) for v in self.area_m) or xmin >= xmax or ymin >= ymax:
-            raise InputError(
-                f"area_m must be finite [xmin, ymin, xmax, ymax], got {list(self.area_m)}"
-            )
+        for i, v in enumerate(self.area_m):
+            _coordinate(f"area_m[{i}]", v)
+        if xmin >= xmax or ymin >= ymax:
+            raise InputError(f"area_m must be [xmin, ymin, xmax, ymax], got {list(self.area_m)}")
         seen: set[str] = set()
         for i, s in enumerate(self.sensors):
             where = f"sensors[{i}] (id {s.id!r})"
@@ -152,15 +171,13 @@ class Scenario:
                 raise InputError(f"{where}: duplicate sensor id {s.id!r}")
             seen.add(s.id)
             for name in ("x_m", "y_m"):
-                _finite(f"{where}.{name}", getattr(s, name))
-            _finite_positive(f"{where}.radius_m", s.radius_m)
+                _coordinate(f"{where}.{name}", getattr(s, name))
+            if _finite_positive(f"{where}.radius_m", s.radius_m) > EXTENT_M:
+                raise InputError(
+                    f"{where}.radius_m must be at most {EXTENT_M:g} m, got {s.radius_m!r}"
+                )
             _finite_positive(f"{where}.weight", s.weight)
-        e = self.estimation
-        if not _is_number(e.noise_var) or not math.isfinite(e.noise_var) or e.noise_var < 0:
-            raise InputError(f"estimation.noise_var must be a number >= 0, got {e.noise_var!r}")
-        _finite_positive("estimation.signal_range", e.signal_range)
-        if not isinstance(e.bits, int) or isinstance(e.bits, bool) or not 1 <= e.bits <= 32:
-            raise InputError(f"estimation.bits must be an integer from 1 to 32, got {e.bits!r}")
+        self.estimation.validate()
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario-file document (sensors inline)."""
@@ -214,10 +231,17 @@ def _finite_positive(name: str, v: Any) -> float:
     return v
 
 
+def _coordinate(name: str, v: Any) -> float:
+    v = _finite(name, v)
+    if abs(v) > EXTENT_M:
+        raise InputError(f"{name} must be within ±{EXTENT_M:g} m of the origin, got {v!r}")
+    return v
+
+
 def _point(name: str, v: Any) -> tuple[float, float]:
     if not isinstance(v, list | tuple) or len(v) != 2:
         raise InputError(f"{name} must be a pair [x, y] in metres, got {v!r}")
-    return (_finite(f"{name}[0]", v[0]), _finite(f"{name}[1]", v[1]))
+    return (_coordinate(f"{name}[0]", v[0]), _coordinate(f"{name}[1]", v[1]))
 
 
 def _mapping(name: str, v: Any, allowed: set[str], required: set[str] = frozenset()) -> dict:
@@ -262,6 +286,7 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
     default_weight = _finite_positive("defaults.weight", defaults.get("weight", 1.0))
     est = _mapping("estimation", doc.get("estimation") or {}, ESTIMATION_KEYS)
     estimation = Estimation(**est)
+    estimation.validate()  # sensor weights are computed from it
     raw = doc["sensors"]
     if isinstance(raw, str):
         raw = _read_sensor_file(raw, base_dir or Path("."), LocalFrame(origin))
@@ -344,7 +369,7 @@ def _read_sensor_file(rel: str, base_dir: Path, frame: LocalFrame) -> list[dict]
 
 def _read_csv(path: Path) -> list[dict]:
     out = []
-    with path.open(newline="", encoding="utf-8") as fh:
+    with io.StringIO(read_text(path), newline="") as fh:
         reader = csv.DictReader(fh)
         cols = set(reader.fieldnames or [])
         if not {"id", "x_m", "y_m"} <= cols:
@@ -368,7 +393,7 @@ def _read_csv(path: Path) -> list[dict]:
 
 def _read_geojson(path: Path, frame: LocalFrame) -> list[dict]:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path.name}: not valid JSON: {exc}") from None
     feats = doc.get("features") if isinstance(doc, dict) else None
@@ -401,7 +426,7 @@ def load(path: str | Path) -> Scenario:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"scenario file {str(path)!r} does not exist")
-    text = path.read_text(encoding="utf-8")
+    text = read_text(path)
     if path.suffix.lower() == ".json":
         try:
             doc = json.loads(text)
@@ -413,7 +438,10 @@ def load(path: str | Path) -> Scenario:
         try:
             doc = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            raise InputError(f"{path}: not valid YAML: {exc}") from None
+            mark = getattr(exc, "problem_mark", None)
+            where = f" line {mark.line + 1} column {mark.column + 1}" if mark else ""
+            problem = getattr(exc, "problem", None) or " ".join(str(exc).split())
+            raise InputError(f"{path}{where}: not valid YAML: {problem}") from None
     return from_dict(doc, path.parent, source=str(path))
 
 

@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 
 from mavplan import geometry
-from mavplan.errors import InputError
+from mavplan.errors import InputError, PlannerBugError
 from mavplan.estimation import mse as mse_homogeneous
 from mavplan.estimation import mse_weighted
-from mavplan.scenario import Scenario, from_dict
+from mavplan.scenario import EXTENT_M, Scenario, from_dict
 
 
 @dataclass(frozen=True)
@@ -129,28 +129,54 @@ def finish_plan(
 
 
 def load_plan(path: str | Path) -> Plan:
-    """Read a plan.json written by ``Plan.save``; the referee checks it again."""
+    """Read a plan.json written by ``Plan.save``; the referee checks it again. InputError naming
+    the file for anything that is not such a plan, or that the referee rejects."""
+    from mavplan.ioutil import read_text
+
     path = Path(path)
     if not path.is_file():
         raise InputError(f"plan file {str(path)!r} does not exist")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_text(path))
         spec, wps, labels = doc["scenario_spec"], doc["waypoints_m"], doc["waypoint_sensors"]
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON: {exc}") from None
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: not a mavplan plan.json (missing key {exc})") from None
     scenario = from_dict(spec, path.parent, source=f"{path}:scenario_spec")
+    if not (
+        isinstance(wps, list)
+        and len(wps) >= 2
+        and all(isinstance(w, list) and len(w) == 2 and all(map(_coordinate, w)) for w in wps)
+    ):
+        raise InputError(
+            f"{path}: waypoints_m must be a list of at least two [x, y], metres within "
+            f"±{EXTENT_M:g} of the origin"
+        )
     index = {sid: i for i, sid in enumerate(scenario.ids)}
+    if not isinstance(labels, list) or not all(
+        s is None or (isinstance(s, str) and s in index) for s in labels
+    ):
+        raise InputError(f"{path}: waypoint_sensors must list the scenario's sensor ids or null")
+    stats, runtime = doc.get("stats") or {}, doc.get("runtime_s", 0.0)
+    if not isinstance(stats, dict) or not _finite(runtime):
+        raise InputError(f"{path}: stats must be an object and runtime_s a number of seconds")
     try:
-        sensor_idx = [None if s is None else index[s] for s in labels]
-    except KeyError as exc:
-        raise InputError(f"{path}: waypoint_sensors names unknown sensor {exc}") from None
-    return finish_plan(
-        scenario,
-        doc.get("method", "unknown"),
-        np.asarray(wps, float),
-        sensor_idx,
-        doc.get("runtime_s", 0.0),
-        doc.get("stats"),
-    )
+        return finish_plan(
+            scenario,
+            str(doc.get("method", "unknown")),
+            np.asarray(wps, float),
+            [None if s is None else index[s] for s in labels],
+            runtime,
+            stats,
+        )
+    except PlannerBugError as exc:
+        raise InputError(f"{path}: the referee rejects this plan: {exc}") from None
+
+
+def _finite(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _coordinate(v: Any) -> bool:
+    return _finite(v) and abs(v) <= EXTENT_M
