@@ -129,13 +129,9 @@ def _span(values, spec: str = ".3g") -> str:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from mavplan import plots
-
     plan = _plan_scenario(args)
     out = Path(args.output)
-    plan.save(out / "plan.json")
-    plots.save_plan_figure(plan, out / "plan.png")
-    missions = _write_missions(plan, args, out)
+    missions = _write_outputs(plan, args, out)
     if args.json:
         print(json.dumps(plan.to_dict(), indent=2))
     else:
@@ -157,11 +153,14 @@ def _profile(args: argparse.Namespace):
     )
 
 
-def _write_missions(plan, args: argparse.Namespace, out: Path) -> list[Path]:
-    """mission.plan, mission.waypoints, mission.geojson and mission.kml in ``out``."""
-    from mavplan import formats, mission
+def _write_outputs(plan, args: argparse.Namespace, out: Path) -> list[Path]:
+    """plan.json, plan.png, and mission.plan, .waypoints, .geojson and .kml (returned) in
+    ``out``. The mission is built first, so a plan that cannot become one writes nothing."""
+    from mavplan import formats, mission, plots
 
     m = mission.build(plan, _profile(args))
+    plan.save(out / "plan.json")
+    plots.save_plan_figure(plan, out / "plan.png")
     return [
         formats.write(m, out / f"mission{ext}", plan=plan) for ext in formats.EXTENSIONS.values()
     ]
@@ -395,7 +394,7 @@ def _fit_to_vehicle(sc, firmware: str, kind: str):
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from mavplan import formats, plots
+    from mavplan import formats
     from mavplan.sim import SimVehicle, free_udp_port
 
     out = Path(args.output)
@@ -403,10 +402,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not args.keep_v_max:
         sc = _fit_to_vehicle(sc, args.firmware, args.vehicle)
     plan = _plan_scenario(args, sc)
-    plan.save(out / "plan.json")
-    plots.save_plan_figure(plan, out / "plan.png")
+    files = _write_outputs(plan, args, out)
     print(summary(plan))
-    files = _write_missions(plan, args, out)
     print(f"missions   {', '.join(str(m) for m in files)}")
     flown = formats.read(out / "mission.plan")  # fly what a user would load, as written
     port = free_udp_port()

@@ -34,17 +34,17 @@ MissionSource = Union["Mission", Callable[[str, str], "Mission"]]
 def mission_file(path: str | Path) -> MissionSource:
     """A MissionSource for the file ``path`` (.plan, .waypoints, ...), checked before connecting:
     a .plan is read now; a .waypoints file does not say which autopilot it is for, so it is read
-    as the connected vehicle's once that is known."""
+    now to refuse a bad one, and again as the connected vehicle's once that is known."""
     from mavplan import formats
+    from mavplan.formats import waypoints
 
     if formats.format_of(path) != "waypoints":
         return formats.read(path)
     if not Path(path).is_file():
         raise InputError(f"mission file {str(path)!r} does not exist")
+    waypoints.read(path)
 
     def load(firmware: str, vehicle: str) -> Mission:
-        from mavplan.formats import waypoints
-
         return waypoints.read(path, firmware=firmware, vehicle=vehicle)
 
     return load
