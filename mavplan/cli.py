@@ -498,7 +498,7 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser that takes any word starting with a minus and a digit as a value, not
     an option: ``--home -35.36,149.17,584`` and ``--flight-time -1e3`` (Python 3.11's argparse
-    knows only plain negative numbers; this is the rule of Python 3.13's). No option of mavplan
+    knows only plain negative numbers; newer ones use this same pattern). No option of mavplan
     starts with a digit; subcommand parsers inherit the class."""
 
     def __init__(self, *args, **kwargs) -> None:
