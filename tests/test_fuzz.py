@@ -195,25 +195,36 @@ def cases(seed: int, n: int, path: Path, dest: Path):
 
 
 def test_plan_on_mangled_scenarios(good, tmp_path, capsys):
+    codes = set()
     for target, out in cases(1, 40, good / "scenario.yaml", tmp_path):
         method = ["--method", "strip"] if target.stat().st_size % 2 else []
-        run(["plan", str(target), *method, "-o", str(out)], out, capsys)
+        codes.add(run(["plan", str(target), *method, "-o", str(out)], out, capsys))
+    assert codes == {0, 2}  # some mutants get past the parser into the planners
 
 
 def test_export_of_mangled_plans(good, tmp_path, capsys):
+    codes = set()
     for target, out in cases(2, 40, good / "plan.json", tmp_path):
-        run(["export", str(target), "--format", "plan", "-o", str(out / "m.plan")], out, capsys)
+        argv = ["export", str(target), "--format", "plan", "-o", str(out / "m.plan")]
+        codes.add(run(argv, out, capsys))
+    assert codes == {0, 2}
 
 
 @pytest.mark.parametrize("log", ["flight.jsonl", "flight.tlog"])
 def test_report_of_mangled_flight_logs(good, tmp_path, capsys, log):
     # its plan.json is read as export reads it, fuzzed above
+    codes = set()
     for target, out in cases(3, 10, good / log, tmp_path):
-        run(["report", str(target), "--plan", str(good / "plan.json"), "-o", str(out)], out, capsys)
+        argv = ["report", str(target), "--plan", str(good / "plan.json"), "-o", str(out)]
+        codes.add(run(argv, out, capsys))
+    # a damaged .tlog packet is dropped by pymavlink's robust parser, the rest is read
+    assert codes == ({0} if log == "flight.tlog" else {0, 2})
 
 
 @pytest.mark.parametrize("name", ["mission.plan", "mission.waypoints"])
 def test_upload_of_mangled_missions(good, tmp_path, capsys, name):
     url = f"udpin://127.0.0.1:{free_udp_port()}"
+    codes = set()
     for target, out in cases(5, 30, good / name, tmp_path):
-        run(["upload", str(target), "--connect", url, "--timeout", "0.1"], out, capsys)
+        codes.add(run(["upload", str(target), "--connect", url, "--timeout", "0.1"], out, capsys))
+    assert codes == {1, 2}  # refused at once, or read and then no vehicle answered
