@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -103,18 +104,40 @@ def summary(plan, startup_s: float | None = None) -> str:
             f"margin     {plan.stats['margin_m']:g} m: K = {plan.stats['k_within_margin']} "
             "entered at least that deep",
         )
+        warning = _margin_warning(sc, plan.stats["margin_m"])
+        if warning:
+            lines.insert(4, warning)
     return "\n".join(lines)
 
 
-def cmd_plan(args: argparse.Namespace) -> int:
-    from mavplan import plots
+def _margin_warning(sc, margin_m: float) -> str | None:
+    """A warning line when ``margin_m`` (m) shrinks disks of ``sc`` by more than half their
+    radius (radii below twice the margin, e.g. a scenario in other units than metres), else None."""
+    from mavplan.planning import shrink_radii
 
+    true, planned = sc.radii, shrink_radii(sc, margin_m).radii
+    hit = planned < true / 2
+    if not hit.any():
+        return None
+    cut = 100 * (1 - planned[hit] / true[hit])
+    return (
+        f"warning    --margin-m {margin_m:g} shrinks {int(hit.sum())} of {sc.n} disks by more "
+        f"than half: by {_span(cut, '.0f')} % (radius {_span(true[hit])} m planned as "
+        f"{_span(planned[hit])} m); --margin-m 0 plans the true disks"
+    )
+
+
+def _span(values, spec: str = ".3g") -> str:
+    """``"a"`` or ``"a–b"``: the least and greatest of ``values`` formatted by ``spec``."""
+    lo, hi = format(min(values), spec), format(max(values), spec)
+    return lo if lo == hi else f"{lo}–{hi}"
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
     plan = _plan_scenario(args)
     startup_s = time.perf_counter() - _STARTED - plan.runtime_s
     out = Path(args.output)
-    plan.save(out / "plan.json")
-    plots.save_plan_figure(plan, out / "plan.png")
-    missions = _write_missions(plan, args, out)
+    missions = _write_outputs(plan, args, out)
     if args.json:
         print(json.dumps(plan.to_dict(), indent=2))
     else:
@@ -136,11 +159,14 @@ def _profile(args: argparse.Namespace):
     )
 
 
-def _write_missions(plan, args: argparse.Namespace, out: Path) -> list[Path]:
-    """mission.plan, mission.waypoints, mission.geojson and mission.kml in ``out``."""
-    from mavplan import formats, mission
+def _write_outputs(plan, args: argparse.Namespace, out: Path) -> list[Path]:
+    """plan.json, plan.png, and mission.plan, .waypoints, .geojson and .kml (returned) in
+    ``out``. The mission is built first, so a plan that cannot become one writes nothing."""
+    from mavplan import formats, mission, plots
 
     m = mission.build(plan, _profile(args))
+    plan.save(out / "plan.json")
+    plots.save_plan_figure(plan, out / "plan.png")
     return [
         formats.write(m, out / f"mission{ext}", plan=plan) for ext in formats.EXTENSIONS.values()
     ]
@@ -164,13 +190,13 @@ def cmd_export(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- reproduce
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from mavplan import experiments
-    from mavplan.progress import ProgressLine
+    from mavplan.progress import ProgressLine, say
 
     if args.layouts < 1:
         raise InputError(f"--layouts must be at least 1, got {args.layouts}")
     setup = experiments.Setup(layouts=args.layouts, solver=args.solver)
     with ProgressLine("reproducing") as bar:
-        summary = experiments.reproduce(args.output, setup, progress=bar)
+        summary = experiments.reproduce(args.output, setup, progress=bar, on_figure=say)
     out = Path(args.output)
     f2 = summary["fig2"]
     print(
@@ -374,7 +400,7 @@ def _fit_to_vehicle(sc, firmware: str, kind: str):
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from mavplan import formats, plots
+    from mavplan import formats
     from mavplan.sim import SimVehicle, free_udp_port
 
     out = Path(args.output)
@@ -383,10 +409,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         sc = _fit_to_vehicle(sc, args.firmware, args.vehicle)
     plan = _plan_scenario(args, sc)
     startup_s = time.perf_counter() - _STARTED - plan.runtime_s
-    plan.save(out / "plan.json")
-    plots.save_plan_figure(plan, out / "plan.png")
+    files = _write_outputs(plan, args, out)
     print(summary(plan, startup_s))
-    files = _write_missions(plan, args, out)
     print(f"missions   {', '.join(str(m) for m in files)}")
     flown = formats.read(out / "mission.plan")  # fly what a user would load, as written
     port = free_udp_port()
@@ -478,8 +502,19 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that takes any word starting with a minus and a digit as a value, not
+    an option: ``--home -35.36,149.17,584`` and ``--flight-time -1e3`` (Python 3.11's argparse
+    knows only plain negative numbers; newer ones use this same pattern). No option of mavplan
+    starts with a digit; subcommand parsers inherit the class."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"-\.?\d")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="mavplan",
         description="Plan UAV data-collection flights over sensor networks, write the missions "
         "ground stations load, fly them on PX4/ArduPilot (or the built-in vehicle) and report.",
