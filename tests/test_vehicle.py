@@ -72,15 +72,15 @@ def test_good_urls_pass(url):
     ],
 )
 def test_cli_upload_refuses_bad_input_before_connecting(args, message, tmp_path, capsys):
-    # nothing listens on the port: bad input must be reported without waiting for a heartbeat
+    # nothing listens on the port: had it connected first, it would end in 'no heartbeat', exit 1
     url = f"udpin://127.0.0.1:{free_udp_port()}"
-    t0 = time.monotonic()
     code = cli.main(
         ["upload", *(str(tmp_path / a) if "." in a else a for a in args), "--connect", url]
     )
     assert code == 2
-    assert message in capsys.readouterr().err
-    assert time.monotonic() - t0 < 1.0
+    err = capsys.readouterr().err
+    assert message in err
+    assert "heartbeat" not in err
 
 
 @pytest.mark.parametrize("v_max", [0.0, -3.0, float("nan"), float("inf")])
