@@ -272,13 +272,13 @@ def cmd_sim(args: argparse.Namespace) -> int:
     )
     o = sim.origin
     with sim:
-        print(
-            f"mavplan sim: {args.autopilot} {args.vehicle} at {o.lat_deg:.6f},{o.lon_deg:.6f},"
-            f"{o.alt_m:g} on {args.url}, speedup {args.speedup:g}, loss {args.loss:g} "
-            "(Ctrl-C stops)",
-            flush=True,
-        )
-        try:
+        try:  # a Ctrl-C as soon as the line below is out stops as cleanly as a later one
+            print(
+                f"mavplan sim: {args.autopilot} {args.vehicle} at {o.lat_deg:.6f},"
+                f"{o.lon_deg:.6f},{o.alt_m:g} on {args.url}, speedup {args.speedup:g}, "
+                f"loss {args.loss:g} (Ctrl-C stops)",
+                flush=True,
+            )
             sim.join()
         except KeyboardInterrupt:
             print("mavplan sim: stopped", flush=True)
