@@ -416,3 +416,24 @@ def ardupilot_stored(
         return None
     alt_cm = np.int32(f32(z) * f32(100.0))  # C float -> int32 truncates towards zero
     return stored_frame, (out[0], out[1], out[2], out[3]), x, y, float(f32(alt_cm) / f32(100.0))
+
+
+def stored_form(
+    firmware: Firmware,
+    vehicle: VehicleKind,
+    command: int,
+    frame: int,
+    params: tuple[float, float, float, float],
+    x: int,
+    y: int,
+    z: float,
+) -> RawFields:
+    """The fields an autopilot hands an uploaded MISSION_ITEM_INT back with: PX4's stored form
+    (``px4_stored_form``, its heading param4 not yet wrapped) or ArduPilot's
+    (``ardupilot_stored``; the item's own fields for a command that model does not cover). The
+    upload check and the built-in vehicle both take it from here."""
+    if firmware == "px4":
+        stored_frame, kept = px4_stored_form(frame, command, params)
+        return stored_frame, kept, x, y, z
+    stored = ardupilot_stored(vehicle, command, frame, params, x, y, z)
+    return (frame, params, x, y, z) if stored is None else stored

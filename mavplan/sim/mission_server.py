@@ -8,12 +8,12 @@ acknowledged again. Download: MISSION_REQUEST_LIST -> MISSION_COUNT, then MISSIO
 An upload replaces the stored items only once complete and valid.
 
 ArduPilot keeps home at seq 0 of the mission: whatever is uploaded there, a download returns
-the current home (0, 0, 0 while home is unknown). It stores each other item as
-``mission.ardupilot_stored`` says (params dropped or cut to whole numbers, frames normalised,
-current 0, autocontinue 1) and hands that back. While it is still initialising it refuses any
-upload with MAV_MISSION_NO_SPACE ("Only 0 items are supported"). PX4 keeps an item as its own
-fields and hands back what they hold (:func:`px4_stored`): the _INT frame, only the params its
-command keeps, the heading wrapped to [0, 360) degrees in float32, as real PX4 1.17 SIH does.
+the current home (0, 0, 0 while home is unknown). Every other item is stored as
+``mission.stored_form`` says and handed back so. ArduPilot drops params or cuts them to whole
+numbers and normalises frames (current 0, autocontinue 1); while it is still initialising it
+refuses any upload with MAV_MISSION_NO_SPACE ("Only 0 items are supported"). PX4 hands back the
+_INT frame, only the params its command keeps, and the heading wrapped to [0, 360) degrees in
+float32, as real PX4 1.17 SIH does.
 """
 
 from __future__ import annotations
@@ -33,8 +33,7 @@ from mavplan.mission import (
     MAV_FRAME_MISSION,
     PX4_INT_FRAME,
     PX4_KEPT_PARAMS,
-    ardupilot_stored,
-    px4_stored_form,
+    stored_form,
 )
 from mavplan.sim.autopilots import Flavour
 from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
@@ -259,22 +258,27 @@ class MissionServer:
             self._request(up, len(up.items))
 
     def _commit(self, partner, mission_type: int, items: list[RawItem], now: float) -> None:
-        if self.f.mission_home_at_seq0 and mission_type == MAV_MISSION_TYPE_MISSION and items:
-            items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *map(self._stored, items[1:])]
-        if self.f.autopilot == "px4" and mission_type == MAV_MISSION_TYPE_MISSION:
-            items = [px4_stored(it) for it in items]
+        if mission_type == MAV_MISSION_TYPE_MISSION and items:
+            if self.f.mission_home_at_seq0:
+                items = [replace(items[0], frame=MAV_FRAME_GLOBAL), *map(self._stored, items[1:])]
+            else:
+                items = [self._stored(it) for it in items]
         self.stores[mission_type] = list(items)
         self._last_done = (partner, mission_type, len(items), now)
         self._ack(partner, MAV_MISSION_ACCEPTED, mission_type)
         self._on_commit(mission_type, self.items(mission_type))
 
     def _stored(self, it: RawItem) -> RawItem:
-        """An item as ArduPilot keeps it (``mission.ardupilot_stored``)."""
+        """An item as this autopilot keeps it (``mission.stored_form``): PX4 with its heading
+        wrapped, ArduPilot with current 0 and autocontinue 1."""
         params = (it.param1, it.param2, it.param3, it.param4)
-        kept = ardupilot_stored(self.f.vehicle, it.command, it.frame, params, it.x, it.y, it.z)
-        if kept is None:
-            return replace(it, current=0, autocontinue=1)
-        frame, (p1, p2, p3, p4), x, y, z = kept
+        frame, (p1, p2, p3, p4), x, y, z = stored_form(
+            self.f.autopilot, self.f.vehicle, it.command, it.frame, params, it.x, it.y, it.z
+        )
+        if self.f.autopilot == "px4":
+            if it.frame in PX4_INT_FRAME and it.command in PX4_KEPT_PARAMS:
+                p4 = px4_heading_deg(p4)
+            return replace(it, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
         return replace(
             it, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z,
             current=0, autocontinue=1,
@@ -364,16 +368,6 @@ def px4_heading_deg(deg: float) -> float:
     if not f(0) <= rad < two_pi:
         rad = rad - two_pi * np.floor(rad * (f(1) / two_pi))
     return float(rad * (f(180) / f(math.pi)))
-
-
-def px4_stored(item: RawItem) -> RawItem:
-    """A received mission item as PX4 stores it and hands it back over MISSION_ITEM_INT."""
-    frame, (p1, p2, p3, p4) = px4_stored_form(
-        item.frame, item.command, (item.param1, item.param2, item.param3, item.param4)
-    )
-    if item.frame in PX4_INT_FRAME and item.command in PX4_KEPT_PARAMS:
-        p4 = px4_heading_deg(p4)
-    return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
 
 
 def _raw(msg, integer: bool) -> RawItem:

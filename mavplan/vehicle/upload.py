@@ -2,12 +2,11 @@
 
 MissionRaw carries MISSION_ITEM_INT fields unchanged, so it works on PX4 and ArduPilot alike.
 ArduPilot keeps its home position in seq 0 and overwrites it, so that item is only checked to
-exist. Every other item must come back exactly as the autopilot stores it: PX4 as
-``mission.px4_stored_form`` says (the _INT twin of its frame, 0 for the params its command has no
-field for, its heading wrapped to [0, 360) degrees through float32 radians), ArduPilot as
-``mission.ardupilot_stored`` says (some params dropped or cut to whole numbers, frames
-normalised). Apart from exactly those, every field must be identical (command, frame, params,
-lat/lon integers, altitude, autocontinue).
+exist. Every other item must come back exactly as the autopilot stores it
+(``mission.stored_form``): PX4 as the _INT twin of its frame, 0 for the params its command has no
+field for, its heading wrapped to [0, 360) degrees through float32 radians; ArduPilot with some
+params dropped or cut to whole numbers and frames normalised. Apart from exactly those, every
+field must be identical (command, frame, params, lat/lon integers, altitude, autocontinue).
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ import numpy as np
 
 from mavplan import mission as mv
 from mavplan.errors import UploadError
-from mavplan.mission import COMMAND_NAMES, ardupilot_stored
+from mavplan.mission import COMMAND_NAMES
 
 if TYPE_CHECKING:
     from mavplan.mission import Firmware, Mission, MissionItem, VehicleKind
@@ -132,16 +131,12 @@ def _same_heading(a: float, b: float) -> bool:
 
 
 def expected_back(item: RawItem, firmware: Firmware, vehicle: VehicleKind) -> RawItem:
-    """The item as the autopilot hands it back after storing it (PX4's heading not yet wrapped:
-    see _same_heading); unchanged for ArduPilot commands ``ardupilot_stored`` does not model."""
+    """The item as the autopilot hands it back after storing it (``mission.stored_form``; PX4's
+    heading not yet wrapped: see _same_heading)."""
     params = (item.param1, item.param2, item.param3, item.param4)
-    if firmware == "px4":
-        frame, (p1, p2, p3, p4) = mv.px4_stored_form(item.frame, item.command, params)
-        return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4)
-    kept = ardupilot_stored(vehicle, item.command, item.frame, params, item.x, item.y, item.z)
-    if kept is None:
-        return item
-    frame, (p1, p2, p3, p4), x, y, z = kept
+    frame, (p1, p2, p3, p4), x, y, z = mv.stored_form(
+        firmware, vehicle, item.command, item.frame, params, item.x, item.y, item.z
+    )
     return replace(item, frame=frame, param1=p1, param2=p2, param3=p3, param4=p4, x=x, y=y, z=z)
 
 
