@@ -1,39 +1,35 @@
 """Reports from the logs that real autopilots write: ArduPilot's dataflash .BIN and PX4's .ulg.
 
-One short mission per autopilot is flown on its real SITL build (tests/sitl.py) with pymavlink, as
-a ground station flies it, while ``mavplan log`` records our live JSONL of the same flight on a
-second link. The autopilot's own log must then give the live log's K, entries and missed disks,
+One short mission per autopilot is flown on its real SITL build (tests/sitl.py) by ``vehicle.fly``,
+which records our live JSONL of the flight. The autopilot's own log must then give the live log's
+K, entries and missed disks,
 and copies of it damaged here (cut short, overwritten in the middle) a partial report that says
 where, or a clear error when nothing is readable.
 """
 
 from __future__ import annotations
 
-import functools
+import asyncio
 import json
-import math
 import re
 import shutil
-import signal
-import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-from pymavlink import mavutil
-from pymavlink.mavutil import mavlink as ml
-from test_flight import mavplan_process, wait_for_lines
 
 import sitl
-from mavplan import cli, mission, planning, report
+from mavplan import cli, mission, planning, report, vehicle
 from mavplan.errors import InputError
 from mavplan.scenario import random_scenario
+from mavplan.vehicle.flight import first
+from mavplan.vehicle.link import Link
 
 pytestmark = pytest.mark.sitl
 
 FLIGHT_WALL_S = 120.0
-"""Wall seconds a test flight may take from upload to disarm before it counts as stuck."""
+"""Wall seconds the autopilot may take to disarm after landing before it counts as stuck."""
 SPEEDUP = 5.0
 """Simulated seconds per wall second: the autopilots time a mission upload out in their own
 seconds, so a faster one drops a ground station slowed down by a loaded machine."""
@@ -48,99 +44,12 @@ def flown_plan(flight_time_s: float):
     return planning.plan(sc, "greedy", margin_m=8.0)
 
 
-def _send_heartbeat(conn) -> None:
-    conn.mav.heartbeat_send(ml.MAV_TYPE_GCS, ml.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-
-
-def _upload(conn, m: mission.Mission, deadline: float) -> None:
-    """The MAVLink mission protocol from the ground station's side, started over when the
-    autopilot stops asking for items (it times out on a slow ground station)."""
-    while time.monotonic() < deadline:
-        conn.mav.mission_count_send(conn.target_system, conn.target_component, len(m.items))
-        kinds = ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"]
-        while (msg := conn.recv_match(type=kinds, blocking=True, timeout=2)) is not None:
-            if msg.get_type() == "MISSION_ACK":
-                if msg.type == ml.MAV_MISSION_ACCEPTED:
-                    return
-                break  # e.g. a timed-out transfer: start over
-            it = m.items[msg.seq]
-            conn.mav.mission_item_int_send(
-                conn.target_system, conn.target_component, it.seq, it.frame, it.command,
-                it.current, it.autocontinue, it.param1, it.param2, it.param3, it.param4,
-                it.x_int, it.y_int, it.alt_m,
-            )  # fmt: skip
-    raise AssertionError("mission upload did not finish")
-
-
-def _until(conn, deadline: float, done, what: str, act=None) -> float:
-    """Read messages until ``done(msg)``; ``act()`` (and a heartbeat) once a second meanwhile.
-    Returns the vehicle time (s) of the last GLOBAL_POSITION_INT read before that message."""
-    last, t_s = 0.0, math.nan
-    while time.monotonic() < deadline:
-        if time.monotonic() - last > 1.0:
-            last = time.monotonic()
-            _send_heartbeat(conn)
-            if act is not None:
-                act()
-        msg = conn.recv_match(blocking=True, timeout=0.2)
-        if msg is None or msg.get_srcComponent() != 1:
-            continue
-        if done(msg):
-            return t_s
-        if msg.get_type() == "GLOBAL_POSITION_INT":
-            t_s = msg.time_boot_ms / 1000.0
-    raise AssertionError(f"the autopilot never {what}")
-
-
-def _armed(msg) -> bool:
-    return msg.get_type() == "HEARTBEAT" and bool(msg.base_mode & ml.MAV_MODE_FLAG_SAFETY_ARMED)
-
-
-def fly(ap: sitl.Autopilot, m: mission.Mission) -> float:
-    """Upload ``m``, take off and fly it in AUTO until the autopilot lands and disarms; returns
-    the vehicle time (s) of its last position before the disarm."""
-    deadline = time.monotonic() + FLIGHT_WALL_S
-    if ap.firmware == "px4":  # its GCS link answers whoever speaks to it first
-        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{18570 + ap.instance}")
-        _send_heartbeat(conn)
-    else:
-        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}")
-    try:
-        conn.wait_heartbeat(timeout=10)
-        _upload(conn, m, deadline)
-        conn.mav.request_data_stream_send(conn.target_system, 0, ml.MAV_DATA_STREAM_ALL, 4, 1)
-        cmd = conn.mav.command_long_send
-        sysid, comp = conn.target_system, conn.target_component
-        arm = functools.partial(cmd, sysid, comp, ml.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, *[0] * 6)
-        if ap.firmware == "px4":  # AUTO.MISSION (custom main mode 4, sub mode 4) takes off
-            custom = ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            auto = functools.partial(cmd, sysid, comp, ml.MAV_CMD_DO_SET_MODE, 0, custom, 4, 4,
-                                     *[0] * 4)  # fmt: skip
-            _until(conn, deadline, _armed, "armed", lambda: (auto(), arm()))
-        else:  # ArduCopter: take off in GUIDED, then AUTO
-            guided = conn.mode_mapping()["GUIDED"]
-            _until(conn, deadline,
-                   lambda x: x.get_type() == "HEARTBEAT" and x.custom_mode == guided,
-                   "switched to GUIDED", lambda: conn.set_mode("GUIDED"))  # fmt: skip
-            _until(conn, deadline, _armed, "armed", arm)
-            alt = m.items[1].alt_m
-            takeoff = functools.partial(cmd, sysid, comp, ml.MAV_CMD_NAV_TAKEOFF, 0, *[0] * 6, alt)
-            _until(conn, deadline,
-                   lambda x: x.get_type() == "GLOBAL_POSITION_INT" and x.relative_alt > 900 * alt,
-                   "climbed to the mission altitude", takeoff)  # fmt: skip
-            conn.set_mode("AUTO")
-        return _until(conn, deadline, lambda x: x.get_type() == "HEARTBEAT" and not _armed(x),
-                      "landed and disarmed")  # fmt: skip
-    finally:
-        conn.close()
-
-
-def wait_for_vehicle_time(path: Path, t_s: float, timeout_s: float, proc) -> None:
-    """Until the live log at ``path`` holds a sample at vehicle time ``t_s`` or later."""
-    deadline = time.monotonic() + timeout_s
-    while report.read_flight(path).t_s[-1] < t_s:
-        assert proc.poll() is None and time.monotonic() < deadline, f"{path} stopped before {t_s} s"
-        time.sleep(0.2)
+async def _until_disarmed(url: str) -> None:
+    """Until the autopilot has disarmed after its landing (it then closes its log whole)."""
+    async with Link(url) as link:
+        await first(
+            link.telemetry.subscribe_armed(), lambda armed: not armed, FLIGHT_WALL_S, "the disarm"
+        )
 
 
 @pytest.fixture(
@@ -158,20 +67,9 @@ def flight(request, tmp_path_factory):
     home = (start.home_lat_deg, start.home_lon_deg, start.home_alt_m)
     with sitl.autopilot(name, home, speedup=SPEEDUP) as ap:
         m = mission.build(plan, mission.VehicleProfile(firmware=ap.firmware))
-        second = f"tcpout://127.0.0.1:{5762 + 10 * ap.instance}"  # ArduPilot's second port
-        link = ap.url if ap.firmware == "px4" else second
         live = d / "live.jsonl"
-        logger = mavplan_process(
-            "log", "--plan", str(d / "plan.json"), "-o", str(live), "--connect", link
-        )
-        try:
-            wait_for_lines(live, 1, 30.0, logger)
-            landed_s = fly(ap, m)
-            wait_for_vehicle_time(live, landed_s, 60.0, logger)  # a loaded machine makes it lag
-        finally:
-            logger.send_signal(signal.SIGINT)
-            _, stderr = logger.communicate(timeout=30)
-        assert logger.returncode == 0, stderr
+        assert vehicle.fly(m, plan, ap.url, live).end == "landed"
+        asyncio.run(_until_disarmed(ap.url))
         ap.stop()  # the autopilot closes its log
         (log,) = ap.logs()
         onboard = d / log.name
