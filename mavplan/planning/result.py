@@ -34,10 +34,33 @@ class Plan:
     entry_distance_m: tuple[float, ...]
     runtime_s: float
     stats: dict[str, Any] = field(default_factory=dict)
+    poses: np.ndarray | None = None
+    """(M, 3) x, y (m), heading (rad from east towards north): start, one per visited disk, end;
+    None for rho = 0. STAND-IN for the lead's turn-aware Plan API until it lands on main."""
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Minimum turn radius rho the plan was made for, metres (0: a polyline)."""
+        return float(self.stats.get("turn_radius_m", 0.0))
+
+    @property
+    def curve(self) -> list[geometry.Segment]:
+        """The exact lines and arcs: shortest Dubins paths between consecutive poses."""
+        from mavplan.planning import dubins
+
+        if self.poses is None or self.turn_radius_m == 0:
+            return []
+        rho = self.turn_radius_m
+        return [
+            seg
+            for a, b in zip(self.poses[:-1], self.poses[1:], strict=True)
+            for seg in dubins.shortest(tuple(a), tuple(b), rho).segments()
+        ]
 
     @property
     def length_m(self) -> float:
-        return geometry.path_length(self.waypoints_m)
+        curve = self.curve
+        return geometry.curve_length(curve) if curve else geometry.path_length(self.waypoints_m)
 
     @property
     def duration_s(self) -> float:
