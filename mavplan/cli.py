@@ -260,13 +260,15 @@ def cmd_sim(args: argparse.Namespace) -> int:
     def show(t_s: float, severity: int, text: str) -> None:
         print(f"[{t_s:9.1f} s] {text}", flush=True)
 
+    home, heading = parse_home(args.home) if args.home else (None, 0.0)
     sim = SimVehicle(
         autopilot=args.autopilot,
         vehicle=args.vehicle,
         url=args.url,
         speedup=args.speedup,
         loss=args.loss,
-        home=parse_home(args.home) if args.home else None,
+        home=home,
+        heading_deg=heading,
         seed=args.seed,
         on_text=show,
     )
@@ -575,7 +577,11 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument(
         "--loss", type=float, default=0.0, help="fraction of packets dropped each way (default 0)"
     )
-    sm.add_argument("--home", metavar="LAT,LON,ALT", help="home, degrees and metres AMSL")
+    sm.add_argument(
+        "--home",
+        metavar="LAT,LON,ALT[,HEADING]",
+        help="home, degrees and metres AMSL, and the compass heading it stands in (default 0)",
+    )
     sm.add_argument(
         "--url",
         default="udpout://127.0.0.1:14540",

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
+from mavplan import geometry
 from mavplan.errors import InputError
 
 if TYPE_CHECKING:
@@ -207,6 +208,11 @@ class Mission:
     geofence: tuple[tuple[float, float], ...] = ()
     """Inclusion polygon around the area, (lat_deg, lon_deg) vertices."""
     name: str = "mission"
+    start_heading_deg: float | None = None
+    """Compass degrees (0 north, clockwise) to take off along: the plan's start heading, None for
+    a polyline plan. A fixed wing climbs out in the heading it stands in (ArduPlane holds its
+    ground course; so does the built-in vehicle), so place it so (SITL and ``mavplan sim``: the
+    fourth field of ``--home``)."""
 
     @property
     def path_items(self) -> tuple[MissionItem, ...]:
@@ -233,20 +239,31 @@ def build(
 ) -> Mission:
     """Turn a refereed Plan into MAVLink items, in order: (ArduPilot only) home as seq 0,
     NAV_TAKEOFF to H at the start, DO_CHANGE_SPEED to V_max ground speed, one pass-through
-    NAV_WAYPOINT per inner vertex of the plan's polyline (for greedy: each visited sensor's
-    waypoint, in visiting order), the end point, then the end action. ``frame`` defaults to the
-    scenario's own LocalFrame."""
+    NAV_WAYPOINT per inner vertex of the path (for greedy: each visited sensor's waypoint, in
+    visiting order; for a plan with a turn radius: the points of ``path_points``), the end
+    point, then the end action. ``frame`` defaults to the scenario's own LocalFrame.
+
+    A fixed wing flying a plan with poses takes off behind q0: home is H / tan(takeoff pitch)
+    back from q0 against the start heading, so that the climb-out along that heading arrives
+    at q0 on the start pose, where the plan begins (a NAV_WAYPOINT there); place the vehicle
+    in that heading (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it
+    stands in. Otherwise home is q0."""
     profile = profile or VehicleProfile()
     sc = plan.scenario
     frame = frame or sc.frame()
     alt = sc.uav.altitude_m
     if not alt > 0:
         raise InputError(f"uav.altitude_m must be > 0 m above home, got {alt!r}")
-    pts = np.asarray(plan.waypoints_m, float).reshape(-1, 2)
-    labels = plan.waypoint_sensors
+    pts, labels = path_points(plan)
+    fixed_wing = profile.vehicle == "fixedwing"
+    heading = None if plan.poses is None else float(plan.poses[0, 2])
+    first = 1
+    if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
+        back = alt / math.tan(math.radians(profile.takeoff_pitch_deg))
+        start = pts[0] - back * np.array([math.cos(heading), math.sin(heading)])
+        pts, labels, first = np.vstack([start, pts]), (None, *labels), 2
     lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
     lat, lon = lat.tolist(), lon.tolist()
-    fixed_wing = profile.vehicle == "fixedwing"
     # PX4 reads a NaN yaw as "keep heading along the track"; ArduPilot ignores param4 here.
     yaw = math.nan if profile.firmware == "px4" else 0.0
     rel = MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -286,7 +303,7 @@ def build(
         param2=sc.uav.v_max_m_s,
         param3=-1.0,
     )
-    for k in [*range(1, len(pts) - 1), len(pts) - 1]:
+    for k in [*range(first, len(pts) - 1), len(pts) - 1]:
         add(
             rel,
             MAV_CMD_NAV_WAYPOINT,
@@ -312,14 +329,70 @@ def build(
         home_lon_deg=lon[0],
         home_alt_m=sc.origin.alt_m,
         cruise_speed_m_s=sc.uav.v_max_m_s,
-        geofence=_fence(plan, profile, frame),
+        geofence=_fence(pts, plan, profile, frame),
         name=sc.name,
+        start_heading_deg=None if heading is None else compass_deg(heading),
     )
 
 
-def _fence(plan: Plan, profile: VehicleProfile, frame: LocalFrame) -> tuple:
+def compass_deg(heading_rad: float) -> float:
+    """A heading in radians from east towards north as compass degrees (0 north, clockwise),
+    in [0, 360)."""
+    return (90.0 - math.degrees(heading_rad)) % 360.0
+
+
+DEFAULT_CHORD_DEVIATION_M = 2.0
+"""How far a chord between mission points may cut inside an arc of the curve when the plan has
+no margin of its own (``stats["margin_m"]``), metres."""
+
+
+MIN_SPACING_M = 1.0
+"""Mission points of a curve closer than this to the one before are left out (the end stays)."""
+
+
+def arc_step_rad(radius_m: float, deviation_m: float) -> float:
+    """Largest turn between points on an arc of ``radius_m`` whose chord stays within
+    ``deviation_m`` of it (sagitta r·(1 − cos(Δθ/2)) <= deviation), at most 90°."""
+    if deviation_m >= radius_m:
+        return math.pi / 2
+    return min(math.pi / 2, 2.0 * math.acos(1.0 - deviation_m / radius_m))
+
+
+def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
+    """The path the mission flies, as (M, 2) ENU metres from q0 to qF and the sensor each point
+    was placed for (None for the others). A polyline plan (turn radius 0): its waypoints as they
+    are. A plan with a turn radius: the ends of every line of its curve and points along every
+    arc at most ``arc_step_rad`` apart, so that flying chords between them leaves the exact arc
+    by no more than the plan's margin (``DEFAULT_CHORD_DEVIATION_M`` without one); the curve's
+    pose points keep their sensor labels."""
+    curve = plan.curve
+    if not curve:
+        return np.asarray(plan.waypoints_m, float).reshape(-1, 2), plan.waypoint_sensors
+    deviation = 0.5 * plan.stats.get("margin_m", 0.0) or DEFAULT_CHORD_DEVIATION_M
+    pts = [curve[0].start]
+    for seg in curve:
+        if isinstance(seg, geometry.Line):
+            pts.append(seg.end)
+            continue
+        n = max(1, math.ceil(abs(seg.sweep) / arc_step_rad(seg.radius, deviation) - 1e-9))
+        pts.extend(seg.point(seg.start_angle + seg.sweep * k / n) for k in range(1, n + 1))
+    xy = np.asarray(pts, float)
+    keep = [0]  # a piece shorter than a metre (a Dubins word's sliver of a turn) adds no point
+    for k in range(1, len(xy)):
+        if np.hypot(*(xy[k] - xy[keep[-1]])) >= MIN_SPACING_M:
+            keep.append(k)
+        elif k == len(xy) - 1:
+            keep[-1 if len(keep) > 1 else len(keep) :] = [k]
+    xy = xy[keep]
+    labels: list[str | None] = [None] * len(xy)
+    for wp, sid in zip(plan.waypoints_m, plan.waypoint_sensors, strict=True):
+        if sid is not None:  # a pose point: it is a junction of the curve's pieces
+            labels[int(np.argmin(np.hypot(*(xy - wp).T)))] = sid
+    return xy, tuple(labels)
+
+
+def _fence(pts: np.ndarray, plan: Plan, profile: VehicleProfile, frame: LocalFrame) -> tuple:
     xmin, ymin, xmax, ymax = plan.scenario.area_m
-    pts = np.asarray(plan.waypoints_m, float).reshape(-1, 2)
     lo = np.minimum([xmin, ymin], pts.min(axis=0))
     hi = np.maximum([xmax, ymax], pts.max(axis=0))
     grow = FENCE_MARGIN_M + (

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
@@ -53,7 +54,7 @@ class Plan:
         rho = self.turn_radius_m
         return [
             seg
-            for a, b in zip(self.poses[:-1], self.poses[1:], strict=True)
+            for a, b in itertools.pairwise(self.poses)
             for seg in dubins.shortest(tuple(a), tuple(b), rho).segments()
         ]
 
@@ -203,3 +204,57 @@ def _finite(v: Any) -> bool:
 
 def _coordinate(v: Any) -> bool:
     return _finite(v) and abs(v) <= EXTENT_M
+
+
+def turn_aware_from(polyline: Plan, rho: float) -> Plan:
+    """STAND-IN for the lead's planner until it lands: a rho > 0 Plan through the vertices of a
+    polyline Plan, each vertex a pose headed from its predecessor towards its successor, joined
+    by shortest Dubins paths; visited vertices are dropped (the one whose removal saves the most
+    length first) until the curve fits V_max·T. Refereed like any curve."""
+    from mavplan.planning import dubins
+
+    sc = polyline.scenario
+    pts = np.asarray(polyline.waypoints_m, float)
+    labels = list(polyline.waypoint_sensors)
+
+    def poses_of(keep: list[int]) -> np.ndarray:
+        p = pts[keep]
+        ahead = np.vstack([p[1:] - p[:-1], p[-1:] - p[-2:-1]])
+        behind = np.vstack([p[1:2] - p[:1], p[1:] - p[:-1]])
+        h = np.arctan2(ahead[:, 1] + behind[:, 1], ahead[:, 0] + behind[:, 0])
+        return np.column_stack([p, h])
+
+    def length(poses: np.ndarray) -> float:
+        return float(dubins.lengths(poses[:-1], poses[1:], rho).sum())
+
+    keep = list(range(len(pts)))
+    while length(poses_of(keep)) > sc.uav.budget_m and len(keep) > 2:
+        cost = [length(poses_of(keep[:k] + keep[k + 1 :])) for k in range(1, len(keep) - 1)]
+        del keep[1 + int(np.argmin(cost))]
+    poses = poses_of(keep)
+    wps, wp_labels = [pts[0]], [None]
+    index = {sid: i for i, sid in enumerate(sc.ids)}
+    for k, (a, b) in enumerate(itertools.pairwise(poses)):
+        sampled = geometry.sample_curve(dubins.shortest(tuple(a), tuple(b), rho).segments())
+        wps.extend(sampled[1:])
+        wp_labels.extend([None] * (len(sampled) - 2))
+        last = labels[keep[k + 1]]
+        wp_labels.append(None if last is None else index[last])
+    base = finish_plan(
+        sc,
+        f"{polyline.method}+dubins",
+        np.asarray(wps),
+        wp_labels,
+        polyline.runtime_s,
+        {**polyline.stats, "turn_radius_m": float(rho)},
+    )
+    plan = Plan(**{**base.__dict__, "poses": poses})
+    order, entry = geometry.curve_first_entries(plan.curve, sc.centers, sc.radii)
+    geometry.check_curve(plan.curve, order, sc.centers, sc.radii, sc.uav.budget_m, sc.start, sc.end)
+    return Plan(
+        **{
+            **plan.__dict__,
+            "visited": tuple(sc.ids[i] for i in order),
+            "entry_distance_m": tuple(float(d) for d in entry),
+        }
+    )

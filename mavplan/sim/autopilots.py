@@ -52,6 +52,16 @@ _CAPS_COMMON = (
 
 GRAVITY_M_S2 = 9.80665
 
+L1_PERIOD_S = 17.0
+L1_DAMPING = 0.75
+"""AP_L1_Control's defaults (NAVL1_PERIOD, NAVL1_DAMPING): the L1 distance is
+period·damping·V/π and the gain 4·damping², so a cross-track error decays without overshoot."""
+
+
+def l1_distance_m(speed: float) -> float:
+    """L1 look-ahead distance at ground speed ``speed`` (m/s), metres."""
+    return max(L1_DAMPING * L1_PERIOD_S * speed / math.pi, 1.0)
+
 
 class Mode(enum.Enum):
     """Flight modes the vehicle implements, independent of how a firmware numbers them."""
@@ -249,6 +259,17 @@ class Flavour:
         if self.vehicle == "multirotor":
             return p.get("WPNAV_RADIUS") / 100.0  # ArduCopter ignores the item's param2
         return item_param2 if item_param2 > 0 else p.get("WP_RADIUS")
+
+    def fixedwing_switch_m(self, p, item_param2: float, turn_rad: float, speed: float) -> float:
+        """Fixed wing: distance to a waypoint at which it counts as reached and the turn onto
+        the next leg (``turn_rad`` away) starts. ArduPlane (AP_L1_Control::turn_distance): the
+        acceptance radius, at most the L1 distance, scaled by the turn over 90°, so a slight
+        bend is flown nearly to its vertex (then its finish line, ``passes_finish_line``,
+        decides); PX4: its acceptance radius, at least the turn radius."""
+        radius = self.acceptance_radius_m(p, item_param2)
+        if self.autopilot == "px4":
+            return radius
+        return min(radius, l1_distance_m(speed)) * min(turn_rad, math.pi / 2) / (math.pi / 2)
 
     def altitude_acceptance_m(self) -> float:
         return 0.8 if self.vehicle == "multirotor" else 10.0

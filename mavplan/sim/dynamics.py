@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mavplan.sim.autopilots import GRAVITY_M_S2
+from mavplan.sim.autopilots import GRAVITY_M_S2, L1_DAMPING, l1_distance_m
 
 VERTICAL_ACCEL_M_S2 = 3.0
 BRAKE_FRACTION = 0.8
@@ -70,14 +70,66 @@ def step_fixedwing(
     dt: float,
 ) -> None:
     """Advance ``s``: speed towards ``speed``, course towards ``course`` at the bank limit."""
+    err = (course - s.course + math.pi) % (2 * math.pi) - math.pi
+    step_fixedwing_lateral(s, math.copysign(math.inf, err), speed, vz, accel, max_bank_rad, dt, err)
+
+
+def step_fixedwing_lateral(
+    s: State,
+    lateral_accel: float,
+    speed: float,
+    vz: float,
+    accel: float,
+    max_bank_rad: float,
+    dt: float,
+    max_turn: float = math.inf,
+) -> None:
+    """Advance ``s``: speed towards ``speed``; turn with ``lateral_accel`` (m/s², > 0 to the
+    left) limited by the bank, a = g·tan(bank), and by ``max_turn`` (rad) in this step."""
     v = _approach(s.ground_speed, speed, accel * dt)
     if v > 1.0:
-        rate = GRAVITY_M_S2 * math.tan(max_bank_rad) / v
-        err = (course - s.course + math.pi) % (2 * math.pi) - math.pi
-        s.course += max(-rate * dt, min(rate * dt, err))
+        limit = GRAVITY_M_S2 * math.tan(max_bank_rad)
+        turn = max(-limit, min(limit, lateral_accel)) / v * dt
+        s.course += max(-abs(max_turn), min(abs(max_turn), turn))
     s.vx, s.vy = v * math.cos(s.course), v * math.sin(s.course)
     s.vz = _approach(s.vz, vz, VERTICAL_ACCEL_M_S2 * dt)
     _integrate(s, dt)
+
+
+def _angle_to(s: State, dx: float, dy: float) -> float:
+    """Angle (rad, > 0 to the left) from the course of ``s`` to the direction (dx, dy)."""
+    c, n = math.cos(s.course), math.sin(s.course)
+    return math.atan2(c * dy - n * dx, c * dx + n * dy)
+
+
+def l1_lateral_accel(s: State, prev: tuple[float, float], target: tuple[float, float]) -> float:
+    """Lateral acceleration (m/s², > 0 to the left) that follows the leg ``prev``→``target``
+    the way ArduPlane's L1 controller does (AP_L1_Control::update_waypoint): aim at a point
+    one L1 distance ahead on the leg, a = 4ζ²·V²/L1·sin η, with η the angle from the course to
+    that point, the cross-track part limited to 45°; far behind the leg's start it heads for
+    the start, far past its end for the end. PX4's NPFG follows the same leg to the same
+    effect."""
+    v = max(s.ground_speed, 1.0)
+    l1 = l1_distance_m(v)
+    ax, ay = s.x - prev[0], s.y - prev[1]
+    lx, ly = target[0] - prev[0], target[1] - prev[1]
+    length = math.hypot(lx, ly)
+    dist_a = math.hypot(ax, ay)
+    if length < 1e-6:
+        eta = _angle_to(s, target[0] - s.x, target[1] - s.y)
+    else:
+        ux, uy = lx / length, ly / length
+        along = ax * ux + ay * uy
+        if dist_a > l1 and along / dist_a < -math.sqrt(0.5):
+            eta = _angle_to(s, -ax, -ay)
+        elif along > length + 3.0 * v:
+            eta = _angle_to(s, target[0] - s.x, target[1] - s.y)
+        else:
+            cross = ux * ay - uy * ax  # > 0: left of the leg
+            heading_off = _angle_to(s, ux, uy)  # course to leg direction
+            eta = heading_off - math.asin(max(-math.sqrt(0.5), min(math.sqrt(0.5), cross / l1)))
+    eta = max(-math.pi / 2, min(math.pi / 2, eta))
+    return 4.0 * L1_DAMPING**2 * v * v / l1 * math.sin(eta)
 
 
 def step_unpowered(s: State, dt: float) -> None:
@@ -124,16 +176,25 @@ def corner_speed(
     """
     if nxt is None or radius <= 0.0:
         return 0.0
-    a1 = math.atan2(wp[1] - prev[1], wp[0] - prev[0])
-    a2 = math.atan2(nxt[1] - wp[1], nxt[0] - wp[0])
-    if math.hypot(wp[0] - prev[0], wp[1] - prev[1]) < 1e-6:
-        a1 = a2
-    theta = abs((a2 - a1 + math.pi) % (2 * math.pi) - math.pi)
+    theta = turn_angle(prev, wp, nxt)
     if theta < 1e-3:
         return cruise
     if theta > math.pi - 1e-3:
         return 0.0
     return min(cruise, math.sqrt(accel * radius / math.tan(theta / 2.0)))
+
+
+def turn_angle(
+    prev: tuple[float, float], wp: tuple[float, float], nxt: tuple[float, float]
+) -> float:
+    """How far the course turns at ``wp`` from the leg prev→wp onto wp→nxt, radians in [0, π]."""
+    a2 = math.atan2(nxt[1] - wp[1], nxt[0] - wp[0])
+    a1 = (
+        a2
+        if math.hypot(wp[0] - prev[0], wp[1] - prev[1]) < 1e-6
+        else math.atan2(wp[1] - prev[1], wp[0] - prev[0])
+    )
+    return abs((a2 - a1 + math.pi) % (2 * math.pi) - math.pi)
 
 
 def track_direction(
@@ -171,19 +232,6 @@ def vertical_speed(z: float, z_target: float, climb: float, sink: float) -> floa
     err = z_target - z
     v = braking_speed(abs(err), 0.0, VERTICAL_ACCEL_M_S2)
     return min(v, climb) if err > 0 else -min(v, sink)
-
-
-def inside_turn_circle(s: State, target: tuple[float, float], turn_radius: float) -> bool:
-    """True if ``target`` lies inside the circle the fixed wing would fly turning towards it.
-
-    Pure pursuit of such a point orbits it for ever; flying straight on first is what L1/NPFG
-    guidance effectively does.
-    """
-    dx, dy = target[0] - s.x, target[1] - s.y
-    side = 1.0 if (math.cos(s.course) * dy - math.sin(s.course) * dx) > 0 else -1.0
-    cx = s.x - side * turn_radius * math.sin(s.course)
-    cy = s.y + side * turn_radius * math.cos(s.course)
-    return math.hypot(target[0] - cx, target[1] - cy) < turn_radius
 
 
 def orbit_direction(x: float, y: float, cx: float, cy: float, radius: float) -> tuple[float, float]:

@@ -72,6 +72,9 @@ STOPPED_M_S = 0.3
 TRACK_INTERVAL_S = 0.1
 """Simulated seconds between samples of the recorded true track."""
 MIN_RADIUS_M = 0.05
+FIXEDWING_TAKEOFF_PITCH_DEG = 10.0
+"""Climb-out pitch of a take-off without one: PX4's FW_TKO_PITCH_MIN default (PX4 keeps no
+NAV_TAKEOFF pitch); the built-in fixed wing climbs out at that flight-path angle."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,7 @@ class _Task:
     end_speed: float = 0.0
     until: float = math.inf
     orbit_radius: float = 0.0
+    pitch_rad: float = 0.0
 
 
 @dataclass
@@ -398,8 +402,11 @@ class FlightController:
         self._task = _Task("hold", (s.x, s.y, s.z), orbit_radius=self.limits.loiter_radius_m)
 
     # ================================================================= task makers
-    def _takeoff_task(self, z: float) -> _Task:
-        return _Task("takeoff", (self.s.x, self.s.y, z))
+    def _takeoff_task(self, z: float, pitch_deg: float = 0.0) -> _Task:
+        """Climb to ``z``; a fixed wing climbs out at ``pitch_deg`` (NAV_TAKEOFF param1), or
+        FIXEDWING_TAKEOFF_PITCH_DEG without one."""
+        pitch = pitch_deg if pitch_deg > 0 else FIXEDWING_TAKEOFF_PITCH_DEG
+        return _Task("takeoff", (self.s.x, self.s.y, z), pitch_rad=math.radians(pitch))
 
     def _goto_task(
         self,
@@ -504,7 +511,7 @@ class FlightController:
             if not self.s.on_ground and self.s.z >= z - self.f.altitude_acceptance_m():
                 self._nav_reached(it)
             else:
-                self._task = self._takeoff_task(z)
+                self._task = self._takeoff_task(z, it.param1)
             return
         if self.s.on_ground and cmd != MAV_CMD_NAV_LAND:
             # Only PX4 gets here on the ground (ArduCopter refused AUTO): it takes off by itself.
@@ -525,7 +532,7 @@ class FlightController:
                 self._task = self._land_task(x, y)
             return
         radius = max(self.f.acceptance_radius_m(self.p, it.param2), MIN_RADIUS_M)
-        end_speed = 0.0
+        end_speed, turn = 0.0, math.pi / 2  # ArduPlane's next_turn_angle without a next leg
         nxt = self._next_nav(it.seq)
         if (
             cmd == MAV_CMD_NAV_WAYPOINT
@@ -537,6 +544,9 @@ class FlightController:
             end_speed = dyn.corner_speed(
                 prev, (x, y), self._item_xy(nxt), radius, self.cruise_m_s, lim.accel_m_s2
             )
+            turn = dyn.turn_angle(prev, (x, y), self._item_xy(nxt))
+        if self.f.vehicle == "fixedwing":
+            radius = self.f.fixedwing_switch_m(self.p, it.param2, turn, self.cruise_m_s)
         self._task = self._goto_task((x, y, it.z), end_speed, radius, prev)
 
     def _leg_start(self) -> tuple[float, float]:
@@ -689,7 +699,7 @@ class FlightController:
         self._took_off = True
         if self.f.vehicle == "fixedwing":
             rolling = s.on_ground and s.ground_speed < lim.min_m_s
-            climb = 0.0 if rolling else lim.takeoff_m_s
+            climb = 0.0 if rolling else s.ground_speed * math.tan(t.pitch_rad)
             dyn.step_fixedwing(s, s.course, lim.cruise_m_s, climb, lim.accel_m_s2 + 1.0, 0.3, dt)
         else:
             vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
@@ -718,12 +728,8 @@ class FlightController:
         if self._rtl_stage is not None and rtl_speed is not None:
             cruise = rtl_speed
         if self.f.vehicle == "fixedwing":
-            if d < 2 * lim.turn_radius_m and dyn.inside_turn_circle(s, (tx, ty), lim.turn_radius_m):
-                course = s.course
-            else:
-                ux, uy = dyn.track_direction(s.x, s.y, t.prev, (tx, ty), lim.turn_radius_m)
-                course = math.atan2(uy, ux)
-            self._step_fw(course, cruise, vz, lim, dt)
+            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty))
+            dyn.step_fixedwing_lateral(s, accel, cruise, vz, lim.accel_m_s2, self._bank_limit, dt)
         else:
             ux, uy = dyn.track_direction(s.x, s.y, t.prev, (tx, ty), max(t.radius, 2.0))
             if t.end_speed > 0.0:
@@ -771,25 +777,27 @@ class FlightController:
         bearing = math.atan2(ty - s.y, tx - s.x)
         error = abs((bearing - s.course + math.pi) % (2 * math.pi) - math.pi)
         if d < 2 * lim.turn_radius_m and (error > math.pi / 2 or d < 1.0):
-            course, vz = s.course, -lim.sink_m_s  # over or past the point: put it down
+            accel, vz = 0.0, -lim.sink_m_s  # over or past the point: put it down
         else:
-            if d < 2 * lim.turn_radius_m and dyn.inside_turn_circle(s, (tx, ty), lim.turn_radius_m):
-                course = s.course
-            else:
-                ux, uy = dyn.track_direction(s.x, s.y, t.prev, (tx, ty), lim.turn_radius_m)
-                course = math.atan2(uy, ux)
+            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty))
             if error < math.radians(30):
                 glide = (s.z - tz) * s.ground_speed / max(d, 1.0)
                 vz = -min(lim.sink_m_s, max(lim.land_m_s, glide))
             else:
                 vz = 0.0
-        self._step_fw(course, 0.5 * (lim.min_m_s + lim.cruise_m_s), vz, lim, dt)
+        speed = 0.5 * (lim.min_m_s + lim.cruise_m_s)
+        dyn.step_fixedwing_lateral(s, accel, speed, vz, lim.accel_m_s2, self._bank_limit, dt)
         return False
 
+    @property
+    def _bank_limit(self) -> float:
+        """The fixed wing's roll limit (FW_R_LIM / ROLL_LIMIT_DEG), radians."""
+        return math.radians(
+            self.p.get("FW_R_LIM" if self.f.autopilot == "px4" else "ROLL_LIMIT_DEG")
+        )
+
     def _step_fw(self, course: float, speed: float, vz: float, lim: Limits, dt: float) -> None:
-        name = "FW_R_LIM" if self.f.autopilot == "px4" else "ROLL_LIMIT_DEG"
-        bank = math.radians(self.p.get(name))
-        dyn.step_fixedwing(self.s, course, speed, vz, lim.accel_m_s2, bank, dt)
+        dyn.step_fixedwing(self.s, course, speed, vz, lim.accel_m_s2, self._bank_limit, dt)
 
     def _hold_velocity(self, tx: float, ty: float, lim: Limits) -> tuple[float, float]:
         s = self.s

@@ -150,17 +150,24 @@ class SimStatus:
     """MISSION_STATE: 1 none, 2 not started, 3 active, 4 paused, 5 complete."""
 
 
-def parse_home(text: str) -> Origin:
-    """``"47.397742,8.545594,488"`` (lat_deg, lon_deg, alt_amsl_m) -> Origin; InputError if bad."""
+def parse_home(text: str) -> tuple[Origin, float]:
+    """``"47.397742,8.545594,488[,90]"`` (lat_deg, lon_deg, alt_amsl_m and, as SITL's --home,
+    an optional heading in compass degrees, default 0 = north) -> (Origin, heading_deg);
+    InputError if bad."""
     parts = text.split(",") if isinstance(text, str) else []
     try:
-        lat, lon, alt = (float(v) for v in parts)
+        if len(parts) not in (3, 4):
+            raise ValueError
+        lat, lon, alt, heading = (float(v) for v in [*parts, "0"][:4])
+        if not (math.isfinite(heading) and 0.0 <= heading <= 360.0):
+            raise ValueError
     except ValueError:
         raise InputError(
-            f"--home must be LAT,LON,ALT (degrees, degrees, metres), got {text!r}"
+            "--home must be LAT,LON,ALT[,HEADING] (degrees, degrees, metres, compass degrees "
+            f"0..360), got {text!r}"
         ) from None
     try:
-        return Origin(lat, lon, alt)
+        return Origin(lat, lon, alt), heading
     except InputError as exc:
         raise InputError(f"--home {text!r}: {exc}") from None
 
@@ -170,7 +177,8 @@ class SimVehicle:
 
     ``with SimVehicle(autopilot="px4", url="udpout://127.0.0.1:14540", speedup=20) as sim:``
     starts it; leaving the block stops it. ``home`` is (lat_deg, lon_deg, alt_amsl_m) or an
-    Origin; ``boot_s`` overrides the simulated seconds until GPS fix and home; ``params``
+    Origin, ``heading_deg`` the compass heading it stands in there (a fixed wing takes off
+    along it); ``boot_s`` overrides the simulated seconds until GPS fix and home; ``params``
     overrides parameter defaults by name. The true flown track is :meth:`track`.
     """
 
@@ -182,6 +190,7 @@ class SimVehicle:
         speedup: float = 1.0,
         loss: float = 0.0,
         home: Origin | tuple[float, float, float] | None = None,
+        heading_deg: float = 0.0,
         seed: int = 0,
         boot_s: float | None = None,
         params: dict[str, float] | None = None,
@@ -216,6 +225,7 @@ class SimVehicle:
                 raise InputError(f"unknown {autopilot} parameter {name!r}")
             self.params.set(name, value)
         self.fc = FlightController(self.flavour, self.params)
+        self.fc.s.course = math.radians(90.0 - heading_deg)
         self.system_id = 1
         self._on_text = on_text
         self._texts: list[tuple[float, int, str]] = []
