@@ -1,0 +1,120 @@
+"""The paper's own setting flown by a plane: missions/paper-n40.yaml (V_max = 50 m/s, T = 400 s,
+r = 200 m) in the built-in ArduPlane, through our MAVSDK code, as in issue 12.
+
+The turn-aware plan (turn radius for 30° of bank at V_max) is flown into every disk it plans;
+the polyline plan of the same scenario, whose corners are sharper than the plane can turn, is
+not. Judged by the report on the telemetry and by the referee on the vehicle's true track.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+from test_flight import entered_ids, start_vehicle, true_track_enu
+
+from mavplan import geometry, mission, planning, report, vehicle
+from mavplan.planning.result import turn_aware_from
+from mavplan.scenario import load
+from mavplan.sim import SimVehicle, free_udp_port
+from mavplan.sim.autopilots import GRAVITY_M_S2
+
+SPEEDUP = 100.0
+BANK_DEG = 30.0
+MARGIN_M = 30.0
+"""The planning margin: half of it is left to the chords along arcs, half to tracking at 50 m/s."""
+SPEED_RTOL = 0.05
+
+
+@functools.cache
+def plans() -> tuple[planning.Plan, planning.Plan]:
+    """(polyline, turn-aware) plans of the paper scenario, greedy with the margin."""
+    sc = load("missions/paper-n40.yaml")
+    polyline = planning.plan(sc, "greedy", margin_m=MARGIN_M)
+    rho = sc.uav.v_max_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(BANK_DEG)))
+    return polyline, turn_aware_from(polyline, rho)
+
+
+def fly_fixedwing(plan: planning.Plan, tmp_path) -> tuple[dict, SimVehicle, mission.Mission]:
+    m = mission.build(
+        plan, mission.VehicleProfile("ardupilot", "fixedwing", "loiter", takeoff_pitch_deg=15.0)
+    )
+    port = free_udp_port()
+    sim = start_vehicle(
+        m,
+        f"udpout://127.0.0.1:{port}",
+        vehicle="fixedwing",
+        heading_deg=m.start_heading_deg or 0.0,
+        speedup=SPEEDUP,
+    )
+    try:
+        log = tmp_path / "flight.jsonl"
+        result = vehicle.fly(m, plan, f"udpin://127.0.0.1:{port}", log)
+        assert result.end == "loitering"
+        return report.analyse(report.read_flight(log), plan), sim, m
+    finally:
+        sim.stop()
+
+
+def phases(sim: SimVehicle, plan: planning.Plan) -> tuple[float, float, float]:
+    """Vehicle seconds of (start of the take-off roll, end of the take-off: at H − 10 m and at
+    99 % of V_max, arrival at the plan's end qF), from the vehicle's true track. The arrival is
+    the track's closest pass by qF: at 50 m/s a 10 Hz track is 5 m apart, wider than the
+    report's 3 m station radius, so the report does not see it (the final loiter circles qF
+    at 80 m)."""
+    t = sim.track()
+    uav = plan.scenario.uav
+    speed = np.hypot(t[:, 4], t[:, 5])
+    roll = t[np.flatnonzero(speed > 0.5)[0], 0]
+    up = t[np.flatnonzero((t[:, 3] >= uav.altitude_m - 10.0) & (speed >= 0.99 * uav.v_max_m_s))[0]]
+    to_end = np.hypot(*(true_track_enu(sim, plan) - plan.scenario.end).T)
+    assert to_end.min() <= report.STATION_RADIUS_M
+    return float(roll), float(up[0]), float(t[np.argmin(to_end), 0])
+
+
+def test_the_turn_aware_plan_is_flown_into_every_planned_disk(tmp_path):
+    _, plan = plans()
+    sc = plan.scenario
+    assert plan.turn_radius_m > 2 * sc.sensors[0].radius_m  # turns wider than a disk
+    r, sim, _ = fly_fixedwing(plan, tmp_path)
+
+    assert r["missed"] == [] and r["k_flown"] == r["k_planned"] == plan.k
+    assert set(plan.visited) <= entered_ids(plan, true_track_enu(sim, plan))
+    # within T plus the take-off (the plan starts on the start pose, at H and V_max)
+    roll, airborne, arrival = phases(sim, plan)
+    assert arrival - roll <= sc.uav.flight_time_s + (airborne - roll)
+    # the mission legs, after the take-off, at most V_max + 5 %, in telemetry and in truth
+    t = sim.track()
+    legs = t[:, 0] >= airborne
+    assert np.hypot(t[legs, 4], t[legs, 5]).max() <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
+    assert r["max_ground_speed_m_s"] <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
+
+
+def test_the_polyline_plan_of_the_same_scenario_misses_disks(tmp_path):
+    """The regression of issue 12: corners sharper than the plane can turn are overshot."""
+    plan, _ = plans()
+    assert plan.turn_radius_m == 0
+    r, sim, _ = fly_fixedwing(plan, tmp_path)
+    assert r["missed"] and r["k_flown"] < r["k_planned"]
+    assert not set(plan.visited) <= entered_ids(plan, true_track_enu(sim, plan))
+    assert min(r["missed_by_m"].values()) > 0
+
+
+@pytest.mark.parametrize("deviation_m", [1.0, 5.0, 15.0])
+def test_mission_points_keep_every_chord_within_the_deviation_of_the_curve(deviation_m):
+    _, plan = plans()
+    turned = type(plan)(**{**plan.__dict__, "stats": {**plan.stats, "margin_m": 2 * deviation_m}})
+    pts, labels = mission.path_points(turned)
+    dense = geometry.sample_curve(plan.curve, math.radians(0.5))
+    # every chord midpoint is within the deviation of the curve, every point on it
+    mid = 0.5 * (pts[1:] + pts[:-1])
+    assert geometry.polyline_distances(dense, mid).max() <= deviation_m + 0.05
+    assert geometry.polyline_distances(dense, pts).max() <= 0.05
+    # the curve's pose points are mission points, labelled with their sensors
+    poses = [(p[:2], s) for p, s in zip(plan.waypoints_m, plan.waypoint_sensors, strict=True) if s]
+    for p, sid in poses:
+        k = int(np.argmin(np.hypot(*(pts - p).T)))
+        assert labels[k] == sid and np.hypot(*(pts[k] - p)) < mission.MIN_SPACING_M
+    assert (pts[0] == plan.scenario.start).all() and (pts[-1] == plan.scenario.end).all()
