@@ -384,7 +384,7 @@ def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
         elif k == len(xy) - 1:
             keep[-1 if len(keep) > 1 else len(keep) :] = [k]
     xy = xy[keep]
-    xy[[0, -1]] = plan.waypoints_m[[0, -1]]  # q0 and qF exactly, not as the pieces sum up
+    xy[0], xy[-1] = plan.scenario.start, plan.scenario.end  # exactly, not as the pieces sum up
     labels: list[str | None] = [None] * len(xy)
     for wp, sid in zip(plan.waypoints_m, plan.waypoint_sensors, strict=True):
         if sid is not None:  # a pose point: it is a junction of the curve's pieces
