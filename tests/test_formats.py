@@ -694,3 +694,58 @@ def test_cli_plan_writes_the_four_mission_files(tmp_path, capsys) -> None:
     m = qgc_plan.read(out / "mission.plan")
     assert m.profile.firmware == "ardupilot" and m.items[0].frame == M.MAV_FRAME_GLOBAL
     assert_same_items(M.build(p, m.profile).items, m.items)
+
+
+# --------------------------------------------------------------------------- turn-aware plans
+
+
+@pytest.fixture(scope="module")
+def curved(plan):
+    """The fixture's plan flown with a 60 m turn radius (Dubins paths through its vertices)."""
+    from mavplan.planning.result import turn_aware_from
+
+    return turn_aware_from(plan, 60.0)
+
+
+@pytest.mark.parametrize("profile", PROFILES, ids=PROFILE_IDS)
+@pytest.mark.parametrize("fmt", ["plan", "waypoints", "geojson", "kml"])
+def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, profile, fmt):
+    from pymavlink import mavwp
+
+    from mavplan import geometry
+
+    m = M.build(curved, profile)
+    path = formats.write(m, tmp_path / f"mission{formats.EXTENSIONS[fmt]}", plan=curved)
+    if fmt == "waypoints":
+        back = waypoints.read(path, profile.firmware, profile.vehicle)
+        loader = mavwp.MAVWPLoader()  # a third-party reader sees the same positions
+        loader.load(str(path))
+        theirs = [(w.x, w.y) for w in map(loader.wp, range(loader.count())) if w.frame == 3]
+        theirs = [p for k, p in enumerate(theirs) if k == 0 or p != theirs[k - 1]]
+        assert np.allclose(theirs, [(it.lat_deg, it.lon_deg) for it in m.path_items], atol=1e-8)
+    else:
+        back = formats.read(path)
+    assert_same_mission(m, back, fence=fmt != "waypoints")
+    frame = curved.scenario.frame()
+    x, y = frame.to_enu(*back.path_deg.T)
+    xy = np.column_stack([x, y])
+    dense = geometry.sample_curve(curved.curve, math.radians(0.5))
+    if profile.vehicle == "fixedwing":  # first the climb-out, along the start heading onto q0
+        back_m = curved.scenario.uav.altitude_m / math.tan(math.radians(profile.takeoff_pitch_deg))
+        assert np.hypot(*(xy[0] - curved.scenario.start)) == pytest.approx(back_m, abs=0.01)
+        xy = xy[1:]
+    assert geometry.polyline_distances(dense, xy).max() <= 0.01  # every point on the curve
+    assert len(xy) > 2 * len(curved.poses)  # the arcs are there, not only the poses
+    lat, lon = frame.to_geodetic(dense[:, 0], dense[:, 1])
+    fence = np.array(m.geofence)
+    assert (fence.min(axis=0) < np.column_stack([lat, lon]).min(axis=0)).all()
+    assert (fence.max(axis=0) > np.column_stack([lat, lon]).max(axis=0)).all()
+
+
+def test_a_polyline_plan_builds_the_mission_it_always_did(plan):
+    """rho = 0: the items are the plan's vertices as they are, home at q0."""
+    m = M.build(plan, M.VehicleProfile("ardupilot", "fixedwing", "loiter"))
+    x, y = plan.scenario.frame().to_enu(*m.path_deg.T)
+    assert np.allclose(np.column_stack([x, y]), plan.waypoints_m, atol=1e-6)
+    assert m.start_heading_deg is None
+    assert [m.home_lat_deg, m.home_lon_deg] == m.path_deg[0].tolist()
