@@ -13,13 +13,13 @@ import math
 
 import numpy as np
 import pytest
-from test_flight import entered_ids, start_vehicle, true_track_enu
+from test_flight import entered_ids
 
-from mavplan import geometry, mission, planning, report, vehicle
+from mavplan import geometry, mission, planning
 from mavplan.planning.result import turn_aware_from
 from mavplan.scenario import load
-from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.sim.autopilots import GRAVITY_M_S2
+from mavplan.sim.session import BuiltinFlight, fly_builtin
 
 SPEEDUP = 100.0
 BANK_DEG = 30.0
@@ -37,69 +37,36 @@ def plans() -> tuple[planning.Plan, planning.Plan]:
     return polyline, turn_aware_from(polyline, rho)
 
 
-def fly_fixedwing(plan: planning.Plan, tmp_path) -> tuple[dict, SimVehicle, mission.Mission]:
-    m = mission.build(
-        plan, mission.VehicleProfile("ardupilot", "fixedwing", "loiter", takeoff_pitch_deg=15.0)
-    )
-    port = free_udp_port()
-    sim = start_vehicle(
-        m,
-        f"udpout://127.0.0.1:{port}",
-        vehicle="fixedwing",
-        heading_deg=m.start_heading_deg or 0.0,
-        speedup=SPEEDUP,
-    )
-    try:
-        log = tmp_path / "flight.jsonl"
-        result = vehicle.fly(m, plan, f"udpin://127.0.0.1:{port}", log)
-        assert result.end == "loitering"
-        return report.analyse(report.read_flight(log), plan), sim, m
-    finally:
-        sim.stop()
-
-
-def phases(sim: SimVehicle, plan: planning.Plan) -> tuple[float, float, float]:
-    """Vehicle seconds of (start of the take-off roll, end of the take-off: at H − 10 m and at
-    99 % of V_max, arrival at the plan's end qF), from the vehicle's true track. The arrival is
-    the track's closest pass by qF: at 50 m/s a 10 Hz track is 5 m apart, wider than the
-    report's 3 m station radius, so the report does not see it (the final loiter circles qF
-    at 80 m)."""
-    t = sim.track()
-    uav = plan.scenario.uav
-    speed = np.hypot(t[:, 4], t[:, 5])
-    roll = t[np.flatnonzero(speed > 0.5)[0], 0]
-    up = t[np.flatnonzero((t[:, 3] >= uav.altitude_m - 10.0) & (speed >= 0.99 * uav.v_max_m_s))[0]]
-    to_end = np.hypot(*(true_track_enu(sim, plan) - plan.scenario.end).T)
-    assert to_end.min() <= report.STATION_RADIUS_M
-    return float(roll), float(up[0]), float(t[np.argmin(to_end), 0])
+def fly_fixedwing(plan: planning.Plan, tmp_path) -> BuiltinFlight:
+    profile = mission.VehicleProfile("ardupilot", "fixedwing", "loiter", takeoff_pitch_deg=15.0)
+    flight = fly_builtin(plan, mission.build(plan, profile), tmp_path, speedup=SPEEDUP)
+    assert flight.end == "loitering"
+    return flight
 
 
 def test_the_turn_aware_plan_is_flown_into_every_planned_disk(tmp_path):
     _, plan = plans()
     sc = plan.scenario
     assert plan.turn_radius_m > 2 * sc.sensors[0].radius_m  # turns wider than a disk
-    r, sim, _ = fly_fixedwing(plan, tmp_path)
+    f = fly_fixedwing(plan, tmp_path)
 
-    assert r["missed"] == [] and r["k_flown"] == r["k_planned"] == plan.k
-    assert set(plan.visited) <= entered_ids(plan, true_track_enu(sim, plan))
+    assert f.report["missed"] == [] and f.report["k_flown"] == f.report["k_planned"] == plan.k
+    assert set(plan.visited) <= entered_ids(plan, f.track[:, 1:3])
     # within T plus the take-off (the plan starts on the start pose, at H and V_max)
-    roll, airborne, arrival = phases(sim, plan)
-    assert arrival - roll <= sc.uav.flight_time_s + (airborne - roll)
-    # the mission legs, after the take-off, at most V_max + 5 %, in telemetry and in truth
-    t = sim.track()
-    legs = t[:, 0] >= airborne
-    assert np.hypot(t[legs, 4], t[legs, 5]).max() <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
-    assert r["max_ground_speed_m_s"] <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
+    assert f.flight_s is not None and f.flight_s <= sc.uav.flight_time_s + f.takeoff_s
+    # the mission legs, after the take-off, at most V_max + 5 %, in truth and in telemetry
+    assert f.top_speed_m_s(takeoff=False) <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
+    assert f.report["max_ground_speed_m_s"] <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
 
 
 def test_the_polyline_plan_of_the_same_scenario_misses_disks(tmp_path):
     """The regression of issue 12: corners sharper than the plane can turn are overshot."""
     plan, _ = plans()
     assert plan.turn_radius_m == 0
-    r, sim, _ = fly_fixedwing(plan, tmp_path)
-    assert r["missed"] and r["k_flown"] < r["k_planned"]
-    assert not set(plan.visited) <= entered_ids(plan, true_track_enu(sim, plan))
-    assert min(r["missed_by_m"].values()) > 0
+    f = fly_fixedwing(plan, tmp_path)
+    assert f.report["missed"] and f.report["k_flown"] < f.report["k_planned"]
+    assert not set(plan.visited) <= entered_ids(plan, f.track[:, 1:3])
+    assert min(f.report["missed_by_m"].values()) > 0
 
 
 @pytest.mark.parametrize("deviation_m", [1.0, 5.0, 15.0])

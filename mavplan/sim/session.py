@@ -1,0 +1,105 @@
+"""A whole flight of a plan in the built-in vehicle, through our MAVSDK code, judged on its truth.
+
+``fly_builtin`` starts the built-in vehicle at the mission's home, standing in its start heading,
+flies the mission with ``mavplan.vehicle.fly`` (upload, speed cap, arm, log), stops the vehicle
+and returns the report on the telemetry together with the vehicle's true track and its phases.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from mavplan.sim.link import free_udp_port
+from mavplan.sim.vehicle import SimVehicle
+
+if TYPE_CHECKING:
+    from mavplan.mission import Mission
+    from mavplan.planning.result import Plan
+
+
+@dataclass(frozen=True)
+class BuiltinFlight:
+    """A flown plan: the report dict, how the flight ended, the true track (columns t, x, y, z,
+    vx, vy, vz in the plan's ENU frame: s, m, m/s) and vehicle seconds of its phases."""
+
+    report: dict[str, Any]
+    end: str
+    track: np.ndarray
+    roll_s: float
+    """Start of the take-off (the vehicle first moves)."""
+    airborne_s: float
+    """End of the take-off: at H (10 m short) and at 99 % of V_max."""
+    arrival_s: float | None
+    """The true track's closest pass by qF if within the report's station radius, else None (at
+    50 m/s a 10 Hz log is 5 m apart, so the report, judging samples, may not see it)."""
+
+    @property
+    def flight_s(self) -> float | None:
+        """Seconds from the take-off roll to the arrival at qF (None: never arrived)."""
+        return None if self.arrival_s is None else self.arrival_s - self.roll_s
+
+    @property
+    def takeoff_s(self) -> float:
+        return self.airborne_s - self.roll_s
+
+    def top_speed_m_s(self, *, takeoff: bool) -> float:
+        """Highest true ground speed during the take-off (``takeoff``) or after it, m/s."""
+        t = self.track[:, 0]
+        keep = t < self.airborne_s if takeoff else t >= self.airborne_s
+        return float(np.hypot(self.track[keep, 4], self.track[keep, 5]).max())
+
+
+def fly_builtin(
+    plan: Plan,
+    m: Mission,
+    out_dir: str | Path,
+    *,
+    speedup: float = 100.0,
+    timeout_s: float = 120.0,
+) -> BuiltinFlight:
+    """Fly mission ``m`` of ``plan`` in the built-in vehicle at ``speedup``, logging to
+    ``out_dir``/flight.jsonl; the vehicle falls silent after ``timeout_s`` wall seconds."""
+    from mavplan import report, vehicle
+
+    port = free_udp_port()
+    sim = SimVehicle(
+        autopilot=m.profile.firmware,
+        vehicle=m.profile.vehicle,
+        url=f"udpout://127.0.0.1:{port}",
+        speedup=speedup,
+        home=(m.home_lat_deg, m.home_lon_deg, m.home_alt_m),
+        heading_deg=m.start_heading_deg or 0.0,
+    ).start()
+    watchdog = threading.Timer(timeout_s, sim.stop)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        log = Path(out_dir) / "flight.jsonl"
+        result = vehicle.fly(m, plan, f"udpin://127.0.0.1:{port}", log)
+        r = report.analyse(report.read_flight(log), plan)
+        raw = sim.track()
+    finally:
+        watchdog.cancel()
+        sim.stop()
+    lat, lon = sim.frame.to_geodetic(raw[:, 1], raw[:, 2])
+    x, y = plan.scenario.frame().to_enu(lat, lon)
+    track = np.column_stack([raw[:, 0], x, y, raw[:, 3:]])
+    uav = plan.scenario.uav
+    speed = np.hypot(track[:, 4], track[:, 5])
+    moving = np.flatnonzero(speed > 0.5)
+    up = np.flatnonzero((track[:, 3] >= uav.altitude_m - 10.0) & (speed >= 0.99 * uav.v_max_m_s))
+    to_end = np.hypot(x - uav.end_m[0], y - uav.end_m[1])
+    closest = int(np.argmin(to_end))
+    return BuiltinFlight(
+        report=r,
+        end=result.end,
+        track=track,
+        roll_s=float(track[moving[0], 0]) if len(moving) else 0.0,
+        airborne_s=float(track[up[0], 0]) if len(up) else float(track[-1, 0]),
+        arrival_s=float(track[closest, 0]) if to_end[closest] <= report.STATION_RADIUS_M else None,
+    )
