@@ -303,11 +303,14 @@ def build(
         param2=sc.uav.v_max_m_s,
         param3=-1.0,
     )
+    accept = np.full(len(pts), profile.acceptance_radius_m)
+    if fixed_wing and heading is not None:
+        accept[1:-1] = np.maximum(accept[1:-1], turn_start_m(pts, plan.turn_radius_m))
     for k in [*range(first, len(pts) - 1), len(pts) - 1]:
         add(
             rel,
             MAV_CMD_NAV_WAYPOINT,
-            param2=profile.acceptance_radius_m,
+            param2=float(accept[k]),
             param4=yaw,
             lat_deg=lat[k],
             lon_deg=lon[k],
@@ -333,6 +336,21 @@ def build(
         name=sc.name,
         start_heading_deg=None if heading is None else compass_deg(heading),
     )
+
+
+MAX_PASS_RADIUS_M = 255.0
+"""ArduPilot keeps a waypoint's acceptance radius (param2) in a byte of whole metres."""
+
+
+def turn_start_m(pts: np.ndarray, radius_m: float) -> np.ndarray:
+    """For each inner vertex of the polyline ``pts`` (M, 2), how far before it a turn of
+    ``radius_m`` onto the next leg starts: r·tan(α/2) for a turn of α, in whole metres, at most
+    MAX_PASS_RADIUS_M. Given as the fixed wing's acceptance radius (param2), it switches legs
+    where the turn starts (ArduPlane accepts a waypoint at its param2; PX4 at least there)."""
+    legs = np.diff(pts, axis=0)
+    heading = np.arctan2(legs[:, 1], legs[:, 0])
+    turn = np.abs((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
+    return np.minimum(np.round(radius_m * np.tan(turn / 2)), MAX_PASS_RADIUS_M)
 
 
 def compass_deg(heading_rad: float) -> float:

@@ -423,8 +423,9 @@ def test_fixedwing_flies_the_mission_and_lands(autopilot):
     track = np.array(fc.track)
     speed = np.hypot(track[:, 4], track[:, 5])
     assert speed.max() <= fc.limits.max_m_s + 1e-9
-    accept = fc.f.acceptance_radius_m(fc.p, 0.0)
-    for x, y in pts:  # PX4: inside the switch distance; ArduPlane: WP_RADIUS 90 m or past it
+    # where each corner's 90° turn starts: PX4 NPFG's switch distance; ArduPlane WP_RADIUS
+    accept = fc.f.fixedwing_switch_m(fc.p, 0.0, math.pi / 2, fc.limits.cruise_m_s)
+    for x, y in pts:
         assert np.hypot(track[:, 1] - x, track[:, 2] - y).min() <= accept + 1.0
     assert math.hypot(fc.s.x + 400.0, fc.s.y) < 60.0  # touched down at the point, rolled out
 

@@ -52,15 +52,11 @@ _CAPS_COMMON = (
 
 GRAVITY_M_S2 = 9.80665
 
-L1_PERIOD_S = 17.0
-L1_DAMPING = 0.75
-"""AP_L1_Control's defaults (NAVL1_PERIOD, NAVL1_DAMPING): the L1 distance is
-period·damping·V/π and the gain 4·damping², so a cross-track error decays without overshoot."""
 
-
-def l1_distance_m(speed: float) -> float:
-    """L1 look-ahead distance at ground speed ``speed`` (m/s), metres."""
-    return max(L1_DAMPING * L1_PERIOD_S * speed / math.pi, 1.0)
+def l1_distance_m(speed: float, period_s: float, damping: float) -> float:
+    """Look-ahead distance of L1 guidance (AP_L1_Control) at ground speed ``speed`` (m/s):
+    period·damping·V/π, metres."""
+    return max(damping * period_s * speed / math.pi, 1.0)
 
 
 class Mode(enum.Enum):
@@ -250,26 +246,37 @@ class Flavour:
 
     # ----------------------------------------------------------------- navigation
     def acceptance_radius_m(self, p, item_param2: float) -> float:
-        """Horizontal distance at which a waypoint counts as reached."""
-        lim = self.limits(p)
+        """Horizontal distance at which a waypoint counts as reached (a fixed wing's own
+        switching is ``fixedwing_switch_m``)."""
         if self.autopilot == "px4":
-            radius = item_param2 if item_param2 > 0 else p.get("NAV_ACC_RAD")
-            # PX4 fixed-wing never accepts inside its turn: the path controller's switch distance.
-            return max(radius, lim.turn_radius_m) if self.vehicle == "fixedwing" else radius
+            return item_param2 if item_param2 > 0 else p.get("NAV_ACC_RAD")
         if self.vehicle == "multirotor":
             return p.get("WPNAV_RADIUS") / 100.0  # ArduCopter ignores the item's param2
         return item_param2 if item_param2 > 0 else p.get("WP_RADIUS")
 
+    def guidance(self) -> tuple[float, float]:
+        """Fixed wing lateral guidance (period s, damping): ArduPlane's L1 controller
+        (NAVL1_PERIOD 17, NAVL1_DAMPING 0.75) or PX4's NPFG (NPFG_PERIOD 10, NPFG_DAMPING 0.7),
+        both flown as the L1 law (dynamics.l1_lateral_accel)."""
+        return (10.0, 0.7) if self.autopilot == "px4" else (17.0, 0.75)
+
     def fixedwing_switch_m(self, p, item_param2: float, turn_rad: float, speed: float) -> float:
         """Fixed wing: distance to a waypoint at which it counts as reached and the turn onto
-        the next leg (``turn_rad`` away) starts. ArduPlane (AP_L1_Control::turn_distance): the
-        acceptance radius, at most the L1 distance, scaled by the turn over 90°, so a slight
-        bend is flown nearly to its vertex (then its finish line, ``passes_finish_line``,
-        decides); PX4: its acceptance radius, at least the turn radius."""
-        radius = self.acceptance_radius_m(p, item_param2)
+        the next leg (``turn_rad`` away) starts, at ground speed ``speed`` (m/s).
+
+        ArduPlane (Plane::verify_nav_wp): the item's param2 when set, else
+        AP_L1_Control::turn_distance: WP_RADIUS, at most the L1 distance, scaled by the turn
+        over 90°; past the waypoint's finish line it is reached too (``passes_finish_line``).
+        PX4 (Navigator::get_acceptance_radius): the item's radius (else NAV_ACC_RAD), at least
+        NPFG's switch distance, NPFG_SW_DST_MLT (0.32) of its track-error bound V·period·damping.
+        """
+        period, damping = self.guidance()
         if self.autopilot == "px4":
-            return radius
-        return min(radius, l1_distance_m(speed)) * min(turn_rad, math.pi / 2) / (math.pi / 2)
+            return max(self.acceptance_radius_m(p, item_param2), 0.32 * speed * period * damping)
+        if item_param2 > 0:
+            return item_param2
+        distance_90 = min(p.get("WP_RADIUS"), l1_distance_m(speed, period, damping))
+        return distance_90 * min(turn_rad, math.pi / 2) / (math.pi / 2)
 
     def altitude_acceptance_m(self) -> float:
         return 0.8 if self.vehicle == "multirotor" else 10.0

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mavplan.sim.autopilots import GRAVITY_M_S2, L1_DAMPING, l1_distance_m
+from mavplan.sim.autopilots import GRAVITY_M_S2, l1_distance_m
 
 VERTICAL_ACCEL_M_S2 = 3.0
 BRAKE_FRACTION = 0.8
@@ -102,15 +102,21 @@ def _angle_to(s: State, dx: float, dy: float) -> float:
     return math.atan2(c * dy - n * dx, c * dx + n * dy)
 
 
-def l1_lateral_accel(s: State, prev: tuple[float, float], target: tuple[float, float]) -> float:
+def l1_lateral_accel(
+    s: State,
+    prev: tuple[float, float],
+    target: tuple[float, float],
+    period_s: float,
+    damping: float,
+) -> float:
     """Lateral acceleration (m/s², > 0 to the left) that follows the leg ``prev``→``target``
-    the way ArduPlane's L1 controller does (AP_L1_Control::update_waypoint): aim at a point
-    one L1 distance ahead on the leg, a = 4ζ²·V²/L1·sin η, with η the angle from the course to
-    that point, the cross-track part limited to 45°; far behind the leg's start it heads for
-    the start, far past its end for the end. PX4's NPFG follows the same leg to the same
-    effect."""
+    the way ArduPlane's L1 controller does (AP_L1_Control::update_waypoint) with guidance
+    ``period_s`` and ``damping`` ζ: aim at a point one L1 distance ahead on the leg,
+    a = 4ζ²·V²/L1·sin η, with η the angle from the course to that point, the cross-track part
+    limited to 45°; far behind the leg's start it heads for the start, far past its end for
+    the end."""
     v = max(s.ground_speed, 1.0)
-    l1 = l1_distance_m(v)
+    l1 = l1_distance_m(v, period_s, damping)
     ax, ay = s.x - prev[0], s.y - prev[1]
     lx, ly = target[0] - prev[0], target[1] - prev[1]
     length = math.hypot(lx, ly)
@@ -129,7 +135,7 @@ def l1_lateral_accel(s: State, prev: tuple[float, float], target: tuple[float, f
             heading_off = _angle_to(s, ux, uy)  # course to leg direction
             eta = heading_off - math.asin(max(-math.sqrt(0.5), min(math.sqrt(0.5), cross / l1)))
     eta = max(-math.pi / 2, min(math.pi / 2, eta))
-    return 4.0 * L1_DAMPING**2 * v * v / l1 * math.sin(eta)
+    return 4.0 * damping**2 * v * v / l1 * math.sin(eta)
 
 
 def step_unpowered(s: State, dt: float) -> None:

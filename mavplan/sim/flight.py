@@ -728,7 +728,7 @@ class FlightController:
         if self._rtl_stage is not None and rtl_speed is not None:
             cruise = rtl_speed
         if self.f.vehicle == "fixedwing":
-            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty))
+            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.f.guidance())
             dyn.step_fixedwing_lateral(s, accel, cruise, vz, lim.accel_m_s2, self._bank_limit, dt)
         else:
             ux, uy = dyn.track_direction(s.x, s.y, t.prev, (tx, ty), max(t.radius, 2.0))
@@ -779,7 +779,7 @@ class FlightController:
         if d < 2 * lim.turn_radius_m and (error > math.pi / 2 or d < 1.0):
             accel, vz = 0.0, -lim.sink_m_s  # over or past the point: put it down
         else:
-            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty))
+            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.f.guidance())
             if error < math.radians(30):
                 glide = (s.z - tz) * s.ground_speed / max(d, 1.0)
                 vz = -min(lim.sink_m_s, max(lim.land_m_s, glide))

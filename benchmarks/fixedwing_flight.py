@@ -1,0 +1,100 @@
+"""The paper's setting flown by a plane (issue 12): missions/paper-n40.yaml (N = 40, r = 200 m,
+V_max = 50 m/s, T = 400 s) in the built-in ArduPlane, through our MAVSDK code
+(``mavplan.sim.session.fly_builtin``), with the polyline plan and the turn-aware plan (turn
+radius for ``--bank`` degrees at V_max), greedy, at each ``--margin``.
+
+K flown and missed are the report's, on the telemetry; flight time is from the take-off roll to
+the true track's pass by qF, against T plus the take-off (until at H and V_max); top speeds are
+the true track's, on the mission legs and during the take-off apart.
+
+    .venv/bin/python benchmarks/fixedwing_flight.py            # the table, into RESULTS.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+from benchmarks._results import table, write_section  # noqa: E402
+from mavplan import mission, planning  # noqa: E402
+from mavplan.planning.result import turn_aware_from  # noqa: E402
+from mavplan.scenario import load  # noqa: E402
+from mavplan.sim.autopilots import GRAVITY_M_S2  # noqa: E402
+from mavplan.sim.session import fly_builtin  # noqa: E402
+
+SCENARIO = ROOT / "missions" / "paper-n40.yaml"
+
+
+def row(label: str, plan: planning.Plan, margin: float, speedup: float) -> list[object]:
+    profile = mission.VehicleProfile("ardupilot", "fixedwing", "loiter")
+    m = mission.build(plan, profile)
+    with tempfile.TemporaryDirectory() as out:
+        f = fly_builtin(plan, m, out, speedup=speedup)
+    r, uav = f.report, plan.scenario.uav
+    missed = ", ".join(f"{sid} ({r['missed_by_m'][sid]:.1f} m)" for sid in r["missed"]) or "–"
+    flight = "never arrived" if f.flight_s is None else f"{f.flight_s:.1f}"
+    return [
+        label,
+        f"{margin:g}",
+        f"{plan.turn_radius_m:.0f}",
+        r["k_planned"],
+        r["k_flown"],
+        missed,
+        flight,
+        f"{uav.flight_time_s:g} + {f.takeoff_s:.1f}",
+        f"{f.top_speed_m_s(takeoff=False):.2f}",
+        f"{f.top_speed_m_s(takeoff=True):.2f}",
+        len(m.items),
+    ]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--margin", type=float, nargs="+", default=[10.0, 20.0, 30.0])
+    ap.add_argument("--bank", type=float, default=30.0, help="bank angle of the plan's turns")
+    ap.add_argument("--speedup", type=float, default=100.0)
+    args = ap.parse_args()
+    sc = load(SCENARIO)
+    rho = sc.uav.v_max_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(args.bank)))
+    rows = []
+    t0 = time.perf_counter()
+    for margin in args.margin:
+        polyline = planning.plan(sc, "greedy", margin_m=margin)
+        rows.append(row("polyline (rho = 0)", polyline, margin, args.speedup))
+        rows.append(row("turn-aware", turn_aware_from(polyline, rho), margin, args.speedup))
+        print(*rows[-2], sep=" | ")
+        print(*rows[-1], sep=" | ")
+    header = [
+        "plan",
+        "margin (m)",
+        "rho (m)",
+        "K planned",
+        "K flown",
+        "missed (by)",
+        "flight (s)",
+        "T + take-off (s)",
+        "top speed, legs (m/s)",
+        "top speed, take-off (m/s)",
+        "items",
+    ]
+    body = (
+        "## Fixed wing at the paper's 50 m/s (`benchmarks/fixedwing_flight.py`)\n\n"
+        f"{SCENARIO.name}, greedy, the built-in ArduPlane (ROLL_LIMIT_DEG 65, L1 period 17 s) "
+        f"at speed-up {args.speedup:g}, end action loiter; the turn-aware plan turns at "
+        f"rho = V_max^2 / (g tan {args.bank:g} deg). Until the turn-aware planner lands it is "
+        "the stand-in `planning.result.turn_aware_from`: Dubins paths through the polyline's "
+        "vertices, headed from neighbour to neighbour, visits dropped until it fits V_max T. "
+        f"{len(rows)} flights in {time.perf_counter() - t0:.0f} s of wall time.\n\n"
+        + table(header, rows)
+    )
+    print(write_section("fixedwing_flight", body))
+
+
+if __name__ == "__main__":
+    main()
