@@ -39,10 +39,16 @@ def cmd_scenario_random(args: argparse.Namespace) -> int:
 
 # --------------------------------------------------------------------------- plan
 def _load_scenario(args: argparse.Namespace):
+    """The scenario file with the overrides of ``args``. A fixed wing whose scenario gives no
+    turn radius plans at ``scenario.DEFAULT_BANK_DEG``; ``--turn-radius-m`` overrides both."""
     from mavplan import scenario
 
-    return scenario.load(args.scenario).with_overrides(
-        flight_time_s=args.flight_time, radius_m=args.radius
+    sc = scenario.load(args.scenario)
+    rho = args.turn_radius_m
+    if rho is None and args.vehicle == "fixedwing" and sc.uav.turn_radius_m == 0:
+        rho = scenario.turn_radius_for_bank(sc.uav.v_max_m_s, scenario.DEFAULT_BANK_DEG)
+    return sc.with_overrides(
+        flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
     )
 
 
@@ -86,6 +92,8 @@ def summary(plan, startup_s: float | None = None) -> str:
         f"MSE        {mse}",
         f"runtime    {plan.runtime_s:.3f} s",
     ]
+    if plan.turn_radius_m > 0:
+        lines.insert(4, f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc")
     if startup_s is not None:
         lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
     st = plan.stats
@@ -490,6 +498,14 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--flight-time", type=float, help="override T, s")
     p.add_argument("--radius", type=float, help="override every sensor's radius, m")
+    p.add_argument(
+        "--turn-radius-m",
+        type=float,
+        metavar="R",
+        help="minimum turn radius of the vehicle, m: plans a curve of lines and arcs a fixed "
+        "wing can fly (default: the scenario's uav.turn_radius_m or uav.max_bank_deg; for "
+        "--vehicle fixedwing without either, a 30° bank at V_max; 0 plans straight lines)",
+    )
     p.add_argument(
         "--margin-m",
         type=float,

@@ -23,11 +23,31 @@ from mavplan.geodesy import LocalFrame, Origin
 from mavplan.ioutil import read_text
 
 TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation"}
-UAV_KEYS = {"start_m", "end_m", "v_max_m_s", "flight_time_s", "altitude_m"}
+UAV_KEYS = {
+    "start_m",
+    "end_m",
+    "v_max_m_s",
+    "flight_time_s",
+    "altitude_m",
+    "turn_radius_m",
+    "max_bank_deg",
+    "start_heading_deg",
+}
 SENSOR_KEYS = {"id", "x_m", "y_m", "radius_m", "weight", "noise_var"}
 ESTIMATION_KEYS = {"noise_var", "signal_range", "bits"}
 EXTENT_M = 2.0e7
 """Half the Earth's circumference: no coordinate or radius of a local frame is larger (m)."""
+GRAVITY_M_S2 = 9.80665
+DEFAULT_BANK_DEG = 30.0
+"""Bank of a fixed wing's planned turns when the scenario gives neither turn radius nor bank:
+PX4 (FW_R_LIM 50°) and ArduPlane (ROLL_LIMIT_DEG 45°) allow more, which leaves the autopilot
+15–20° of bank to correct cross-track error and wind inside the planned turns."""
+
+
+def turn_radius_for_bank(v_m_s: float, bank_deg: float) -> float:
+    """Minimum turn radius (m) of a coordinated level turn at speed ``v_m_s`` (m/s) and bank
+    ``bank_deg`` (degrees): ρ = v² / (g · tan φ)."""
+    return v_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(bank_deg)))
 
 
 @dataclass(frozen=True)
@@ -44,13 +64,27 @@ class Sensor:
 
 @dataclass(frozen=True)
 class UAV:
-    """UAV limits: start/end (ENU m), top speed (m/s), flight time (s), altitude above home (m)."""
+    """UAV limits: start/end (ENU m), top speed (m/s), flight time (s), altitude above home (m).
+
+    ``turn_radius_m`` is the minimum turn radius ρ (m; 0 for a vehicle that turns on the spot,
+    every multirotor); ``start_heading_deg`` fixes the heading at the start (compass degrees,
+    0 = north, clockwise: the take-off direction), None leaves it to the planner.
+    """
 
     start_m: tuple[float, float]
     end_m: tuple[float, float]
     v_max_m_s: float
     flight_time_s: float
     altitude_m: float = 100.0
+    turn_radius_m: float = 0.0
+    start_heading_deg: float | None = None
+
+    @property
+    def start_heading_rad(self) -> float | None:
+        """The fixed start heading as an ENU angle (rad from east towards north), or None."""
+        if self.start_heading_deg is None:
+            return None
+        return math.radians(90.0 - self.start_heading_deg) % (2 * math.pi)
 
     @property
     def budget_m(self) -> float:
@@ -128,13 +162,20 @@ class Scenario:
         return LocalFrame(self.origin)
 
     def with_overrides(
-        self, *, flight_time_s: float | None = None, radius_m: float | None = None
+        self,
+        *,
+        flight_time_s: float | None = None,
+        radius_m: float | None = None,
+        turn_radius_m: float | None = None,
     ) -> Scenario:
-        """A copy with T and/or every sensor's radius replaced, validated again."""
+        """A copy with T, every sensor's radius and/or the turn radius replaced, validated
+        again."""
         sc = self
         if flight_time_s is not None:
             _finite_positive("flight_time_s", flight_time_s)
             sc = replace(sc, uav=replace(sc.uav, flight_time_s=float(flight_time_s)))
+        if turn_radius_m is not None:
+            sc = replace(sc, uav=replace(sc.uav, turn_radius_m=_turn_radius(turn_radius_m)))
         if radius_m is not None:
             _finite_positive("radius_m", radius_m)
             sensors = tuple(replace(s, radius_m=float(radius_m)) for s in sc.sensors)
@@ -149,6 +190,9 @@ class Scenario:
             _finite_positive(f"uav.{name}", getattr(u, name))
         for name in ("start_m", "end_m"):
             _point(f"uav.{name}", getattr(u, name))
+        _turn_radius(u.turn_radius_m, "uav.turn_radius_m")
+        if u.start_heading_deg is not None:
+            _finite("uav.start_heading_deg", u.start_heading_deg)
         if not math.isfinite(u.budget_m):
             raise InputError(
                 f"uav.v_max_m_s · flight_time_s must be a finite path length, got "
@@ -192,6 +236,12 @@ class Scenario:
                 "v_max_m_s": u.v_max_m_s,
                 "flight_time_s": u.flight_time_s,
                 "altitude_m": u.altitude_m,
+                **({"turn_radius_m": u.turn_radius_m} if u.turn_radius_m > 0 else {}),
+                **(
+                    {}
+                    if u.start_heading_deg is None
+                    else {"start_heading_deg": u.start_heading_deg}
+                ),
             },
             "sensors": [_sensor_dict(s) for s in self.sensors],
             "estimation": {
@@ -238,6 +288,26 @@ def _coordinate(name: str, v: Any) -> float:
     return v
 
 
+def _turn_radius(v: Any, name: str = "turn_radius_m") -> float:
+    if not _is_number(v) or not math.isfinite(v) or not 0 <= v <= EXTENT_M:
+        raise InputError(f"{name} must be a number of metres from 0 to {EXTENT_M:g}, got {v!r}")
+    return float(v)
+
+
+def _uav_turn_radius(u: dict) -> float:
+    """ρ from ``uav.turn_radius_m`` or ``uav.max_bank_deg`` (at most one of them), else 0."""
+    if "turn_radius_m" in u and "max_bank_deg" in u:
+        raise InputError("uav: give turn_radius_m or max_bank_deg, not both")
+    if "max_bank_deg" in u:
+        bank = u["max_bank_deg"]
+        if not _is_number(bank) or not 0 < bank < 90:
+            raise InputError(
+                f"uav.max_bank_deg must be a number of degrees in (0, 90), got {bank!r}"
+            )
+        return turn_radius_for_bank(_finite_positive("uav.v_max_m_s", u["v_max_m_s"]), bank)
+    return _turn_radius(u.get("turn_radius_m", 0.0), "uav.turn_radius_m")
+
+
 def _point(name: str, v: Any) -> tuple[float, float]:
     if not isinstance(v, list | tuple) or len(v) != 2:
         raise InputError(f"{name} must be a pair [x, y] in metres, got {v!r}")
@@ -271,13 +341,19 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
     origin = Origin(
         **{k: _finite(f"origin.{k}", o[k]) for k in ("lat_deg", "lon_deg", "alt_m") if k in o}
     )
-    u = _mapping("uav", doc["uav"], UAV_KEYS, UAV_KEYS - {"altitude_m"})
+    u = _mapping("uav", doc["uav"], UAV_KEYS, {"start_m", "end_m", "v_max_m_s", "flight_time_s"})
     uav = UAV(
         start_m=_point("uav.start_m", u["start_m"]),
         end_m=_point("uav.end_m", u["end_m"]),
         v_max_m_s=_finite_positive("uav.v_max_m_s", u["v_max_m_s"]),
         flight_time_s=_finite_positive("uav.flight_time_s", u["flight_time_s"]),
         altitude_m=_finite_positive("uav.altitude_m", u.get("altitude_m", 100.0)),
+        turn_radius_m=_uav_turn_radius(u),
+        start_heading_deg=(
+            None
+            if u.get("start_heading_deg") is None
+            else _finite("uav.start_heading_deg", u["start_heading_deg"]) % 360.0
+        ),
     )
     defaults = _mapping("defaults", doc.get("defaults") or {}, {"radius_m", "weight"})
     default_radius = defaults.get("radius_m")

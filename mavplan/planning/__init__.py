@@ -1,7 +1,9 @@
 """Planners: pure functions Scenario -> Plan. No I/O, no printing.
 
 ``plan(scenario, method=...)`` dispatches by name; every planner's result passes the referee
-(``geometry.check_plan``) before it is returned.
+(``geometry.check_plan``, or ``geometry.check_curve`` for a curve) before it is returned. A
+scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubins curve:
+greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
@@ -17,7 +19,7 @@ from dataclasses import replace
 from typing import Any
 
 from mavplan.errors import InputError
-from mavplan.planning.result import Plan, finish_plan, load_plan
+from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]
@@ -37,7 +39,14 @@ def _methods() -> dict[str, Callable[..., Plan]]:
 
 def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) -> Plan:
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
-    (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4)."""
+    (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
+    turn radius ρ > 0 the Dubins greedy (turning.py)."""
+    if scenario.uav.turn_radius_m > 0:
+        if solver != "fast":
+            raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
+        from mavplan.planning.turning import plan_turning_greedy
+
+        return plan_turning_greedy(scenario, **options)
     if solver == "fast":
         from mavplan.planning.fastgreedy import plan_fast_greedy
 
@@ -50,6 +59,10 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
 
 
 def _plan_search(scenario: Scenario, **options: Any) -> Plan:
+    if scenario.uav.turn_radius_m > 0:
+        from mavplan.planning.turning import plan_turning_search
+
+        return plan_turning_search(scenario, **options)
     from mavplan.planning.search import plan_search
 
     return plan_search(scenario, **options)
@@ -82,18 +95,24 @@ def plan(
     t = inner.scenario.uav.flight_time_s
     if t != scenario.uav.flight_time_s:
         scenario = replace(scenario, uav=replace(scenario.uav, flight_time_s=t))
+    stats = {
+        **inner.stats,
+        "margin_m": float(margin_m),
+        "k_within_margin": inner.k,
+        "visited_within_margin": list(inner.visited),
+    }
+    if inner.poses is not None:
+        labels = [None if s is None else index[s] for s in inner.pose_sensors]
+        return finish_dubins_plan(
+            scenario, inner.method, inner.poses, labels, inner.runtime_s, stats
+        )
     return finish_plan(
         scenario,
         inner.method,
         inner.waypoints_m,
         [None if s is None else index[s] for s in inner.waypoint_sensors],
         inner.runtime_s,
-        {
-            **inner.stats,
-            "margin_m": float(margin_m),
-            "k_within_margin": inner.k,
-            "visited_within_margin": list(inner.visited),
-        },
+        stats,
     )
 
 
@@ -106,4 +125,13 @@ def shrink_radii(scenario: Scenario, margin_m: float) -> Scenario:
     return replace(scenario, sensors=sensors)
 
 
-__all__ = ["METHODS", "Plan", "Progress", "finish_plan", "load_plan", "plan", "shrink_radii"]
+__all__ = [
+    "METHODS",
+    "Plan",
+    "Progress",
+    "finish_dubins_plan",
+    "finish_plan",
+    "load_plan",
+    "plan",
+    "shrink_radii",
+]

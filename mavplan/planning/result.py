@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +26,13 @@ class Plan:
     ``waypoints_m`` is the whole polyline, start and end included; ``waypoint_sensors`` names, for
     each vertex, the sensor whose disk it was placed in (None for start, end and sweep turns).
     ``visited`` lists every sensor whose disk the polyline enters, in order of first entry.
+
+    With a turn radius ρ > 0 (``scenario.uav.turn_radius_m``) the plan is a curve: ``poses``
+    (M, 3) holds x, y (m) and heading (rad, from east towards north) of the start, of one point
+    in each visited disk (``pose_sensors`` names it) and of the end; ``curve`` joins consecutive
+    poses by the shortest Dubins path. ``waypoints_m`` is then that curve sampled at least
+    every 10° of turn (the poses among its vertices, labelled), and ``visited`` the disks the
+    exact curve enters. ρ = 0 plans have no poses.
     """
 
     scenario: Scenario
@@ -34,9 +43,24 @@ class Plan:
     entry_distance_m: tuple[float, ...]
     runtime_s: float
     stats: dict[str, Any] = field(default_factory=dict)
+    poses: np.ndarray | None = None
+    pose_sensors: tuple[str | None, ...] = ()
+
+    @property
+    def turn_radius_m(self) -> float:
+        return self.scenario.uav.turn_radius_m
+
+    @cached_property
+    def curve(self) -> list[geometry.Segment]:
+        """The exact lines and arcs of a ρ > 0 plan (empty for ρ = 0)."""
+        if self.poses is None:
+            return []
+        return [s for path in _dubins_paths(self.poses, self.turn_radius_m) for s in path]
 
     @property
     def length_m(self) -> float:
+        if self.poses is not None:
+            return geometry.curve_length(self.curve)
         return geometry.path_length(self.waypoints_m)
 
     @property
@@ -84,6 +108,17 @@ class Plan:
             "runtime_s": round(self.runtime_s, 4),
             "stats": self.stats,
             "scenario_spec": sc.to_dict(),
+            **({} if self.poses is None else self._curve_dict()),
+        }
+
+    def _curve_dict(self) -> dict[str, Any]:
+        """plan.json keys of a ρ > 0 plan: the poses at full precision (the curve is rebuilt
+        from them on loading) and, for readers, the curve's lines and arcs."""
+        return {
+            "turn_radius_m": self.turn_radius_m,
+            "poses": [[float(v) for v in p] for p in self.poses],
+            "pose_sensors": list(self.pose_sensors),
+            "curve": [_segment_dict(s) for s in self.curve],
         }
 
     def save(self, path: str | Path) -> Path:
@@ -128,6 +163,90 @@ def finish_plan(
     )
 
 
+def _dubins_paths(poses: np.ndarray, rho: float) -> list[list[geometry.Segment]]:
+    from mavplan.planning.dubins import shortest
+
+    return [shortest(tuple(a), tuple(b), rho).segments() for a, b in itertools.pairwise(poses)]
+
+
+def _segment_dict(s: geometry.Segment) -> dict[str, Any]:
+    if isinstance(s, geometry.Line):
+        return {"line": {"start_m": _xy(s.start), "end_m": _xy(s.end)}}
+    return {
+        "arc": {
+            "center_m": _xy(s.center),
+            "radius_m": round(s.radius, 6),
+            "start_angle_deg": round(math.degrees(s.start_angle), 6),
+            "sweep_deg": round(math.degrees(s.sweep), 6),
+        }
+    }
+
+
+def _xy(p: tuple[float, float]) -> list[float]:
+    return [round(float(p[0]), 6), round(float(p[1]), 6)]
+
+
+def finish_dubins_plan(
+    scenario: Scenario,
+    method: str,
+    poses: np.ndarray,
+    pose_sensors: list[int | None],
+    runtime_s: float,
+    stats: dict[str, Any] | None = None,
+    claimed: list[int] | None = None,
+) -> Plan:
+    """Referee a planner's poses for turn radius ρ = ``scenario.uav.turn_radius_m`` > 0 and
+    wrap them in a Plan.
+
+    ``poses`` (M, 3): start, one pose per disk of ``pose_sensors`` (sensor indices, None for
+    start and end), end. The referee (``geometry.check_curve``) judges the exact Dubins curve
+    through them: it runs start -> end (with the scenario's start heading when it fixes one),
+    fits the budget, each labelled pose lies in its disk, and ``claimed`` (default: every disk
+    the curve enters) is what it enters."""
+    rho = scenario.uav.turn_radius_m
+    q = np.asarray(poses, float).reshape(-1, 3)
+    if not rho > 0:
+        raise PlannerBugError(f"a curve plan needs a turn radius > 0, got {rho!r}")
+    if len(pose_sensors) != len(q) or len(q) < 2:
+        raise PlannerBugError(f"{len(pose_sensors)} pose labels for {len(q)} poses (need >= 2)")
+    fixed = scenario.uav.start_heading_rad
+    if fixed is not None and abs(math.remainder(q[0, 2] - fixed, 2 * math.pi)) > 1e-9:
+        raise PlannerBugError(f"start heading {q[0, 2]!r} rad, not the scenario's {fixed!r}")
+    c, r = scenario.centers, scenario.radii
+    for k, i in enumerate(pose_sensors):
+        if i is not None:
+            gap = float(np.hypot(*(q[k, :2] - c[i]))) - r[i]
+            if gap > geometry.BOUNDARY_TOL_M * max(1.0, r[i]):
+                raise PlannerBugError(f"pose {k} lies {gap:.3g} m outside the disk of sensor #{i}")
+    paths = _dubins_paths(q, rho)
+    points, labels = [q[0, :2]], [pose_sensors[0]]
+    for path, label, pose in zip(paths, pose_sensors[1:], q[1:], strict=True):
+        samples = geometry.sample_curve(path)[1:] if path else pose[None, :2]
+        points.extend(samples)
+        labels.extend([None] * (len(samples) - 1) + [label])
+    here = (float(q[0, 0]), float(q[0, 1]))
+    segments = [s for path in paths for s in path] or [geometry.Line(here, here)]
+    order, entry = geometry.curve_first_entries(segments, c, r)
+    if claimed is None:
+        claimed = order.tolist()
+    geometry.check_curve(
+        segments, claimed, c, r, scenario.uav.budget_m, scenario.start, scenario.end
+    )
+    ids = scenario.ids
+    return Plan(
+        scenario=scenario,
+        method=method,
+        waypoints_m=np.asarray(points, float),
+        waypoint_sensors=tuple(None if i is None else ids[i] for i in labels),
+        visited=tuple(ids[i] for i in order),
+        entry_distance_m=tuple(float(d) for d in entry),
+        runtime_s=float(runtime_s),
+        stats=dict(stats or {}),
+        poses=q,
+        pose_sensors=tuple(None if i is None else ids[i] for i in pose_sensors),
+    )
+
+
 def load_plan(path: str | Path) -> Plan:
     """Read a plan.json written by ``Plan.save``; the referee checks it again. InputError naming
     the file for anything that is not such a plan, or that the referee rejects."""
@@ -162,6 +281,11 @@ def load_plan(path: str | Path) -> Plan:
     if not isinstance(stats, dict) or not _finite(runtime):
         raise InputError(f"{path}: stats must be an object and runtime_s a number of seconds")
     try:
+        if scenario.uav.turn_radius_m > 0:
+            poses, pose_labels = _curve_keys(path, doc, index)
+            return finish_dubins_plan(
+                scenario, str(doc.get("method", "unknown")), poses, pose_labels, runtime, stats
+            )
         return finish_plan(
             scenario,
             str(doc.get("method", "unknown")),
@@ -172,6 +296,27 @@ def load_plan(path: str | Path) -> Plan:
         )
     except PlannerBugError as exc:
         raise InputError(f"{path}: the referee rejects this plan: {exc}") from None
+
+
+def _curve_keys(path: Path, doc: dict, index: dict[str, int]) -> tuple[np.ndarray, list]:
+    """The poses and pose labels of a ρ > 0 plan.json, InputError naming the key if bad."""
+    poses, labels = doc.get("poses"), doc.get("pose_sensors")
+    if not (
+        isinstance(poses, list)
+        and len(poses) >= 2
+        and all(isinstance(p, list) and len(p) == 3 and all(map(_coordinate, p)) for p in poses)
+    ):
+        raise InputError(
+            f"{path}: a plan with turn_radius_m > 0 needs poses: a list of at least two "
+            "[x_m, y_m, heading_rad]"
+        )
+    if not (
+        isinstance(labels, list)
+        and len(labels) == len(poses)
+        and all(s is None or (isinstance(s, str) and s in index) for s in labels)
+    ):
+        raise InputError(f"{path}: pose_sensors must list a sensor id or null for each pose")
+    return np.asarray(poses, float), [None if s is None else index[s] for s in labels]
 
 
 def _finite(v: Any) -> bool:

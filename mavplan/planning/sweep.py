@@ -24,6 +24,11 @@ A closed loop (q0 = qF) has no line q0 -> qF to cut strips across, so it has no 
 direction we chose would be our invention, not the paper's baseline. It is an InputError that
 says so; greedy and search plan closed loops.
 
+With a turn radius ρ > 0 (a fixed wing) the sweep's legs are flown straight and the UAV turns
+at the end of each leg onto the next with the shortest Dubins path of radius ρ (a U-turn between
+strips closer than 2ρ is a loop beyond the band's edge); the start heading is the first leg's
+unless the scenario fixes it. The curve's length, turns included, is what must fit.
+
 The path length grows with h, so bisection on h finds the tallest band within V_max·T.
 The visited set is claimed from the pattern's own model (sensors within r_n of one of its
 pieces, measured in the band's frame) and checked by the referee like every plan.
@@ -40,9 +45,10 @@ from functools import cached_property
 
 import numpy as np
 
-from mavplan.errors import InputError
+from mavplan.errors import InfeasibleError, InputError
 from mavplan.geometry import BOUNDARY_TOL_M, path_length
-from mavplan.planning.result import Plan, finish_plan
+from mavplan.planning import dubins
+from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan
 from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]
@@ -198,19 +204,51 @@ def full_half_height(band: Band) -> float:
     return max(-lo, hi)
 
 
-def tallest_band(band: Band, pattern: str, budget_m: float, lower_m: float = 0.0) -> float:
-    """Largest half-height (m) whose path fits ``budget_m``, by bisection (the length grows
-    with the height). ``lower_m``: a half-height known to fit, e.g. the answer for a smaller
-    budget."""
+def leg_poses(path: np.ndarray, start_heading: float | None = None) -> np.ndarray:
+    """Poses (x, y, heading rad) at both ends of each leg of the polyline ``path``, heading
+    along the leg, so that the Dubins curve through them flies every leg straight and turns
+    after it; ``start_heading`` (rad), when fixed, is the heading of the first pose."""
+    p = np.asarray(path, float).reshape(-1, 2)
+    d = np.diff(p, axis=0)
+    keep = np.hypot(d[:, 0], d[:, 1]) > 0
+    a, b, d = p[:-1][keep], p[1:][keep], d[keep]
+    if not len(d):  # start = end and nothing to sweep
+        return np.array([[*p[0], start_heading or 0.0], [*p[0], start_heading or 0.0]])
+    h = np.arctan2(d[:, 1], d[:, 0])
+    poses = np.stack([np.column_stack([a, h]), np.column_stack([b, h])], axis=1).reshape(-1, 3)
+    if start_heading is not None:
+        poses = np.vstack([[*p[0], start_heading], poses])
+    return poses
+
+
+def turning_length(path: np.ndarray, rho: float, start_heading: float | None = None) -> float:
+    """Length (m) of the curve that flies the legs of ``path`` and turns between them with
+    radius ``rho`` (m); the polyline's own length for ρ = 0."""
+    if rho == 0:
+        return path_length(path)
+    q = leg_poses(path, start_heading)
+    return float(dubins.lengths(q[:-1], q[1:], rho).sum())
+
+
+def tallest_band(
+    band: Band,
+    pattern: str,
+    budget_m: float,
+    lower_m: float = 0.0,
+    length: Callable[[np.ndarray], float] = path_length,
+) -> float:
+    """Largest half-height (m) whose path fits ``budget_m``, by bisection (the ``length`` of
+    the path, m, grows with the height). ``lower_m``: a half-height known to fit, e.g. the
+    answer for a smaller budget."""
     top = full_half_height(band)
-    if top <= 0 or path_length(sweep_path(band, pattern, top)) <= budget_m:
+    if top <= 0 or length(sweep_path(band, pattern, top)) <= budget_m:
         return top
     lo, hi = lower_m, top
-    if lo > 0 and path_length(sweep_path(band, pattern, lo)) > budget_m:
+    if lo > 0 and length(sweep_path(band, pattern, lo)) > budget_m:
         lo = 0.0  # not a valid lower bound after all
     while hi - lo > _HEIGHT_RESOLUTION_M:
         mid = 0.5 * (lo + hi)
-        if path_length(sweep_path(band, pattern, mid)) <= budget_m:
+        if length(sweep_path(band, pattern, mid)) <= budget_m:
             lo = mid
         else:
             hi = mid
@@ -241,13 +279,29 @@ def _plan_sweep(
 ) -> Plan:
     t0 = time.perf_counter()
     band = Band.of(scenario)
+    rho, heading = scenario.uav.turn_radius_m, scenario.uav.start_heading_rad
+    budget = scenario.uav.budget_m
+    if turning_length(sweep_path(band, pattern, 0.0), rho, heading) > budget:
+        raise InfeasibleError(
+            f"even the straight line start -> end, with its turn onto it from the fixed start "
+            f"heading, is longer than V_max·T = {budget:.1f} m"
+        )
+
+    def length(path: np.ndarray) -> float:
+        return turning_length(path, rho, heading)
+
     # with no sensor there is nothing to sweep for: fly the straight line
-    half = tallest_band(band, pattern, scenario.uav.budget_m, lower_m) if scenario.n else 0.0
+    half = tallest_band(band, pattern, budget, lower_m, length) if scenario.n else 0.0
     path = sweep_path(band, pattern, half)
-    claimed = swept_sensors(band, path, scenario.centers, scenario.radii)
     if progress is not None:
         progress(1.0, f"band height {2 * half:.1f} m")
     stats = {"band_height_m": 2 * half, "strips": len(band.strip_centers)}
+    if rho > 0:
+        poses = leg_poses(path, heading)
+        return finish_dubins_plan(
+            scenario, pattern, poses, [None] * len(poses), time.perf_counter() - t0, stats
+        )
+    claimed = swept_sensors(band, path, scenario.centers, scenario.radii)
     return finish_plan(
         scenario,
         pattern,
