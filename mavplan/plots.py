@@ -99,9 +99,10 @@ def draw_path(ax, xy: ArrayLike, method: str = "", waypoints: bool = False, **kw
 
 def plan_title(plan: Plan) -> str:
     sc = plan.scenario
+    turns = f", turn radius {plan.turn_radius_m:.0f} m" if plan.turn_radius_m > 0 else ""
     return (
         f"{plan.method}: K = {plan.k} of {sc.n}, length {plan.length_m:.0f} m, "
-        f"T = {sc.uav.flight_time_s:g} s"
+        f"T = {sc.uav.flight_time_s:g} s{turns}"
     )
 
 
@@ -111,7 +112,25 @@ def save_plan_figure(plan: Plan, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(6.4, 6.4))
     draw_scenario(ax, plan.scenario, plan.visited)
     label = f"path ({plan.method})"
-    draw_path(ax, plan.waypoints_m, plan.method, plan.method == "greedy", label=label)
+    if plan.poses is None:
+        draw_path(ax, plan.waypoints_m, plan.method, plan.method == "greedy", label=label)
+    else:  # the curve drawn smooth, each pose in a disk as an arrow along its heading
+        from mavplan.geometry import sample_curve
+
+        draw_path(ax, sample_curve(plan.curve, np.radians(2.0)), plan.method, label=label)
+        q = np.array([p for p, s in zip(plan.poses, plan.pose_sensors, strict=True) if s])
+        if len(q):
+            ax.quiver(
+                q[:, 0],
+                q[:, 1],
+                np.cos(q[:, 2]),
+                np.sin(q[:, 2]),
+                zorder=4,
+                width=0.004,
+                scale=40,
+                color="tab:blue",
+                label="pose (heading)",
+            )
     ax.set_title(plan_title(plan), fontsize=10)
     ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
     return save_figure(fig, path)
