@@ -4,7 +4,7 @@ V_max = 50 m/s, T = 400 s) in the built-in ArduPlane, through our MAVSDK code
 radius for ``--bank`` degrees at V_max), greedy, at each ``--margin``.
 
 K flown and missed are the report's, on the telemetry; flight time is from the take-off roll to
-the true track's pass by qF, against T plus the take-off (until at H and V_max); top speeds are
+the true track's closest pass by qF, against T plus the take-off (until at H and V_max); top speeds are
 the true track's, on the mission legs and during the take-off apart.
 
     .venv/bin/python benchmarks/fixedwing_flight.py            # the table, into RESULTS.md
@@ -13,19 +13,17 @@ the true track's, on the mission legs and during the take-off apart.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from benchmarks._results import table, write_section  # noqa: E402
 from mavplan import mission, planning  # noqa: E402
-from mavplan.planning.result import turn_aware_from  # noqa: E402
-from mavplan.scenario import load  # noqa: E402
-from mavplan.sim.autopilots import GRAVITY_M_S2  # noqa: E402
+from mavplan.scenario import load, turn_radius_for_bank  # noqa: E402
 from mavplan.sim.session import fly_builtin  # noqa: E402
 
 SCENARIO = ROOT / "missions" / "paper-n40.yaml"
@@ -38,7 +36,6 @@ def row(label: str, plan: planning.Plan, margin: float, speedup: float) -> list[
         f = fly_builtin(plan, m, out, speedup=speedup)
     r, uav = f.report, plan.scenario.uav
     missed = ", ".join(f"{sid} ({r['missed_by_m'][sid]:.1f} m)" for sid in r["missed"]) or "–"
-    flight = "never arrived" if f.flight_s is None else f"{f.flight_s:.1f}"
     return [
         label,
         f"{margin:g}",
@@ -46,7 +43,7 @@ def row(label: str, plan: planning.Plan, margin: float, speedup: float) -> list[
         r["k_planned"],
         r["k_flown"],
         missed,
-        flight,
+        f"{f.flight_s:.1f} ({f.end_miss_m:.1f} m off qF)",
         f"{uav.flight_time_s:g} + {f.takeoff_s:.1f}",
         f"{f.top_speed_m_s(takeoff=False):.2f}",
         f"{f.top_speed_m_s(takeoff=True):.2f}",
@@ -61,13 +58,15 @@ def main() -> None:
     ap.add_argument("--speedup", type=float, default=100.0)
     args = ap.parse_args()
     sc = load(SCENARIO)
-    rho = sc.uav.v_max_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(args.bank)))
+    rho = turn_radius_for_bank(sc.uav.v_max_m_s, args.bank)
+    turning = replace(sc, uav=replace(sc.uav, turn_radius_m=rho))
     rows = []
     t0 = time.perf_counter()
     for margin in args.margin:
         polyline = planning.plan(sc, "greedy", margin_m=margin)
         rows.append(row("polyline (rho = 0)", polyline, margin, args.speedup))
-        rows.append(row("turn-aware", turn_aware_from(polyline, rho), margin, args.speedup))
+        curve = planning.plan(turning, "greedy", margin_m=margin)
+        rows.append(row("turn-aware", curve, margin, args.speedup))
         print(*rows[-2], sep=" | ")
         print(*rows[-1], sep=" | ")
     header = [
@@ -87,9 +86,8 @@ def main() -> None:
         "## Fixed wing at the paper's 50 m/s (`benchmarks/fixedwing_flight.py`)\n\n"
         f"{SCENARIO.name}, greedy, the built-in ArduPlane (ROLL_LIMIT_DEG 65, L1 period 17 s) "
         f"at speed-up {args.speedup:g}, end action loiter; the turn-aware plan turns at "
-        f"rho = V_max^2 / (g tan {args.bank:g} deg). Until the turn-aware planner lands it is "
-        "the stand-in `planning.result.turn_aware_from`: Dubins paths through the polyline's "
-        "vertices, headed from neighbour to neighbour, visits dropped until it fits V_max T. "
+        f"rho = V_max^2 / (g tan {args.bank:g} deg) (`mavplan plan --vehicle fixedwing`'s "
+        "default bank). "
         f"{len(rows)} flights in {time.perf_counter() - t0:.0f} s of wall time.\n\n"
         + table(header, rows)
     )

@@ -245,7 +245,8 @@ def build(
 
     A fixed wing flying a plan with poses takes off behind q0: home is H / tan(takeoff pitch)
     back from q0 against the start heading, so that the climb-out along that heading arrives
-    at q0 on the start pose, where the plan begins (a NAV_WAYPOINT there); place the vehicle
+    at q0 on the start pose, where the plan begins, and flies on to the next point; place the
+    vehicle
     in that heading (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it
     stands in. Otherwise home is q0."""
     profile = profile or VehicleProfile()
@@ -257,11 +258,12 @@ def build(
     pts, labels = path_points(plan)
     fixed_wing = profile.vehicle == "fixedwing"
     heading = None if plan.poses is None else float(plan.poses[0, 2])
-    first = 1
     if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
         back = alt / math.tan(math.radians(profile.takeoff_pitch_deg))
         start = pts[0] - back * np.array([math.cos(heading), math.sin(heading)])
-        pts, labels, first = np.vstack([start, pts]), (None, *labels), 2
+        # q0 becomes the take-off's start, not a waypoint: the climb-out runs through it, and
+        # a plane whose climb ends past it would turn back for it
+        pts[0], labels = start, (None, *labels[1:])
     lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
     lat, lon = lat.tolist(), lon.tolist()
     # PX4 reads a NaN yaw as "keep heading along the track"; ArduPilot ignores param4 here.
@@ -306,7 +308,7 @@ def build(
     accept = np.full(len(pts), profile.acceptance_radius_m)
     if fixed_wing and heading is not None:
         accept[1:-1] = np.maximum(accept[1:-1], turn_start_m(pts, plan.turn_radius_m))
-    for k in [*range(first, len(pts) - 1), len(pts) - 1]:
+    for k in [*range(1, len(pts) - 1), len(pts) - 1]:
         add(
             rel,
             MAV_CMD_NAV_WAYPOINT,

@@ -10,31 +10,37 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from test_flight import entered_ids
 
 from mavplan import geometry, mission, planning
-from mavplan.planning.result import turn_aware_from
-from mavplan.scenario import load
-from mavplan.sim.autopilots import GRAVITY_M_S2
+from mavplan.scenario import DEFAULT_BANK_DEG, load, turn_radius_for_bank
 from mavplan.sim.session import BuiltinFlight, fly_builtin
 
 SPEEDUP = 100.0
-BANK_DEG = 30.0
+BANK_DEG = DEFAULT_BANK_DEG
 MARGIN_M = 30.0
 """The planning margin: half of it is left to the chords along arcs, half to tracking at 50 m/s."""
 SPEED_RTOL = 0.05
+TRACKING_RTOL = 0.01
+"""How much longer than T the legs may take: a plane's tracking of the chords, its switches
+and its pass by qF cost some tenths of a percent (benchmarks/RESULTS.md)."""
 
 
 @functools.cache
 def plans() -> tuple[planning.Plan, planning.Plan]:
-    """(polyline, turn-aware) plans of the paper scenario, greedy with the margin."""
+    """(polyline, turn-aware) greedy plans of the paper scenario with the margin; the
+    turn-aware one for rho = V_max² / (g·tan 30°), about 442 m."""
     sc = load("missions/paper-n40.yaml")
-    polyline = planning.plan(sc, "greedy", margin_m=MARGIN_M)
-    rho = sc.uav.v_max_m_s**2 / (GRAVITY_M_S2 * math.tan(math.radians(BANK_DEG)))
-    return polyline, turn_aware_from(polyline, rho)
+    rho = turn_radius_for_bank(sc.uav.v_max_m_s, BANK_DEG)
+    turning = replace(sc, uav=replace(sc.uav, turn_radius_m=rho))
+    return (
+        planning.plan(sc, "greedy", margin_m=MARGIN_M),
+        planning.plan(turning, "greedy", margin_m=MARGIN_M),
+    )
 
 
 def fly_fixedwing(plan: planning.Plan, tmp_path) -> BuiltinFlight:
@@ -52,8 +58,10 @@ def test_the_turn_aware_plan_is_flown_into_every_planned_disk(tmp_path):
 
     assert f.report["missed"] == [] and f.report["k_flown"] == f.report["k_planned"] == plan.k
     assert set(plan.visited) <= entered_ids(plan, f.track[:, 1:3])
-    # within T plus the take-off (the plan starts on the start pose, at H and V_max)
-    assert f.flight_s is not None and f.flight_s <= sc.uav.flight_time_s + f.takeoff_s
+    # within T plus the take-off (the plan starts on the start pose, at H and V_max), give or
+    # take the tracking: the greedy fills V_max·T to within metres
+    assert f.flight_s - f.takeoff_s <= sc.uav.flight_time_s * (1 + TRACKING_RTOL)
+    assert f.end_miss_m <= MARGIN_M
     # the mission legs, after the take-off, at most V_max + 5 %, in truth and in telemetry
     assert f.top_speed_m_s(takeoff=False) <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
     assert f.report["max_ground_speed_m_s"] <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
@@ -72,7 +80,7 @@ def test_the_polyline_plan_of_the_same_scenario_misses_disks(tmp_path):
 @pytest.mark.parametrize("deviation_m", [1.0, 5.0, 15.0])
 def test_mission_points_keep_every_chord_within_the_deviation_of_the_curve(deviation_m):
     _, plan = plans()
-    turned = type(plan)(**{**plan.__dict__, "stats": {**plan.stats, "margin_m": 2 * deviation_m}})
+    turned = replace(plan, stats={**plan.stats, "margin_m": 2 * deviation_m})
     pts, labels = mission.path_points(turned)
     dense = geometry.sample_curve(plan.curve, math.radians(0.5))
     # every chord midpoint is within the deviation of the curve, every point on it

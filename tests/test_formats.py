@@ -701,10 +701,11 @@ def test_cli_plan_writes_the_four_mission_files(tmp_path, capsys) -> None:
 
 @pytest.fixture(scope="module")
 def curved(plan):
-    """The fixture's plan flown with a 60 m turn radius (Dubins paths through its vertices)."""
-    from mavplan.planning.result import turn_aware_from
+    """The fixture's scenario planned with a 60 m turn radius."""
+    from mavplan import planning
 
-    return turn_aware_from(plan, 60.0)
+    sc = plan.scenario
+    return planning.plan(replace(sc, uav=replace(sc.uav, turn_radius_m=60.0)), "greedy")
 
 
 @pytest.mark.parametrize("profile", PROFILES, ids=PROFILE_IDS)
@@ -730,12 +731,15 @@ def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, pr
     x, y = frame.to_enu(*back.path_deg.T)
     xy = np.column_stack([x, y])
     dense = geometry.sample_curve(curved.curve, math.radians(0.5))
-    if profile.vehicle == "fixedwing":  # first the climb-out, along the start heading onto q0
+    points = M.path_points(curved)[0]
+    if profile.vehicle == "fixedwing":  # the climb-out along the start heading, through q0
         back_m = curved.scenario.uav.altitude_m / math.tan(math.radians(profile.takeoff_pitch_deg))
         assert np.hypot(*(xy[0] - curved.scenario.start)) == pytest.approx(back_m, abs=0.01)
-        xy = xy[1:]
+        heading = np.arctan2(*(curved.scenario.start - xy[0])[::-1])
+        assert math.remainder(heading - curved.poses[0, 2], 2 * math.pi) == pytest.approx(0, abs=1e-4)
+        xy, points = xy[1:], points[1:]
     assert geometry.polyline_distances(dense, xy).max() <= 0.01  # every point on the curve
-    assert len(xy) > 2 * len(curved.poses)  # the arcs are there, not only the poses
+    assert len(xy) == len(points) > len(curved.poses)  # the arcs, not only the poses
     lat, lon = frame.to_geodetic(dense[:, 0], dense[:, 1])
     fence = np.array(m.geofence)
     assert (fence.min(axis=0) < np.column_stack([lat, lon]).min(axis=0)).all()

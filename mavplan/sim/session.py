@@ -34,14 +34,17 @@ class BuiltinFlight:
     """Start of the take-off (the vehicle first moves)."""
     airborne_s: float
     """End of the take-off: at H (10 m short) and at 99 % of V_max."""
-    arrival_s: float | None
-    """The true track's closest pass by qF if within the report's station radius, else None (at
-    50 m/s a 10 Hz log is 5 m apart, so the report, judging samples, may not see it)."""
+    arrival_s: float
+    """The true track's closest pass by the plan's end qF (a plane passes its last waypoint
+    a few metres off, and a 10 Hz log at 50 m/s is 5 m apart: the report, judging samples
+    within 3 m, may not see the arrival)."""
+    end_miss_m: float
+    """How far from qF that pass was, metres."""
 
     @property
-    def flight_s(self) -> float | None:
-        """Seconds from the take-off roll to the arrival at qF (None: never arrived)."""
-        return None if self.arrival_s is None else self.arrival_s - self.roll_s
+    def flight_s(self) -> float:
+        """Seconds from the take-off roll to the arrival at qF."""
+        return self.arrival_s - self.roll_s
 
     @property
     def takeoff_s(self) -> float:
@@ -101,5 +104,6 @@ def fly_builtin(
         track=track,
         roll_s=float(track[moving[0], 0]) if len(moving) else 0.0,
         airborne_s=float(track[up[0], 0]) if len(up) else float(track[-1, 0]),
-        arrival_s=float(track[closest, 0]) if to_end[closest] <= report.STATION_RADIUS_M else None,
+        arrival_s=float(track[closest, 0]),
+        end_miss_m=float(to_end[closest]),
     )
