@@ -735,8 +735,8 @@ def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, pr
     if profile.vehicle == "fixedwing":  # the climb-out along the start heading, through q0
         back_m = curved.scenario.uav.altitude_m / math.tan(math.radians(profile.takeoff_pitch_deg))
         assert np.hypot(*(xy[0] - curved.scenario.start)) == pytest.approx(back_m, abs=0.01)
-        heading = np.arctan2(*(curved.scenario.start - xy[0])[::-1])
-        assert math.remainder(heading - curved.poses[0, 2], 2 * math.pi) == pytest.approx(0, abs=1e-4)
+        heading = np.arctan2(*(curved.scenario.start - xy[0])[::-1]) - curved.poses[0, 2]
+        assert math.remainder(heading, 2 * math.pi) == pytest.approx(0, abs=1e-4)
         xy, points = xy[1:], points[1:]
     assert geometry.polyline_distances(dense, xy).max() <= 0.01  # every point on the curve
     assert len(xy) == len(points) > len(curved.poses)  # the arcs, not only the poses

@@ -238,3 +238,65 @@ def test_margin_keeps_waypoints_a_margin_deep_and_judges_true_disks() -> None:
     assert set(robust.stats["visited_within_margin"]) <= set(robust.visited)
     assert robust.stats["k_within_margin"] == len(robust.stats["visited_within_margin"])
     assert robust.length_m <= sc.uav.budget_m * (1 + 1e-6)
+
+
+# --------------------------------------------------------------------------- turn-aware plans
+
+
+@pytest.fixture(scope="module")
+def curved(scenario):
+    """The scenario planned for a 120 m turn radius, with the default 10 m margin."""
+    turning = replace(scenario, uav=replace(scenario.uav, turn_radius_m=120.0))
+    return planning.plan(turning, "greedy", margin_m=10.0)
+
+
+def test_arc_steps_keep_the_chord_within_the_deviation() -> None:
+    for radius, deviation in ((442.0, 5.0), (120.0, 1.0), (60.0, 25.0)):
+        step = M.arc_step_rad(radius, deviation)
+        sagitta = radius * (1 - math.cos(step / 2))
+        assert sagitta <= deviation + 1e-9
+        assert step == math.pi / 2 or sagitta == pytest.approx(deviation, rel=1e-9)
+    assert M.arc_step_rad(10.0, 50.0) == math.pi / 2  # never coarser than a quarter turn
+
+
+def test_turn_start_is_where_an_arc_of_the_radius_leaves_the_leg() -> None:
+    """On a regular polygon about a circle of radius r the turn at each corner starts
+    r·tan(α/2) before it, α the polygon's turn: there the arc of radius r touches the leg."""
+    alpha = math.radians(20.0)
+    angles = np.arange(6) * alpha
+    r_out = 100.0 / math.cos(alpha / 2)  # corners of the polygon circumscribed about r = 100
+    pts = np.column_stack([r_out * np.cos(angles), r_out * np.sin(angles)])
+    assert M.turn_start_m(pts, 100.0) == pytest.approx([round(100 * math.tan(alpha / 2))] * 4)
+    assert M.turn_start_m(np.array([[0, 0], [1, 0], [2, 0]]), 1e6).tolist() == [0.0]
+    assert M.turn_start_m(np.array([[0, 0], [10, 0], [0, 0.01]]), 1e6).tolist() == [255.0]
+
+
+def test_a_fixed_wing_takes_off_behind_q0_and_switches_where_turns_start(curved) -> None:
+    profile = M.VehicleProfile("ardupilot", "fixedwing", "loiter", takeoff_pitch_deg=20.0)
+    m = M.build(curved, profile)
+    sc, frame = curved.scenario, curved.scenario.frame()
+    x, y = frame.to_enu(m.home_lat_deg, m.home_lon_deg)
+    h0 = curved.poses[0, 2]
+    back = sc.uav.altitude_m / math.tan(math.radians(20.0))
+    assert np.allclose([x, y], sc.start - back * np.array([math.cos(h0), math.sin(h0)]), atol=1e-3)
+    assert m.start_heading_deg == pytest.approx(M.compass_deg(h0))
+    takeoff = next(it for it in m.items if it.name == "NAV_TAKEOFF")
+    assert (takeoff.lat_deg, takeoff.lon_deg, takeoff.param1) == (
+        m.home_lat_deg,
+        m.home_lon_deg,
+        20,
+    )
+    wps = [it for it in m.items if it.name == "NAV_WAYPOINT" and it.frame != 0]
+    xy = np.column_stack(frame.to_enu([w.lat_deg for w in wps], [w.lon_deg for w in wps]))
+    pts = np.vstack([[x, y], xy])
+    expected = np.maximum(M.turn_start_m(pts, curved.turn_radius_m), profile.acceptance_radius_m)
+    assert [w.param2 for w in wps[:-1]] == pytest.approx(expected.tolist())
+    assert wps[-1].param2 == profile.acceptance_radius_m  # qF: no next leg to turn onto
+    assert max(w.param2 for w in wps) > profile.acceptance_radius_m
+    # every visited sensor's pose is a labelled waypoint (as on the polyline plans)
+    assert {w.sensor_id for w in wps if w.sensor_id} == {s for s in curved.pose_sensors if s}
+    # a multirotor flies the same points from q0 itself, with the profile's radius
+    mr = M.build(curved, M.VehicleProfile("px4", "multirotor", "land"))
+    assert mr.start_heading_deg == m.start_heading_deg
+    assert (mr.home_lat_deg, mr.home_lon_deg) == tuple(frame.to_geodetic(*sc.start))
+    assert {it.param2 for it in mr.items if it.name == "NAV_WAYPOINT"} == {5.0}

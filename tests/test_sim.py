@@ -14,8 +14,9 @@ import pytest
 from mavplan import cli
 from mavplan.errors import InputError
 from mavplan.sim import SimVehicle, free_udp_port, parse_home, parse_url
+from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import Mode, flavour
-from mavplan.sim.flight import FlightController, NavItem
+from mavplan.sim.flight import FIXEDWING_TAKEOFF_PITCH_DEG, FlightController, NavItem
 from mavplan.sim.params import ParamStore
 
 FAST = 50.0  # speedup of the flight tests
@@ -430,6 +431,62 @@ def test_fixedwing_flies_the_mission_and_lands(autopilot):
     assert math.hypot(fc.s.x + 400.0, fc.s.y) < 60.0  # touched down at the point, rolled out
 
 
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_fixedwing_converges_onto_its_leg_within_the_bank_limit(autopilot):
+    """L1 guidance (AP_L1_Control's law, each firmware's period): 300 m off a leg and headed
+    across it, the plane turns onto it at no more than its roll limit and settles without
+    crossing it by more than a few metres."""
+    f = flavour(autopilot, "fixedwing")
+    p = ParamStore(f.params, f.param_encoding)
+    s = dyn.State(x=0.0, y=300.0, vx=40.0, course=0.0, on_ground=False, z=100.0)
+    bank = math.radians(p.get("FW_R_LIM" if autopilot == "px4" else "ROLL_LIMIT_DEG"))
+    dt, ys, courses = 0.02, [], []
+    for _ in range(int(120 / dt)):
+        accel = dyn.l1_lateral_accel(s, (0.0, 0.0), (10_000.0, 0.0), *f.guidance())
+        dyn.step_fixedwing_lateral(s, accel, 40.0, 0.0, 2.0, bank, dt)
+        ys.append(s.y)
+        courses.append(s.course)
+    rate = np.abs(np.diff(courses)) / dt
+    assert rate.max() <= 9.80665 * math.tan(bank) / 40.0 + 1e-9
+    assert abs(ys[-1]) < 1.0 and min(ys) > -0.05 * 300.0
+    assert abs(math.remainder(courses[-1], 2 * math.pi)) < 0.01
+
+
+def test_fixedwing_switches_legs_where_each_firmware_does():
+    """ArduPlane: the item's acceptance radius when set, else WP_RADIUS (at most L1) scaled by
+    the turn over 90°; PX4: the item's radius, at least NPFG's switch distance."""
+    ap, px4 = flavour("ardupilot", "fixedwing"), flavour("px4", "fixedwing")
+    pa, pp = (ParamStore(f.params, f.param_encoding) for f in (ap, px4))
+    assert ap.fixedwing_switch_m(pa, 120.0, 0.1, 50.0) == 120.0
+    assert ap.fixedwing_switch_m(pa, 0.0, math.pi / 2, 50.0) == pa.get("WP_RADIUS")
+    assert ap.fixedwing_switch_m(pa, 0.0, math.pi / 4, 50.0) == pa.get("WP_RADIUS") / 2
+    assert ap.fixedwing_switch_m(pa, 0.0, math.pi, 5.0) == pytest.approx(17 * 0.75 * 5 / math.pi)
+    assert px4.fixedwing_switch_m(pp, 0.0, 0.1, 50.0) == pytest.approx(0.32 * 50 * 10 * 0.7)
+    assert px4.fixedwing_switch_m(pp, 300.0, 0.1, 50.0) == 300.0
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+@pytest.mark.parametrize(("heading_deg", "pitch_deg"), [(0.0, 15.0), (135.0, 10.0), (270.0, 0.0)])
+def test_fixedwing_takes_off_along_its_heading_at_the_takeoff_pitch(
+    autopilot, heading_deg, pitch_deg
+):
+    """It climbs out in the heading it stands in, at NAV_TAKEOFF's pitch (10° without one): H
+    is reached about H / tan(pitch) from where it left the ground."""
+    fc = _controller(autopilot, "fixedwing")
+    fc.s.course = math.radians(90.0 - heading_deg)
+    home = [NavItem(0, 16)] if autopilot == "ardupilot" else []
+    fc.load_mission([*home, NavItem(len(home), 22, param1=pitch_deg, z=80.0)])
+    assert fc.arm()[0] == 0 and fc.set_mode(Mode.MISSION)[0] == 0
+    _run(fc, lambda c: ("reached", len(home)) in c.events, limit_s=200.0)
+    track = np.array(fc.track)
+    lifted = track[np.flatnonzero(track[:, 3] > 0)[0], 1:3]
+    along = math.radians(90.0 - heading_deg)
+    dx, dy = fc.s.x - lifted[0], fc.s.y - lifted[1]
+    assert abs(math.remainder(math.atan2(dy, dx) - along, 2 * math.pi)) < 1e-6
+    pitch = math.radians(pitch_deg or FIXEDWING_TAKEOFF_PITCH_DEG)
+    assert math.hypot(dx, dy) == pytest.approx(fc.s.z / math.tan(pitch), rel=0.1)
+
+
 def test_end_actions_loiter_and_rtl():
     fc = _controller("px4")
     fc.load_mission(
@@ -489,6 +546,13 @@ def test_bad_options_are_input_errors(capsys):
         SimVehicle(autopilot="px4", params={"WPNAV_SPEED": 1.0})
     with pytest.raises(InputError, match="--home"):
         parse_home("47.3,8.5")
+    with pytest.raises(InputError, match=r"HEADING\] .*0\.\.360"):
+        parse_home("47.3,8.5,400,361")
+    origin, heading = parse_home("47.3,8.5,400,135")
+    assert (origin.lat_deg, origin.lon_deg, origin.alt_m, heading) == (47.3, 8.5, 400.0, 135.0)
+    assert parse_home("47.3,8.5,400")[1] == 0.0
+    stands = SimVehicle(vehicle="fixedwing", heading_deg=135.0).fc.s.course
+    assert math.degrees(stands) == pytest.approx(90.0 - 135.0)
     assert cli.main(["sim", "--url", "tcp://x:1"]) == 2
     assert "scheme" in capsys.readouterr().err
     assert parse_url("udpout://127.0.0.1:14540") == ("udpout", "127.0.0.1", 14540)
