@@ -89,6 +89,9 @@ def px4_stored_form(
 
 
 SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
+PX4_TKO_PITCH_DEG = 10.0
+"""PX4's fixed-wing climb-out pitch, FW_TKO_PITCH_MIN's default: PX4 keeps no NAV_TAKEOFF
+pitch (param1), so a PX4 climb-out is planned at this one."""
 FENCE_MARGIN_M = 200.0
 """The geofence is the bounding box of the area and the path, grown by this much (plus the loiter
 radius for a fixed-wing loiter at the end), so turns and overshoot stay inside it."""
@@ -244,11 +247,12 @@ def build(
     point, then the end action. ``frame`` defaults to the scenario's own LocalFrame.
 
     A fixed wing flying a plan with poses takes off behind q0: home is H / tan(takeoff pitch)
-    back from q0 against the start heading, so that the climb-out along that heading arrives
-    at q0 on the start pose, where the plan begins, and flies on to the next point; place the
-    vehicle
-    in that heading (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it
-    stands in. Otherwise home is q0."""
+    (PX4: PX4_TKO_PITCH_DEG) back from q0 against the start heading, so that the climb-out
+    along that heading arrives at q0 on the start pose, where the plan begins, and flies on to
+    the next point; place the vehicle in that heading (``Mission.start_heading_deg``): a fixed
+    wing climbs out in the heading it stands in. Its waypoints' param2 is where each turn
+    starts (``turn_start_m``).
+    Otherwise home is q0 and param2 the profile's acceptance radius."""
     profile = profile or VehicleProfile()
     sc = plan.scenario
     frame = frame or sc.frame()
@@ -259,7 +263,8 @@ def build(
     fixed_wing = profile.vehicle == "fixedwing"
     heading = None if plan.poses is None else float(plan.poses[0, 2])
     if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
-        back = alt / math.tan(math.radians(profile.takeoff_pitch_deg))
+        pitch = profile.takeoff_pitch_deg if profile.firmware == "ardupilot" else PX4_TKO_PITCH_DEG
+        back = alt / math.tan(math.radians(pitch))
         start = pts[0] - back * np.array([math.cos(heading), math.sin(heading)])
         # q0 becomes the take-off's start, not a waypoint: the climb-out runs through it, and
         # a plane whose climb ends past it would turn back for it
@@ -382,9 +387,10 @@ def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
     """The path the mission flies, as (M, 2) ENU metres from q0 to qF and the sensor each point
     was placed for (None for the others). A polyline plan (turn radius 0): its waypoints as they
     are. A plan with a turn radius: the ends of every line of its curve and points along every
-    arc at most ``arc_step_rad`` apart, so that flying chords between them leaves the exact arc
-    by no more than the plan's margin (``DEFAULT_CHORD_DEVIATION_M`` without one); the curve's
-    pose points keep their sensor labels."""
+    arc at most ``arc_step_rad`` apart, so that the chords between them leave the exact arc by
+    no more than half the plan's margin, the other half being the vehicle's to track them
+    (``DEFAULT_CHORD_DEVIATION_M`` without a margin); the curve's pose points keep their
+    sensor labels."""
     curve = plan.curve
     if not curve:
         return np.asarray(plan.waypoints_m, float).reshape(-1, 2), plan.waypoint_sensors
@@ -401,8 +407,10 @@ def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
     for k in range(1, len(xy)):
         if np.hypot(*(xy[k] - xy[keep[-1]])) >= MIN_SPACING_M:
             keep.append(k)
+        elif k == len(xy) - 1 and len(keep) > 1:  # the end stays, in place of the one before
+            keep[-1] = k
         elif k == len(xy) - 1:
-            keep[-1 if len(keep) > 1 else len(keep) :] = [k]
+            keep.append(k)
     xy = xy[keep]
     xy[0], xy[-1] = plan.scenario.start, plan.scenario.end  # exactly, not as the pieces sum up
     labels: list[str | None] = [None] * len(xy)

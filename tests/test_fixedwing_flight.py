@@ -19,6 +19,7 @@ from test_flight import entered_ids
 from mavplan import geometry, mission, planning
 from mavplan.scenario import DEFAULT_BANK_DEG, load, turn_radius_for_bank
 from mavplan.sim.session import BuiltinFlight, fly_builtin
+from mavplan.vehicle.speed import top_speed_m_s
 
 SPEEDUP = 100.0
 BANK_DEG = DEFAULT_BANK_DEG
@@ -43,8 +44,8 @@ def plans() -> tuple[planning.Plan, planning.Plan]:
     )
 
 
-def fly_fixedwing(plan: planning.Plan, tmp_path) -> BuiltinFlight:
-    profile = mission.VehicleProfile("ardupilot", "fixedwing", "loiter", takeoff_pitch_deg=15.0)
+def fly_fixedwing(plan: planning.Plan, tmp_path, firmware: str = "ardupilot") -> BuiltinFlight:
+    profile = mission.VehicleProfile(firmware, "fixedwing", "loiter", takeoff_pitch_deg=15.0)
     flight = fly_builtin(plan, mission.build(plan, profile), tmp_path, speedup=SPEEDUP)
     assert flight.end == "loitering"
     return flight
@@ -65,6 +66,16 @@ def test_the_turn_aware_plan_is_flown_into_every_planned_disk(tmp_path):
     # the mission legs, after the take-off, at most V_max + 5 %, in truth and in telemetry
     assert f.top_speed_m_s(takeoff=False) <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
     assert f.report["max_ground_speed_m_s"] <= sc.uav.v_max_m_s * (1 + SPEED_RTOL)
+
+
+def test_the_builtin_px4_plane_enters_every_disk_too_at_its_top_speed(tmp_path):
+    """PX4's fixed wing tops out at FW_AIRSPD_MAX = 40 m/s: slower than planned, on NPFG's
+    switching, it still enters every planned disk and keeps to its own cap."""
+    _, plan = plans()
+    f = fly_fixedwing(plan, tmp_path, "px4")
+    assert f.report["missed"] == [] and f.report["k_flown"] == plan.k
+    assert set(plan.visited) <= entered_ids(plan, f.track[:, 1:3])
+    assert f.top_speed_m_s(takeoff=False) <= top_speed_m_s("px4", "fixedwing") * (1 + SPEED_RTOL)
 
 
 def test_the_polyline_plan_of_the_same_scenario_misses_disks(tmp_path):

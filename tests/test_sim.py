@@ -13,10 +13,11 @@ import pytest
 
 from mavplan import cli
 from mavplan.errors import InputError
+from mavplan.mission import PX4_TKO_PITCH_DEG
 from mavplan.sim import SimVehicle, free_udp_port, parse_home, parse_url
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import Mode, flavour
-from mavplan.sim.flight import FIXEDWING_TAKEOFF_PITCH_DEG, FlightController, NavItem
+from mavplan.sim.flight import FlightController, NavItem
 from mavplan.sim.params import ParamStore
 
 FAST = 50.0  # speedup of the flight tests
@@ -483,7 +484,7 @@ def test_fixedwing_takes_off_along_its_heading_at_the_takeoff_pitch(
     along = math.radians(90.0 - heading_deg)
     dx, dy = fc.s.x - lifted[0], fc.s.y - lifted[1]
     assert abs(math.remainder(math.atan2(dy, dx) - along, 2 * math.pi)) < 1e-6
-    pitch = math.radians(pitch_deg or FIXEDWING_TAKEOFF_PITCH_DEG)
+    pitch = math.radians(pitch_deg or PX4_TKO_PITCH_DEG)
     assert math.hypot(dx, dy) == pytest.approx(fc.s.z / math.tan(pitch), rel=0.1)
 
 

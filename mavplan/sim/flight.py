@@ -25,6 +25,7 @@ from mavplan.mission import (
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    PX4_TKO_PITCH_DEG,
 )
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import (
@@ -72,9 +73,6 @@ STOPPED_M_S = 0.3
 TRACK_INTERVAL_S = 0.1
 """Simulated seconds between samples of the recorded true track."""
 MIN_RADIUS_M = 0.05
-FIXEDWING_TAKEOFF_PITCH_DEG = 10.0
-"""Climb-out pitch of a take-off without one: PX4's FW_TKO_PITCH_MIN default (PX4 keeps no
-NAV_TAKEOFF pitch); the built-in fixed wing climbs out at that flight-path angle."""
 
 
 @dataclass(frozen=True)
@@ -403,9 +401,9 @@ class FlightController:
 
     # ================================================================= task makers
     def _takeoff_task(self, z: float, pitch_deg: float = 0.0) -> _Task:
-        """Climb to ``z``; a fixed wing climbs out at ``pitch_deg`` (NAV_TAKEOFF param1), or
-        FIXEDWING_TAKEOFF_PITCH_DEG without one."""
-        pitch = pitch_deg if pitch_deg > 0 else FIXEDWING_TAKEOFF_PITCH_DEG
+        """Climb to ``z``; a fixed wing climbs out at the flight-path angle ``pitch_deg``
+        (NAV_TAKEOFF param1), or PX4's FW_TKO_PITCH_MIN default without one."""
+        pitch = pitch_deg if pitch_deg > 0 else PX4_TKO_PITCH_DEG
         return _Task("takeoff", (self.s.x, self.s.y, z), pitch_rad=math.radians(pitch))
 
     def _goto_task(

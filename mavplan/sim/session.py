@@ -33,7 +33,8 @@ class BuiltinFlight:
     roll_s: float
     """Start of the take-off (the vehicle first moves)."""
     airborne_s: float
-    """End of the take-off: at H (10 m short) and at 99 % of V_max."""
+    """End of the take-off: at H (10 m short) and at 99 % of the speed the vehicle was capped
+    at (V_max, or less where its parameters cannot reach it)."""
     arrival_s: float
     """The true track's closest pass by the plan's end qF (a plane passes its last waypoint
     a few metres off, and a 10 Hz log at 50 m/s is 5 m apart: the report, judging samples
@@ -95,7 +96,8 @@ def fly_builtin(
     uav = plan.scenario.uav
     speed = np.hypot(track[:, 4], track[:, 5])
     moving = np.flatnonzero(speed > 0.5)
-    up = np.flatnonzero((track[:, 3] >= uav.altitude_m - 10.0) & (speed >= 0.99 * uav.v_max_m_s))
+    cruise = result.upload.speed.effective_m_s if result.upload else uav.v_max_m_s
+    up = np.flatnonzero((track[:, 3] >= uav.altitude_m - 10.0) & (speed >= 0.99 * cruise))
     to_end = np.hypot(x - uav.end_m[0], y - uav.end_m[1])
     closest = int(np.argmin(to_end))
     return BuiltinFlight(
