@@ -87,8 +87,10 @@ def infer_profile(
     items: list[MissionItem] | tuple[MissionItem, ...], firmware: Firmware, vehicle: VehicleKind
 ) -> VehicleProfile:
     """The VehicleProfile a mission's items imply: end action from the last item (a mission
-    that just ends makes both autopilots hold position: loiter), acceptance radius from the first
-    waypoint that sets one, fixed-wing takeoff pitch and loiter radius where present."""
+    that just ends makes both autopilots hold position: loiter), acceptance radius from the last
+    waypoint that sets one (the end point keeps the profile's where a turn-aware fixed-wing
+    mission sets the others to where its turns start), fixed-wing takeoff pitch and loiter
+    radius where present."""
     default = VehicleProfile()
     last = items[-1].command if items else None
     end_action = {
@@ -96,7 +98,11 @@ def infer_profile(
         MAV_CMD_NAV_RETURN_TO_LAUNCH: "rtl",
     }.get(last, "loiter")
     acc = next(
-        (it.param2 for it in items if it.command == MAV_CMD_NAV_WAYPOINT and it.param2 > 0),
+        (
+            it.param2
+            for it in reversed(items)
+            if it.command == MAV_CMD_NAV_WAYPOINT and it.param2 > 0
+        ),
         default.acceptance_radius_m,
     )
     fixed_wing = vehicle == "fixedwing"
@@ -116,6 +122,18 @@ def infer_profile(
         takeoff_pitch_deg=pitch if fixed_wing else default.takeoff_pitch_deg,
         loiter_radius_m=loiter if fixed_wing else default.loiter_radius_m,
     )
+
+
+def start_heading(path: Path, meta: dict) -> float | None:
+    """``start_heading_deg`` of a file's mavplan metadata: compass degrees in [0, 360) or
+    null; InputError naming the file otherwise."""
+    v = meta.get("start_heading_deg")
+    ok = v is None or (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 360)
+    if not ok:
+        raise InputError(
+            f"{path}: mavplan start_heading_deg must be degrees in [0, 360), got {v!r}"
+        )
+    return None if v is None else float(v)
 
 
 def speed_of(items: list[MissionItem] | tuple[MissionItem, ...]) -> float:

@@ -7,7 +7,8 @@ A FeatureCollection; each feature's ``kind`` property says what it is:
 - ``disk``: Polygon, the sensor's communication disk as a geodesic circle, with ``visited``;
 - ``planned_path``: LineString through every positioned mission item (takeoff to end);
 - ``geofence``: Polygon, the inclusion fence;
-- ``home``: Point at home, altitude above mean sea level;
+- ``home``: Point at home, altitude above mean sea level, with ``heading_deg``: the compass
+  heading to stand in there (a turn-aware fixed wing's climb-out; null otherwise);
 - ``mission_item``: one per MAVLink item (Point, or no geometry for items without a position),
   with every MAVLink field, so that ``read`` rebuilds the Mission.
 
@@ -26,7 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError
-from mavplan.formats import nan_to_none
+from mavplan.formats import nan_to_none, start_heading
 from mavplan.geodesy import WGS84
 from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import Mission, MissionItem, VehicleProfile
@@ -126,7 +127,11 @@ def to_document(mission: Mission, plan: Plan | None = None) -> dict[str, Any]:
         fence = _ccw(_ring(mission.geofence))
         feats.append(_feature("geofence", {"type": "Polygon", "coordinates": [fence]}))
     home = [mission.home_lon_deg, mission.home_lat_deg, mission.home_alt_m]
-    feats.append(_feature("home", {"type": "Point", "coordinates": home}))
+    feats.append(
+        _feature(
+            "home", {"type": "Point", "coordinates": home}, heading_deg=mission.start_heading_deg
+        )
+    )
     for it in mission.items:
         geom = (
             {"type": "Point", "coordinates": [it.lon_deg, it.lat_deg, it.alt_m]}
@@ -142,6 +147,7 @@ def to_document(mission: Mission, plan: Plan | None = None) -> dict[str, Any]:
             "name": mission.name,
             "profile": asdict(mission.profile),
             "cruise_speed_m_s": mission.cruise_speed_m_s,
+            "start_heading_deg": mission.start_heading_deg,
         },
         "features": feats,
     }
@@ -202,6 +208,7 @@ def read(path: str | Path) -> Mission:
         cruise_speed_m_s=float(meta.get("cruise_speed_m_s", 0.0)),
         geofence=fence,
         name=str(meta.get("name", path.stem)),
+        start_heading_deg=start_heading(path, meta),
     )
 
 
