@@ -1,7 +1,7 @@
 """The paper's setting flown by a plane (issue 12): missions/paper-n40.yaml (N = 40, r = 200 m,
-V_max = 50 m/s, T = 400 s) in the built-in ArduPlane, through our MAVSDK code
-(``mavplan.sim.session.fly_builtin``), with the polyline plan and the turn-aware plan (turn
-radius for ``--bank`` degrees at V_max), greedy, at each ``--margin``.
+V_max = 50 m/s, T = 400 s) in the built-in fixed wing of each ``--autopilot``, through our
+MAVSDK code (``mavplan.sim.session.fly_builtin``), with the polyline plan and the turn-aware
+plan (turn radius for ``--bank`` degrees at V_max), greedy, at each ``--margin``.
 
 K flown and missed are the report's, on the telemetry; flight time is from the take-off roll
 to the true track's closest pass by qF, against T plus the take-off (until at H and V_max);
@@ -29,14 +29,17 @@ from mavplan.sim.session import fly_builtin  # noqa: E402
 SCENARIO = ROOT / "missions" / "paper-n40.yaml"
 
 
-def row(label: str, plan: planning.Plan, margin: float, speedup: float) -> list[object]:
-    profile = mission.VehicleProfile("ardupilot", "fixedwing", "loiter")
+def row(
+    autopilot: str, label: str, plan: planning.Plan, margin: float, speedup: float
+) -> list[object]:
+    profile = mission.VehicleProfile(autopilot, "fixedwing", "loiter")
     m = mission.build(plan, profile)
     with tempfile.TemporaryDirectory() as out:
         f = fly_builtin(plan, m, out, speedup=speedup)
     r, uav = f.report, plan.scenario.uav
     missed = ", ".join(f"{sid} ({r['missed_by_m'][sid]:.1f} m)" for sid in r["missed"]) or "–"
     return [
+        autopilot,
         label,
         f"{margin:g}",
         f"{plan.turn_radius_m:.0f}",
@@ -56,6 +59,7 @@ def main() -> None:
     ap.add_argument("--margin", type=float, nargs="+", default=[10.0, 20.0, 30.0])
     ap.add_argument("--bank", type=float, default=30.0, help="bank angle of the plan's turns")
     ap.add_argument("--speedup", type=float, default=100.0)
+    ap.add_argument("--autopilot", nargs="+", default=["ardupilot", "px4"])
     args = ap.parse_args()
     sc = load(SCENARIO)
     rho = turn_radius_for_bank(sc.uav.v_max_m_s, args.bank)
@@ -64,12 +68,13 @@ def main() -> None:
     t0 = time.perf_counter()
     for margin in args.margin:
         polyline = planning.plan(sc, "greedy", margin_m=margin)
-        rows.append(row("polyline (rho = 0)", polyline, margin, args.speedup))
         curve = planning.plan(turning, "greedy", margin_m=margin)
-        rows.append(row("turn-aware", curve, margin, args.speedup))
-        print(*rows[-2], sep=" | ")
-        print(*rows[-1], sep=" | ")
+        for autopilot in args.autopilot:
+            for label, plan in (("polyline (rho = 0)", polyline), ("turn-aware", curve)):
+                rows.append(row(autopilot, label, plan, margin, args.speedup))
+                print(*rows[-1], sep=" | ")
     header = [
+        "autopilot",
         "plan",
         "margin (m)",
         "rho (m)",
@@ -84,8 +89,10 @@ def main() -> None:
     ]
     body = (
         "## Fixed wing at the paper's 50 m/s (`benchmarks/fixedwing_flight.py`)\n\n"
-        f"{SCENARIO.name}, greedy, the built-in ArduPlane (ROLL_LIMIT_DEG 65, L1 period 17 s) "
-        f"at speed-up {args.speedup:g}, end action loiter; the turn-aware plan turns at "
+        f"{SCENARIO.name}, greedy, the built-in fixed wing at speed-up {args.speedup:g}, end "
+        "action loiter: ArduPlane (ROLL_LIMIT_DEG 65, L1 period 17 s, AIRSPEED_MAX set to "
+        "50 m/s), PX4 (FW_R_LIM 50, NPFG period 10 s, FW_AIRSPD_MAX at most 40 m/s: it flies "
+        "the 50 m/s plans at 40). The turn-aware plan turns at "
         f"rho = V_max^2 / (g tan {args.bank:g} deg) (`mavplan plan --vehicle fixedwing`'s "
         "default bank). "
         f"{len(rows)} flights in {time.perf_counter() - t0:.0f} s of wall time.\n\n"
