@@ -21,7 +21,10 @@ from mavplan.scenario import DEFAULT_BANK_DEG, load, turn_radius_for_bank
 from mavplan.sim.session import BuiltinFlight, fly_builtin
 from mavplan.vehicle.speed import top_speed_m_s
 
-SPEEDUP = 100.0
+SPEEDUP = 25.0
+"""The logger keeps some 75 samples per wall second: at 25 that is 3 per vehicle second, 17 m
+apart at 50 m/s, dense enough for the report to judge a curve (at 100 a loaded machine left
+gaps of hundreds of metres, whose chords cut inside the turns and missed disks)."""
 BANK_DEG = DEFAULT_BANK_DEG
 MARGIN_M = 30.0
 """The planning margin: half of it is left to the chords along arcs, half to tracking at 50 m/s."""
