@@ -58,7 +58,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--margin", type=float, nargs="+", default=[10.0, 20.0, 30.0])
     ap.add_argument("--bank", type=float, default=30.0, help="bank angle of the plan's turns")
-    ap.add_argument("--speedup", type=float, default=100.0)
+    ap.add_argument("--speedup", type=float, default=25.0)
     ap.add_argument("--autopilot", nargs="+", default=["ardupilot", "px4"])
     args = ap.parse_args()
     sc = load(SCENARIO)
