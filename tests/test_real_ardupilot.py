@@ -38,6 +38,7 @@ from mavplan.scenario import random_scenario
 from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.vehicle import flight
 from mavplan.vehicle.link import Link
+from mavplan.vehicle.speed import eas2tas, isa
 from mavplan.vehicle.upload import RawItem
 
 HOME = Origin(-35.363261, 149.165230, 584.0)
@@ -117,6 +118,7 @@ PARAM_TYPES = {
         "WP_RADIUS": "INT",
         "WP_LOITER_RAD": "INT",
         "TKOFF_ALT": "INT",
+        "TKOFF_OPTIONS": "INT",
         "LAND_DISARMDELAY": "INT",
         "RTL_ALTITUDE": "REAL",
         "MAV_SYSID": "INT",
@@ -419,11 +421,17 @@ def test_arduplane_flight_reports_what_it_collected(plane):
 
 def test_arduplane_airspeeds_are_set_in_their_own_types_and_read_back(plane):
     up = plane["result"].upload
+    ratio = up.speed.tas_per_eas  # from the vehicle's barometer, or the standard atmosphere
+    assert eas2tas(*isa(HOME.alt_m), 60.0) == pytest.approx(1.032, abs=1e-3)
+    assert 1.03 <= ratio <= 1.07  # SITL's air is 25 °C, its barometer reads the board's 30 °C
+    v = float(round(PLANE_V_MAX_M_S / ratio))  # the equivalent airspeed, a whole number
     assert [(p.name, p.value) for p in up.speed.params] == [
-        ("AIRSPEED_MAX", 20.0),
-        ("AIRSPEED_CRUISE", 20.0),
+        ("AIRSPEED_MAX", v),
+        ("AIRSPEED_CRUISE", v),
     ]
-    assert up.speed.effective_m_s == PLANE_V_MAX_M_S and up.notes == ()
+    assert [(p.name, p.value) for p in up.speed.others] == [("TKOFF_OPTIONS", 1.0)]
+    assert up.speed.effective_m_s == pytest.approx(v * ratio)
+    assert not up.speed.limited and up.warning is None and up.notes == ()
 
 
 def test_arduplane_keeps_loitering_at_the_last_item(plane):

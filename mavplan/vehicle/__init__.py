@@ -93,7 +93,9 @@ def mission_length_m(mission: Mission) -> float:
 async def _prepare(
     link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
 ) -> UploadResult:
-    speed = await apply_speed_limit(link, v_max_m_s)
+    from mavplan.vehicle.flight import cruise_altitude_m
+
+    speed = await apply_speed_limit(link, v_max_m_s, mission.home_alt_m, cruise_altitude_m(mission))
     say(f"speed limit set: {speed.describe()}")
     warning = speed.warning(length_m, budget_s)
     if warning:

@@ -159,7 +159,8 @@ async def take_off(link: Link, altitude_m: float) -> None:
     )
 
 
-def _takeoff_altitude(mission: mv.Mission) -> float:
+def cruise_altitude_m(mission: mv.Mission) -> float:
+    """The mission's flight altitude above home (its take-off altitude), metres."""
     for it in mission.items:
         if it.command == mv.MAV_CMD_NAV_TAKEOFF:
             return it.alt_m
@@ -208,7 +209,7 @@ async def operate(link: Link, mission: mv.Mission) -> str:
     await arm(link)
     say(f"armed {link.name}")
     if link.vehicle == "multirotor" and link.firmware == "ardupilot":
-        alt = _takeoff_altitude(mission)
+        alt = cruise_altitude_m(mission)
         await take_off(link, alt)
         say(f"took off to {alt:g} m")
     try:

@@ -1,12 +1,25 @@
 """Cap the vehicle's horizontal speed at V_max through its own parameters, and say when it can't.
 
 PX4 multicopter: ``MPC_XY_VEL_MAX`` (hard limit) and ``MPC_XY_CRUISE`` (mission speed), m/s, both
-documented up to 20 m/s. ArduCopter: ``WPNAV_SPEED`` in cm/s, at most 2000. Fixed wing (airspeed,
-equal to ground speed in still air): PX4 ``FW_AIRSPD_MAX``/``FW_AIRSPD_TRIM`` up to 40 m/s,
-ArduPlane ``AIRSPEED_MAX``/``AIRSPEED_CRUISE`` up to 100 m/s. Each is set in its own MAVLink type,
-found by reading it first (ArduPlane 4.7: ``AIRSPEED_MAX`` INT16, ``AIRSPEED_CRUISE`` REAL32); an
-integer parameter gets the whole number at or below the cap. The values the vehicle keeps are
-read back after setting, so a firmware that clamps is reported truthfully.
+documented up to 20 m/s. ArduCopter: ``WPNAV_SPEED`` in cm/s, at most 2000.
+
+Fixed wing: PX4 ``FW_AIRSPD_MAX``/``FW_AIRSPD_TRIM`` (up to 40 m/s), ArduPlane
+``AIRSPEED_MAX``/``AIRSPEED_CRUISE`` (up to 100 m/s). These are equivalent airspeeds (EAS): the
+true airspeed, equal to the ground speed in still air, is EAS·sqrt(ρ0/ρ), 3 % more at 600 m in
+the standard atmosphere and 5-6 % more in ArduPlane SITL's 25 °C air (measured: plane-jet at
+AIRSPEED_CRUISE 50 flew 52.8 m/s over the ground at 588 m). So they are set to V_max·sqrt(ρ/ρ0)
+for the air density ρ at the mission altitude, from the vehicle's own barometer (SCALED_PRESSURE
+at home) or, without one, the standard atmosphere at the home altitude. On ArduPlane both get
+the nearest whole number: ``AIRSPEED_MAX`` is an integer, and the mission's DO_CHANGE_SPEED (a
+ground speed) sets ``MIN_GROUNDSPEED``, a floor that drives the airspeed up to ``AIRSPEED_MAX``
+whatever ``AIRSPEED_CRUISE`` says (plane-jet at cruise 47.2, max 48: 48.0). ArduPlane also
+climbs out with TECS-controlled throttle (``TKOFF_OPTIONS`` bit 0) instead of full throttle,
+which took plane-jet to 77 m/s in its take-off climb.
+
+Each parameter is set in its own MAVLink type, found by reading it first (ArduPlane 4.7:
+``AIRSPEED_MAX`` INT16, ``AIRSPEED_CRUISE`` REAL32); an integer parameter gets the whole number
+at or below the cap. The values the vehicle keeps are read back after setting, so a firmware
+that clamps is reported truthfully.
 
 ArduCopter does not store a waypoint's acceptance radius (NAV_WAYPOINT param2): it uses
 ``WPNAV_RADIUS`` (cm, 5..1000) for every waypoint, which ``apply_acceptance_radius`` sets.
@@ -14,11 +27,13 @@ ArduCopter does not store a waypoint's acceptance radius (NAV_WAYPOINT param2): 
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from mavplan.errors import UploadError
+from mavplan.errors import LinkError, UploadError
 
 if TYPE_CHECKING:
     from mavplan.mission import Firmware, VehicleKind
@@ -29,6 +44,32 @@ ARDUPILOT_WPNAV_SPEED_LIMIT_CM_S = 2000.0
 PX4_FW_AIRSPEED_LIMIT_M_S = 40.0
 ARDUPLANE_AIRSPEED_LIMIT_M_S = 100.0
 ARDUCOPTER_WPNAV_RADIUS_CM = (5.0, 1000.0)
+ARDUPLANE_TKOFF_OPTIONS = ("TKOFF_OPTIONS", 1.0)
+"""Bit 0: TECS controls the take-off climb's throttle (between TKOFF_THR_MIN and the maximum)."""
+
+SEA_LEVEL_DENSITY_KG_M3 = 1.225
+SEA_LEVEL_PRESSURE_PA = 101325.0
+SEA_LEVEL_TEMPERATURE_K = 288.15
+LAPSE_RATE_K_M = 0.0065
+GAS_CONSTANT_J_KG_K = 287.053
+PRESSURE_EXPONENT = 9.80665 / (GAS_CONSTANT_J_KG_K * LAPSE_RATE_K_M)
+BARO_TIMEOUT_S = 3.0
+MSG_SCALED_PRESSURE = 29
+MAV_CMD_REQUEST_MESSAGE = 512
+
+
+def isa(alt_amsl_m: float) -> tuple[float, float]:
+    """Pressure (Pa) and temperature (K) of the standard atmosphere at ``alt_amsl_m`` metres."""
+    t = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_M * alt_amsl_m
+    return SEA_LEVEL_PRESSURE_PA * (t / SEA_LEVEL_TEMPERATURE_K) ** PRESSURE_EXPONENT, t
+
+
+def eas2tas(pressure_pa: float, temperature_k: float, climb_m: float = 0.0) -> float:
+    """True over equivalent airspeed, sqrt(ρ0/ρ), ``climb_m`` metres above air of the given
+    pressure and temperature (standard lapse rate above it)."""
+    t = temperature_k - LAPSE_RATE_K_M * climb_m
+    p = pressure_pa * (t / temperature_k) ** PRESSURE_EXPONENT
+    return math.sqrt(SEA_LEVEL_DENSITY_KG_M3 * GAS_CONSTANT_J_KG_K * t / p)
 
 
 @dataclass(frozen=True)
@@ -45,16 +86,23 @@ class SpeedParam:
 
 
 def speed_params(
-    firmware: Firmware, v_max_m_s: float, vehicle: VehicleKind = "multirotor"
+    firmware: Firmware,
+    v_max_m_s: float,
+    vehicle: VehicleKind = "multirotor",
+    tas_per_eas: float = 1.0,
 ) -> list[SpeedParam]:
     """The parameters to set for a horizontal cap of ``v_max_m_s``, within each firmware's
-    documented range, in the order to set them (the hard limit before the cruise speed)."""
+    documented range, in the order to set them (the hard limit before the cruise speed). A fixed
+    wing's are equivalent airspeeds: ``tas_per_eas`` converts them to true airspeed."""
     if vehicle == "fixedwing":
+        top = PX4_FW_AIRSPEED_LIMIT_M_S if firmware == "px4" else ARDUPLANE_AIRSPEED_LIMIT_M_S
+        v = min(v_max_m_s / tas_per_eas, top)
         if firmware == "px4":
-            v = min(v_max_m_s, PX4_FW_AIRSPEED_LIMIT_M_S)
-            return [SpeedParam("FW_AIRSPD_MAX", v), SpeedParam("FW_AIRSPD_TRIM", v)]
-        v = min(v_max_m_s, ARDUPLANE_AIRSPEED_LIMIT_M_S)
-        return [SpeedParam("AIRSPEED_MAX", v), SpeedParam("AIRSPEED_CRUISE", v)]
+            return [SpeedParam(n, v, tas_per_eas) for n in ("FW_AIRSPD_MAX", "FW_AIRSPD_TRIM")]
+        # AIRSPEED_MAX is a whole number (INT16) and the mission's DO_CHANGE_SPEED (a ground
+        # speed: ArduPlane's MIN_GROUNDSPEED) drives the airspeed up to it: both get the nearest
+        v = float(round(v))
+        return [SpeedParam(n, v, tas_per_eas) for n in ("AIRSPEED_MAX", "AIRSPEED_CRUISE")]
     if firmware == "px4":
         v = min(v_max_m_s, PX4_XY_VEL_LIMIT_M_S)
         return [SpeedParam("MPC_XY_VEL_MAX", v), SpeedParam("MPC_XY_CRUISE", v)]
@@ -75,15 +123,28 @@ class SpeedSetting:
     requested_m_s: float
     effective_m_s: float
     params: tuple[SpeedParam, ...]
+    others: tuple[SpeedParam, ...] = ()
+    """Parameters set beside the speeds (ArduPlane's take-off throttle option)."""
+    tas_per_eas: float = 1.0
+    """A fixed wing's true over equivalent airspeed at the mission altitude (1 otherwise)."""
+    rounding_m_s: float = 0.0
+    """How far whole-number parameters may leave the speed from V_max (ArduPlane: half a unit)."""
 
     @property
     def limited(self) -> bool:
-        """True when the vehicle's own limits keep it below V_max (more than 1 cm/s)."""
-        return self.effective_m_s < self.requested_m_s - 0.01
+        """True when the vehicle's own limits keep it below V_max (more than 1 cm/s beyond the
+        parameters' rounding)."""
+        return self.effective_m_s < self.requested_m_s - 0.01 - self.rounding_m_s
 
     def describe(self) -> str:
         """One line: the parameters as the vehicle now holds them."""
-        return ", ".join(f"{p.name} = {p.value:g}" for p in self.params)
+        text = ", ".join(f"{p.name} = {p.value:g}" for p in (*self.params, *self.others))
+        if self.tas_per_eas != 1.0:
+            text += (
+                f" (equivalent airspeed; true airspeed {self.effective_m_s:.1f} m/s at "
+                f"{self.tas_per_eas:.3f} x)"
+            )
+        return text
 
     def warning(self, length_m: float, budget_s: float | None = None) -> str | None:
         """When limited: what the vehicle's top speed means for a path of ``length_m`` metres
@@ -138,13 +199,53 @@ async def set_param(link: Link, name: str, value: float) -> float:
     raise AssertionError("unreachable")
 
 
-async def apply_speed_limit(link: Link, v_max_m_s: float) -> SpeedSetting:
-    """Set the speed parameters on the vehicle, read them back, and return what it kept."""
+async def air_density_ratio(link: Link, home_alt_m: float, climb_m: float) -> float:
+    """True over equivalent airspeed ``climb_m`` metres above home: from the vehicle's
+    barometer (SCALED_PRESSURE), or the standard atmosphere at ``home_alt_m`` (m AMSL) when it
+    does not send one within BARO_TIMEOUT_S."""
+    import json
+
+    from mavplan.vehicle.flight import command_long
+
+    stream = link.mavlink_direct.subscribe_message("SCALED_PRESSURE")
+    nxt = asyncio.ensure_future(anext(stream))
+    try:
+        async with asyncio.timeout(BARO_TIMEOUT_S):
+            while await command_long(link, MAV_CMD_REQUEST_MESSAGE, MSG_SCALED_PRESSURE) == 0:
+                done, _ = await asyncio.wait({nxt}, timeout=0.5)
+                if done:
+                    m = json.loads(nxt.result().fields_json)
+                    kelvin = m["temperature"] / 100.0 + 273.15
+                    return eas2tas(m["press_abs"] * 100.0, kelvin, climb_m)
+    except (TimeoutError, LinkError):
+        pass
+    finally:
+        nxt.cancel()
+        with contextlib.suppress(asyncio.CancelledError, StopAsyncIteration):
+            await nxt
+        await stream.aclose()
+    return eas2tas(*isa(home_alt_m), climb_m)
+
+
+async def apply_speed_limit(
+    link: Link, v_max_m_s: float, home_alt_m: float = 0.0, climb_m: float = 0.0
+) -> SpeedSetting:
+    """Set the speed parameters on the vehicle, read them back, and return what it kept. A
+    fixed wing's airspeeds are for the air ``climb_m`` metres above its home (``home_alt_m``
+    m AMSL)."""
+    ratio, others, rounding = 1.0, [], 0.0
+    if link.vehicle == "fixedwing":
+        ratio = await air_density_ratio(link, home_alt_m, climb_m)
+        if link.firmware == "ardupilot":
+            name, value = ARDUPLANE_TKOFF_OPTIONS
+            others.append(SpeedParam(name, await set_param(link, name, value), 0.0))
+            rounding = 0.5 * ratio
     kept = []
-    for p in speed_params(link.firmware, v_max_m_s, link.vehicle):
+    for p in speed_params(link.firmware, v_max_m_s, link.vehicle, ratio):
         value = await set_param(link, p.name, p.value)
         kept.append(SpeedParam(p.name, value, p.m_s_per_unit))
-    return SpeedSetting(float(v_max_m_s), min(p.m_s for p in kept), tuple(kept))
+    effective = min(p.m_s for p in kept)
+    return SpeedSetting(float(v_max_m_s), effective, tuple(kept), tuple(others), ratio, rounding)
 
 
 async def apply_acceptance_radius(link: Link, radius_m: float) -> SpeedParam:
