@@ -88,6 +88,14 @@ def px4_stored_form(
 
 
 SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
+FIXED_WING_MIN_LEG_M = 30.0
+"""A fixed wing's mission leaves out points closer than this to the one before: ArduPlane
+(plane-jet at 50 m/s) flew a full loop back at several of the 1-6 m legs that a Dubins path's
+slivers of turn leave at its pose points, and none with every leg 30 m or longer."""
+LANDING_GLIDE_SLOPE_DEG = 4.0
+"""A fixed wing lands this far beyond qF along its end heading, gliding down from H at this
+slope: PX4 refuses a steeper approach than FW_LND_ANG (5° by default: "Mission rejected: the
+landing glide slope is steeper than the vehicle setting"), and ArduPlane glides the same line."""
 FENCE_MARGIN_M = 200.0
 """The geofence is the bounding box of the area and the path, grown by this much (plus the loiter
 radius for a fixed-wing loiter at the end), so turns and overshoot stay inside it."""
@@ -244,9 +252,11 @@ def build(
         raise InputError(f"uav.altitude_m must be > 0 m above home, got {alt!r}")
     pts = np.asarray(plan.waypoints_m, float).reshape(-1, 2)
     labels = plan.waypoint_sensors
+    fixed_wing = profile.vehicle == "fixedwing"
+    if fixed_wing:
+        pts, labels = _spaced(pts, labels, FIXED_WING_MIN_LEG_M)
     lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
     lat, lon = lat.tolist(), lon.tolist()
-    fixed_wing = profile.vehicle == "fixedwing"
     # PX4 reads a NaN yaw as "keep heading along the track"; ArduPilot ignores param4 here.
     yaw = math.nan if profile.firmware == "px4" else 0.0
     rel = MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -298,6 +308,11 @@ def build(
             sensor_id=labels[k],
         )
     end = {"lat_deg": lat[-1], "lon_deg": lon[-1]}
+    touchdown = pts[-1:]
+    if profile.end_action == "land" and fixed_wing:
+        touchdown = _touchdown(plan, pts, alt)
+        tlat, tlon = frame.to_geodetic(touchdown[:, 0], touchdown[:, 1])
+        end = {"lat_deg": float(tlat[0]), "lon_deg": float(tlon[0])}
     if profile.end_action == "land":
         add(rel, MAV_CMD_NAV_LAND, param4=yaw, alt_m=0.0, **end)
     elif profile.end_action == "rtl":
@@ -312,14 +327,44 @@ def build(
         home_lon_deg=lon[0],
         home_alt_m=sc.origin.alt_m,
         cruise_speed_m_s=sc.uav.v_max_m_s,
-        geofence=_fence(plan, profile, frame),
+        geofence=_fence(plan, profile, frame, touchdown),
         name=sc.name,
     )
 
 
-def _fence(plan: Plan, profile: VehicleProfile, frame: LocalFrame) -> tuple:
+def _spaced(
+    pts: np.ndarray, labels: tuple[str | None, ...], min_m: float
+) -> tuple[np.ndarray, tuple[str | None, ...]]:
+    """The polyline without inner vertices closer than ``min_m`` to the vertex kept before them;
+    of such a pair a sensor's vertex is kept over an unlabelled one. The ends stay."""
+    keep = [0]
+    for k in range(1, len(pts) - 1):
+        if np.hypot(*(pts[k] - pts[keep[-1]])) >= min_m:
+            keep.append(k)
+        elif labels[k] is not None and labels[keep[-1]] is None and keep[-1] != 0:
+            keep[-1] = k
+    last = len(pts) - 1
+    near_end = np.hypot(*(pts[last] - pts[keep[-1]])) < min_m
+    if len(keep) > 1 and labels[keep[-1]] is None and near_end:
+        keep.pop()
+    keep.append(last)
+    return pts[keep], tuple(labels[k] for k in keep)
+
+
+def _touchdown(plan: Plan, pts: np.ndarray, alt_m: float) -> np.ndarray:
+    """Where a fixed wing lands: beyond qF along the end heading (the last pose's, or the last
+    leg's), far enough for a LANDING_GLIDE_SLOPE_DEG glide from ``alt_m``; shape (1, 2)."""
+    if plan.poses is not None:
+        h = float(plan.poses[-1, 2])
+    else:
+        h = math.atan2(pts[-1, 1] - pts[-2, 1], pts[-1, 0] - pts[-2, 0]) if len(pts) > 1 else 0.0
+    run = alt_m / math.tan(math.radians(LANDING_GLIDE_SLOPE_DEG))
+    return pts[-1:] + run * np.array([[math.cos(h), math.sin(h)]])
+
+
+def _fence(plan: Plan, profile: VehicleProfile, frame: LocalFrame, extra: np.ndarray) -> tuple:
     xmin, ymin, xmax, ymax = plan.scenario.area_m
-    pts = np.asarray(plan.waypoints_m, float).reshape(-1, 2)
+    pts = np.vstack([np.asarray(plan.waypoints_m, float).reshape(-1, 2), extra])
     lo = np.minimum([xmin, ymin], pts.min(axis=0))
     hi = np.maximum([xmax, ymax], pts.max(axis=0))
     grow = FENCE_MARGIN_M + (

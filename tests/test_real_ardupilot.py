@@ -424,13 +424,13 @@ def test_arduplane_airspeeds_are_set_in_their_own_types_and_read_back(plane):
     ratio = up.speed.tas_per_eas  # from the vehicle's barometer, or the standard atmosphere
     assert eas2tas(*isa(HOME.alt_m), 60.0) == pytest.approx(1.032, abs=1e-3)
     assert 1.03 <= ratio <= 1.07  # SITL's air is 25 °C, its barometer reads the board's 30 °C
-    v = float(round(PLANE_V_MAX_M_S / ratio))  # the equivalent airspeed, a whole number
+    v = float(math.ceil(PLANE_V_MAX_M_S / ratio))  # the equivalent airspeed, a whole number
     assert [(p.name, p.value) for p in up.speed.params] == [
         ("AIRSPEED_MAX", v),
         ("AIRSPEED_CRUISE", v),
     ]
     assert [(p.name, p.value) for p in up.speed.others] == [("TKOFF_OPTIONS", 1.0)]
-    assert up.speed.effective_m_s == pytest.approx(v * ratio)
+    assert PLANE_V_MAX_M_S <= up.speed.effective_m_s == pytest.approx(v * ratio)
     assert not up.speed.limited and up.warning is None and up.notes == ()
 
 

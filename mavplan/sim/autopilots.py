@@ -462,6 +462,7 @@ PX4_FIXEDWING_PARAMS = (
     ParamSpec("FW_T_SINK_MAX", 5.0, min=2.0, max=15.0),
     ParamSpec("NAV_ACC_RAD", 10.0, min=0.05, max=200.0),
     ParamSpec("NAV_LOITER_RAD", 80.0, min=25.0, max=1000.0),
+    _int("MIS_TKO_LAND_REQ", 2, 0, 5),
     *_PX4_COMMON,
     _int("SYS_AUTOSTART", 1100, 0, 9999999),
 )

@@ -19,7 +19,12 @@ from mavplan import geometry
 from mavplan.errors import InputError, LinkError
 from mavplan.progress import say
 from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link
-from mavplan.vehicle.speed import SpeedSetting, apply_acceptance_radius, apply_speed_limit
+from mavplan.vehicle.speed import (
+    SpeedSetting,
+    apply_acceptance_radius,
+    apply_speed_limit,
+    set_param,
+)
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, record
 from mavplan.vehicle.upload import RawItem, dropped, upload_and_verify
 
@@ -100,7 +105,7 @@ async def _prepare(
     warning = speed.warning(length_m, budget_s)
     if warning:
         say(f"warning: {warning}")
-    notes = await _honour_dropped(link, mission)
+    notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
     items = await upload_and_verify(link, mission)
     say(f"uploaded {items} mission items, downloaded and verified")
     return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
@@ -126,6 +131,39 @@ async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
     for note in notes:
         say(note)
     return notes
+
+
+PX4_LANDING_REQUIRED = "MIS_TKO_LAND_REQ"
+"""PX4's mission check: 2 and above require a landing (its fixed-wing default is 2), so it
+refuses a mission that ends in a loiter or RTL: "Mission rejected: Landing waypoint/pattern
+required"."""
+
+
+async def _landing_requirement(link: Link, mission: Mission) -> list[str]:
+    """PX4 fixed wing, a mission without NAV_LAND: lift a landing requirement (set
+    MIS_TKO_LAND_REQ to 0) and say so; nothing otherwise."""
+    from mavsdk.plugins.param import ParamError
+
+    from mavplan.mission import MAV_CMD_NAV_LAND
+
+    if link.firmware != "px4" or link.vehicle != "fixedwing":
+        return []
+    if any(it.command == MAV_CMD_NAV_LAND for it in mission.items):
+        return []
+    try:
+        required = await link.param.get_param_int(PX4_LANDING_REQUIRED)
+    except ParamError:  # an older PX4 without the check
+        return []
+    if required < 2:
+        return []
+    kept = await set_param(link, PX4_LANDING_REQUIRED, 0)
+    note = (
+        f"PX4 requires a landing in every mission ({PX4_LANDING_REQUIRED} = {required}) and "
+        f"this one ends with {mission.items[-1].name}: {PX4_LANDING_REQUIRED} set to "
+        f"{kept:g} (no requirement); plan with --end-action land for a mission landing"
+    )
+    say(note)
+    return [note]
 
 
 def upload(

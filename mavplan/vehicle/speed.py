@@ -10,9 +10,10 @@ the standard atmosphere and 5-6 % more in ArduPlane SITL's 25 °C air (measured:
 AIRSPEED_CRUISE 50 flew 52.8 m/s over the ground at 588 m). So they are set to V_max·sqrt(ρ/ρ0)
 for the air density ρ at the mission altitude, from the vehicle's own barometer (SCALED_PRESSURE
 at home) or, without one, the standard atmosphere at the home altitude. On ArduPlane both get
-the nearest whole number: ``AIRSPEED_MAX`` is an integer, and the mission's DO_CHANGE_SPEED (a
-ground speed) sets ``MIN_GROUNDSPEED``, a floor that drives the airspeed up to ``AIRSPEED_MAX``
-whatever ``AIRSPEED_CRUISE`` says (plane-jet at cruise 47.2, max 48: 48.0). ArduPlane also
+the whole number at or above that (at most 1 m/s more): ``AIRSPEED_MAX`` is an integer, and the
+mission's DO_CHANGE_SPEED (a ground speed) sets ``MIN_GROUNDSPEED``, a floor that drives the
+airspeed up to ``AIRSPEED_MAX`` whatever ``AIRSPEED_CRUISE`` says (plane-jet at cruise 47.2,
+max 48: 48.0); rounding down made the flight 0.7 % slower than planned. ArduPlane also
 climbs out with TECS-controlled throttle (``TKOFF_OPTIONS`` bit 0) instead of full throttle,
 which took plane-jet to 77 m/s in its take-off climb.
 
@@ -100,8 +101,9 @@ def speed_params(
         if firmware == "px4":
             return [SpeedParam(n, v, tas_per_eas) for n in ("FW_AIRSPD_MAX", "FW_AIRSPD_TRIM")]
         # AIRSPEED_MAX is a whole number (INT16) and the mission's DO_CHANGE_SPEED (a ground
-        # speed: ArduPlane's MIN_GROUNDSPEED) drives the airspeed up to it: both get the nearest
-        v = float(round(v))
+        # speed: ArduPlane's MIN_GROUNDSPEED) drives the airspeed up to it: both get the one at
+        # or above V_max, so that the plan's time holds
+        v = float(math.ceil(v - 1e-6))
         return [SpeedParam(n, v, tas_per_eas) for n in ("AIRSPEED_MAX", "AIRSPEED_CRUISE")]
     if firmware == "px4":
         v = min(v_max_m_s, PX4_XY_VEL_LIMIT_M_S)
@@ -127,14 +129,11 @@ class SpeedSetting:
     """Parameters set beside the speeds (ArduPlane's take-off throttle option)."""
     tas_per_eas: float = 1.0
     """A fixed wing's true over equivalent airspeed at the mission altitude (1 otherwise)."""
-    rounding_m_s: float = 0.0
-    """How far whole-number parameters may leave the speed from V_max (ArduPlane: half a unit)."""
 
     @property
     def limited(self) -> bool:
-        """True when the vehicle's own limits keep it below V_max (more than 1 cm/s beyond the
-        parameters' rounding)."""
-        return self.effective_m_s < self.requested_m_s - 0.01 - self.rounding_m_s
+        """True when the vehicle's own limits keep it below V_max (more than 1 cm/s)."""
+        return self.effective_m_s < self.requested_m_s - 0.01
 
     def describe(self) -> str:
         """One line: the parameters as the vehicle now holds them."""
@@ -233,19 +232,18 @@ async def apply_speed_limit(
     """Set the speed parameters on the vehicle, read them back, and return what it kept. A
     fixed wing's airspeeds are for the air ``climb_m`` metres above its home (``home_alt_m``
     m AMSL)."""
-    ratio, others, rounding = 1.0, [], 0.0
+    ratio, others = 1.0, []
     if link.vehicle == "fixedwing":
         ratio = await air_density_ratio(link, home_alt_m, climb_m)
         if link.firmware == "ardupilot":
             name, value = ARDUPLANE_TKOFF_OPTIONS
             others.append(SpeedParam(name, await set_param(link, name, value), 0.0))
-            rounding = 0.5 * ratio
     kept = []
     for p in speed_params(link.firmware, v_max_m_s, link.vehicle, ratio):
         value = await set_param(link, p.name, p.value)
         kept.append(SpeedParam(p.name, value, p.m_s_per_unit))
     effective = min(p.m_s for p in kept)
-    return SpeedSetting(float(v_max_m_s), effective, tuple(kept), tuple(others), ratio, rounding)
+    return SpeedSetting(float(v_max_m_s), effective, tuple(kept), tuple(others), ratio)
 
 
 async def apply_acceptance_radius(link: Link, radius_m: float) -> SpeedParam:

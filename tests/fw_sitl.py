@@ -1,0 +1,170 @@
+"""A turn-aware plan flown by a real fixed-wing SITL (ArduPlane plane-jet, PX4 SIH airplane),
+judged one way for the tests (test_real_fixedwing.py) and the benchmark
+(benchmarks/fixedwing_sitl.py).
+
+The flight is split where the plan begins: the take-off phase runs from the start of the roll
+until the vehicle has passed the curve's first mission waypoint after q0 (climb-out, level-off
+and the join onto the curve); the legs run from there to the arrival at qF. Speeds of the two
+are reported apart: the cap V_max + 5 % is a promise about the legs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import sitl
+from mavplan import geometry, mission, planning, report, scenario, vehicle
+from mavplan.planning.result import Plan
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER = ROOT / "missions" / "paper-n40.yaml"
+SPEED_CAP = 1.05
+"""Top ground speed allowed on the legs, as a multiple of V_max."""
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """A real fixed wing: its harness name, mission profile, SITL speed-up and where to stand
+    it: ``climb_out_m`` behind q0 on the start heading (where its heading can be set, ArduPlane),
+    so that its climb-out ends on the plan's first pose."""
+
+    name: str
+    profile: mission.VehicleProfile
+    speedup: float
+    climb_out_m: float = 0.0
+
+
+PLANE_JET = Airframe(
+    "arduplane-jet",
+    mission.VehicleProfile(firmware="ardupilot", vehicle="fixedwing", end_action="loiter"),
+    speedup=10.0,
+    climb_out_m=550.0,
+)
+"""plane-jet climbs to 95 m 450 m after the start of its roll (TKOFF_OPTIONS 1, measured), and
+needs 100 m more to level off: stood 550 m back it passes q0 at 110 m."""
+PX4_PLANE = Airframe(
+    "px4-plane",
+    mission.VehicleProfile(firmware="px4", vehicle="fixedwing", end_action="land"),
+    speedup=10.0,
+)
+"""PX4's SIH airplane starts facing north (its heading cannot be set): it climbs out from q0 and
+turns onto the curve."""
+
+
+def paper_plan(v_max_m_s: float, margin_m: float) -> Plan:
+    """The paper scenario (missions/paper-n40.yaml) at ``v_max_m_s`` with the fixed-wing default
+    turn radius (scenario.DEFAULT_BANK_DEG of bank), planned ``margin_m`` inside the disks."""
+    sc = scenario.load(PAPER)
+    rho = scenario.turn_radius_for_bank(v_max_m_s, scenario.DEFAULT_BANK_DEG)
+    uav = dataclasses.replace(sc.uav, v_max_m_s=v_max_m_s, turn_radius_m=rho)
+    return planning.plan(dataclasses.replace(sc, uav=uav), "greedy", margin_m=margin_m)
+
+
+@dataclass
+class Flight:
+    """A flown plan and what was measured (speeds m/s, times s, lengths m)."""
+
+    plan: Plan
+    mission: mission.Mission
+    result: vehicle.FlightResult
+    report: dict
+    flight_s: float
+    """From the start of the roll to the arrival at qF (its closest pass)."""
+    takeoff_s: float
+    """From the start of the roll until the legs begin."""
+    top_takeoff_m_s: float
+    top_legs_m_s: float
+    median_legs_m_s: float
+    legs_s: float
+    """From the start of the legs to the arrival at qF."""
+    flown_legs_m: float
+    fly_wall_s: float
+
+    def row(self) -> list[object]:
+        r = self.report
+        return [
+            f"{r['k_flown']}/{r['k_planned']}",
+            len(r["missed"]),
+            f"{self.top_legs_m_s:.1f}",
+            f"{self.median_legs_m_s:.1f}",
+            f"{self.top_takeoff_m_s:.1f}",
+            f"{self.takeoff_s:.1f}",
+            f"{self.legs_s:.1f}",
+            f"{self.flight_s:.1f}",
+            f"{self.plan.scenario.uav.flight_time_s:g}",
+            f"{self.fly_wall_s:.0f}",
+        ]
+
+
+HEADER = [
+    "K flown/planned",
+    "missed",
+    "top legs m/s",
+    "median legs m/s",
+    "top take-off m/s",
+    "take-off s",
+    "legs s",
+    "flight s",
+    "T s",
+    "wall s",
+]
+
+
+def _home(plan: Plan, m: mission.Mission, back_m: float) -> tuple[float, float, float]:
+    h = float(plan.poses[0, 2])
+    x, y = np.asarray(plan.scenario.start) - back_m * np.array([math.cos(h), math.sin(h)])
+    lat, lon = plan.scenario.frame().to_geodetic(np.array([x]), np.array([y]))
+    return float(lat[0]), float(lon[0]), m.home_alt_m
+
+
+def fly(airframe: Airframe, plan: Plan, out: Path) -> Flight:
+    """Fly ``plan`` in the real ``airframe`` (SITL from MAVPLAN_SITL_DIR) with vehicle.fly and
+    measure it."""
+    m = mission.build(plan, airframe.profile)
+    plan.save(out / "plan.json")
+    heading = (90.0 - math.degrees(float(plan.poses[0, 2]))) % 360.0
+    home = _home(plan, m, airframe.climb_out_m)
+    with sitl.autopilot(airframe.name, home, speedup=airframe.speedup, heading_deg=heading) as ap:
+        t0 = time.monotonic()
+        result = vehicle.fly(m, plan, ap.url, out / "flight.jsonl")
+        wall = time.monotonic() - t0
+        for log in ap.logs():  # the autopilot's own log, kept for a look afterwards
+            shutil.copy(log, out)
+    track = report.read_flight(out / "flight.jsonl")
+    xy = report.track_enu(track, plan)
+    first_leg = 1 + next(
+        i
+        for i, it in enumerate(m.items)
+        if it.command == mission.MAV_CMD_NAV_WAYPOINT and it.frame != mission.MAV_FRAME_GLOBAL
+    )
+    rolling = int(np.flatnonzero(track.ground_speed_m_s > 1.0)[0])
+    legs = int(np.flatnonzero(track.item >= first_leg)[0])
+    # a plane passes qF rather than stopping on it: its closest approach is the arrival
+    arrival = legs + int(np.argmin(np.hypot(*(xy[legs:] - np.asarray(plan.scenario.end)).T)))
+    speeds = track.ground_speed_m_s
+    # report.analyse ends a flight within STATION_RADIUS_M (3 m) of qF, which a plane passing it
+    # may miss: judge the track up to its arrival, so a loiter after qF enters no disk
+    columns = {f.name: getattr(track, f.name) for f in dataclasses.fields(track)}
+    upto = {k: v[: arrival + 1] for k, v in columns.items() if isinstance(v, np.ndarray)}
+    doc = report.analyse(dataclasses.replace(track, **upto), plan)
+    return Flight(
+        plan=plan,
+        mission=m,
+        result=result,
+        report=doc,
+        flight_s=float(track.t_s[arrival] - track.t_s[rolling]),
+        takeoff_s=float(track.t_s[legs] - track.t_s[rolling]),
+        top_takeoff_m_s=float(speeds[rolling:legs].max()),
+        top_legs_m_s=float(speeds[legs : arrival + 1].max()),
+        median_legs_m_s=float(np.median(speeds[legs : arrival + 1])),
+        legs_s=float(track.t_s[arrival] - track.t_s[legs]),
+        flown_legs_m=geometry.path_length(xy[legs : arrival + 1]),
+        fly_wall_s=wall,
+    )

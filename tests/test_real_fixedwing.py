@@ -1,0 +1,145 @@
+"""Turn-aware plans flown by real fixed-wing autopilots (issue 12): ArduPlane's plane-jet at the
+paper's 50 m/s and PX4's SIH airplane at the speed it can hold. Skipped unless MAVPLAN_SITL_DIR
+names the SITL builds (tests/sitl.py).
+
+Each airframe flies one plan once (a module-scoped session, under a minute of wall time at a
+10x speed-up); the take-off phase is judged apart from the legs (tests/fw_sitl.py).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import math
+
+import fw_sitl
+import pytest
+
+from mavplan import mission, planning, scenario, vehicle
+from mavplan.vehicle import flight
+from mavplan.vehicle.link import Link
+from mavplan.vehicle.speed import eas2tas, isa
+
+pytestmark = pytest.mark.sitl
+
+JET_V_MAX_M_S = 50.0
+JET_MARGIN_M = 30.0
+"""Planned this far inside the disks: plane-jet flies 9-18 m outside the arcs of a 441 m turn
+(NAVL1_PERIOD 12 from sitl/ardupilot/plane-jet.parm; 36-40 m at the airframe's own 17)."""
+PX4_V_M_S = 13.0
+"""What PX4's SIH airplane holds: at full throttle it levels off at 13.8-14.3 m/s true airspeed
+(measured at 100 m, FW_AIRSPD_TRIM asking for 20), below its FW_AIRSPD_MAX of 20 m/s."""
+PX4_MARGIN_M = 10.0
+TAKEOFF_PITCH_NOTE = "warning: item 0 NAV_TAKEOFF param1 = 15 is kept as 0"
+"""PX4 keeps no take-off pitch (mission.px4_stored_form)."""
+TIME_SLACK = 1.02
+"""Legs may take 2 % more than the plan's time: the jet flies its arcs 9-18 m wide."""
+
+
+@pytest.fixture(scope="module")
+def jet(tmp_path_factory):
+    plan = fw_sitl.paper_plan(JET_V_MAX_M_S, JET_MARGIN_M)
+    flight = fw_sitl.fly(fw_sitl.PLANE_JET, plan, tmp_path_factory.mktemp("plane-jet"))
+    print("plane-jet", dict(zip(fw_sitl.HEADER, flight.row(), strict=True)))
+    return flight
+
+
+def px4_plan():
+    """10 sensors in a 1.5 km square, r = 120 m, H = 50 m, at PX4_V_M_S for 250 s (3.25 km),
+    turn radius for the default 30° bank (30 m)."""
+    sc = scenario.random_scenario(
+        10, 1500.0, 2, v_max_m_s=PX4_V_M_S, flight_time_s=250.0, radius_m=120.0, altitude_m=50.0
+    )
+    rho = scenario.turn_radius_for_bank(PX4_V_M_S, scenario.DEFAULT_BANK_DEG)
+    sc = dataclasses.replace(sc, origin=scenario.load(fw_sitl.PAPER).origin)
+    sc = dataclasses.replace(sc, uav=dataclasses.replace(sc.uav, turn_radius_m=rho))
+    return planning.plan(sc, "greedy", margin_m=PX4_MARGIN_M)
+
+
+@pytest.fixture(scope="module")
+def px4(tmp_path_factory):
+    flight = fw_sitl.fly(fw_sitl.PX4_PLANE, px4_plan(), tmp_path_factory.mktemp("px4-plane"))
+    print("px4-plane", dict(zip(fw_sitl.HEADER, flight.row(), strict=True)))
+    return flight
+
+
+def check_flown(f: fw_sitl.Flight) -> None:
+    r = f.report
+    assert r["k_flown"] == r["k_planned"] == f.plan.k > 0
+    assert r["missed"] == []
+    v = f.plan.scenario.uav.v_max_m_s
+    assert f.top_legs_m_s <= fw_sitl.SPEED_CAP * v
+    assert abs(f.median_legs_m_s - v) <= 0.03 * v  # it holds V_max, not just stays below it
+
+
+# =================================================================== ArduPlane plane-jet
+
+
+def test_plane_jet_enters_every_planned_disk_at_v_max(jet):
+    assert jet.result.end == "loitering"
+    check_flown(jet)
+
+
+def test_plane_jet_flies_the_legs_in_the_plans_time(jet):
+    assert jet.legs_s <= TIME_SLACK * jet.plan.duration_s
+    assert jet.flight_s <= jet.plan.scenario.uav.flight_time_s * TIME_SLACK + jet.takeoff_s
+
+
+def test_plane_jet_airspeeds_are_true_airspeed_v_max_in_whole_numbers(jet):
+    speed = jet.result.upload.speed
+    assert speed.tas_per_eas > eas2tas(*isa(jet.mission.home_alt_m), 100.0)  # SITL air: 25 °C
+    v = float(math.ceil(JET_V_MAX_M_S / speed.tas_per_eas))
+    assert [(p.name, p.value) for p in speed.params] == [
+        ("AIRSPEED_MAX", v),
+        ("AIRSPEED_CRUISE", v),
+    ]
+    assert [(p.name, p.value) for p in speed.others] == [("TKOFF_OPTIONS", 1.0)]
+    assert not speed.limited
+
+
+# =================================================================== PX4 SIH airplane
+
+
+def test_px4_plane_accepts_the_landing_and_enters_every_disk_at_the_speed_it_holds(px4):
+    assert px4.result.end == "landed"
+    assert px4.mission.items[-1].command == mission.MAV_CMD_NAV_LAND
+    check_flown(px4)
+
+
+def test_px4_plane_trim_airspeed_is_its_true_airspeed(px4):
+    speed = px4.result.upload.speed
+    assert [p.name for p in speed.params] == ["FW_AIRSPD_MAX", "FW_AIRSPD_TRIM"]
+    assert [p.m_s for p in speed.params] == pytest.approx([PX4_V_M_S, PX4_V_M_S])
+    assert 1.0 < speed.tas_per_eas < 1.1
+    assert px4.result.upload.notes == (TAKEOFF_PITCH_NOTE,)
+
+
+async def _arm_and_start(url: str) -> bool:
+    """Arm and start the uploaded mission; True when the autopilot starts it (it refuses with
+    DENIED after a failed mission check)."""
+    from mavsdk.plugins.mission_raw import MissionRawError
+
+    async with Link(url, 30.0) as link:
+        await flight.arm(link)
+        try:
+            await link.mission_raw.start_mission()
+        except MissionRawError:
+            return False
+        return True
+
+
+def test_px4_plane_takes_a_loiter_ending_once_its_landing_requirement_is_lifted(tmp_path):
+    plan = px4_plan()
+    profile = dataclasses.replace(fw_sitl.PX4_PLANE.profile, end_action="loiter")
+    m = mission.build(plan, profile)
+    home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
+    with fw_sitl.sitl.autopilot("px4-plane", home, speedup=10.0) as ap:
+        up = vehicle.upload(m, ap.url)
+        started = asyncio.run(_arm_and_start(ap.url))
+    assert up.notes == (
+        TAKEOFF_PITCH_NOTE,
+        "PX4 requires a landing in every mission (MIS_TKO_LAND_REQ = 2) and this one ends with "
+        "NAV_LOITER_UNLIM: MIS_TKO_LAND_REQ set to 0 (no requirement); plan with --end-action "
+        "land for a mission landing",
+    )
+    assert started
