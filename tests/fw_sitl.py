@@ -67,6 +67,36 @@ def paper_plan(v_max_m_s: float, margin_m: float) -> Plan:
     return planning.plan(dataclasses.replace(sc, uav=uav), "greedy", margin_m=margin_m)
 
 
+JET_V_MAX_M_S = 50.0
+JET_MARGIN_M = 30.0
+"""Planned this far inside the disks: plane-jet flies 19-22 m outside the arcs of a 441 m turn
+(NAVL1_PERIOD 12 from sitl/ardupilot/plane-jet.parm; 36-40 m at the airframe's own 17)."""
+PX4_V_M_S = 13.0
+"""What PX4's SIH airplane holds: at full throttle it levels off at 13.8-14.3 m/s true airspeed
+(measured at 100 m, FW_AIRSPD_TRIM asking for 20), below its FW_AIRSPD_MAX of 20 m/s."""
+PX4_MARGIN_M = 10.0
+PX4_TURN_RADIUS_M = 80.0
+"""The SIH airplane's loiter radius (NAV_LOITER_RAD), wider than the 30 m of a 30° bank at
+13 m/s, whose turns the underpowered airframe would fly at full throttle."""
+
+
+def jet_plan() -> Plan:
+    """The paper scenario at JET_V_MAX_M_S, planned JET_MARGIN_M inside the disks."""
+    return paper_plan(JET_V_MAX_M_S, JET_MARGIN_M)
+
+
+def px4_plan():
+    """10 sensors in a 1.5 km square, r = 120 m, H = 50 m, at PX4_V_M_S for 250 s (3.25 km),
+    turn radius PX4_TURN_RADIUS_M."""
+    sc = scenario.random_scenario(
+        10, 1500.0, 2, v_max_m_s=PX4_V_M_S, flight_time_s=250.0, radius_m=120.0, altitude_m=50.0
+    )
+    rho = PX4_TURN_RADIUS_M
+    sc = dataclasses.replace(sc, origin=scenario.load(PAPER).origin)
+    sc = dataclasses.replace(sc, uav=dataclasses.replace(sc.uav, turn_radius_m=rho))
+    return planning.plan(sc, "greedy", margin_m=PX4_MARGIN_M)
+
+
 @dataclass
 class Flight:
     """A flown plan and what was measured (speeds m/s, times s, lengths m)."""

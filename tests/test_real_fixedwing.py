@@ -15,58 +15,34 @@ import math
 import fw_sitl
 import pytest
 
-from mavplan import mission, planning, scenario, vehicle
+from mavplan import mission, vehicle
 from mavplan.vehicle import flight
 from mavplan.vehicle.link import Link
 from mavplan.vehicle.speed import eas2tas, isa
 
 pytestmark = pytest.mark.sitl
 
-JET_V_MAX_M_S = 50.0
-JET_MARGIN_M = 30.0
-"""Planned this far inside the disks: plane-jet flies 9-18 m outside the arcs of a 441 m turn
-(NAVL1_PERIOD 12 from sitl/ardupilot/plane-jet.parm; 36-40 m at the airframe's own 17)."""
-PX4_V_M_S = 13.0
-"""What PX4's SIH airplane holds: at full throttle it levels off at 13.8-14.3 m/s true airspeed
-(measured at 100 m, FW_AIRSPD_TRIM asking for 20), below its FW_AIRSPD_MAX of 20 m/s."""
 PX4_HOLD = 0.15
 """Trimmed for 13 m/s the SIH airplane flies 11.6 m/s (PX4's TECS leaves the throttle at 0.77):
 a steady 11 % under-speed."""
-PX4_MARGIN_M = 10.0
-PX4_TURN_RADIUS_M = 80.0
-"""The SIH airplane's loiter radius (NAV_LOITER_RAD): at the default 30° bank (30 m at 13 m/s)
-it has no thrust left to hold its speed in the turns: it sank to the ground at 7 m/s."""
 TAKEOFF_PITCH_NOTE = "warning: item 0 NAV_TAKEOFF param1 = 15 is kept as 0"
 """PX4 keeps no take-off pitch (mission.px4_stored_form)."""
 TIME_SLACK = 1.02
-"""Legs may take 2 % more than the plan's time: the jet flies its arcs 9-18 m wide."""
+"""Legs may take 2 % more than the plan's time: the jet flies its arcs 19-22 m wide."""
 
 
 @pytest.fixture(scope="module")
 def jet(tmp_path_factory):
-    plan = fw_sitl.paper_plan(JET_V_MAX_M_S, JET_MARGIN_M)
-    flight = fw_sitl.fly(fw_sitl.PLANE_JET, plan, tmp_path_factory.mktemp("plane-jet"))
-    print("plane-jet", dict(zip(fw_sitl.HEADER, flight.row(), strict=True)))
-    return flight
-
-
-def px4_plan():
-    """10 sensors in a 1.5 km square, r = 120 m, H = 50 m, at PX4_V_M_S for 250 s (3.25 km),
-    turn radius PX4_TURN_RADIUS_M."""
-    sc = scenario.random_scenario(
-        10, 1500.0, 2, v_max_m_s=PX4_V_M_S, flight_time_s=250.0, radius_m=120.0, altitude_m=50.0
-    )
-    rho = PX4_TURN_RADIUS_M
-    sc = dataclasses.replace(sc, origin=scenario.load(fw_sitl.PAPER).origin)
-    sc = dataclasses.replace(sc, uav=dataclasses.replace(sc.uav, turn_radius_m=rho))
-    return planning.plan(sc, "greedy", margin_m=PX4_MARGIN_M)
+    f = fw_sitl.fly(fw_sitl.PLANE_JET, fw_sitl.jet_plan(), tmp_path_factory.mktemp("plane-jet"))
+    print("plane-jet", dict(zip(fw_sitl.HEADER, f.row(), strict=True)))
+    return f
 
 
 @pytest.fixture(scope="module")
 def px4(tmp_path_factory):
-    flight = fw_sitl.fly(fw_sitl.PX4_PLANE, px4_plan(), tmp_path_factory.mktemp("px4-plane"))
-    print("px4-plane", dict(zip(fw_sitl.HEADER, flight.row(), strict=True)))
-    return flight
+    f = fw_sitl.fly(fw_sitl.PX4_PLANE, fw_sitl.px4_plan(), tmp_path_factory.mktemp("px4-plane"))
+    print("px4-plane", dict(zip(fw_sitl.HEADER, f.row(), strict=True)))
+    return f
 
 
 def check_flown(f: fw_sitl.Flight, hold: float) -> None:
@@ -96,7 +72,7 @@ def test_plane_jet_flies_the_legs_in_the_plans_time(jet):
 def test_plane_jet_airspeeds_are_true_airspeed_v_max_in_whole_numbers(jet):
     speed = jet.result.upload.speed
     assert speed.tas_per_eas > eas2tas(*isa(jet.mission.home_alt_m), 100.0)  # SITL air: 25 °C
-    v = float(math.ceil(JET_V_MAX_M_S / speed.tas_per_eas))
+    v = float(math.ceil(fw_sitl.JET_V_MAX_M_S / speed.tas_per_eas))
     assert [(p.name, p.value) for p in speed.params] == [
         ("AIRSPEED_MAX", v),
         ("AIRSPEED_CRUISE", v),
@@ -117,7 +93,7 @@ def test_px4_plane_accepts_the_landing_and_enters_every_disk_at_the_speed_it_hol
 def test_px4_plane_trim_airspeed_is_its_true_airspeed(px4):
     speed = px4.result.upload.speed
     assert [p.name for p in speed.params] == ["FW_AIRSPD_MAX", "FW_AIRSPD_TRIM"]
-    assert [p.m_s for p in speed.params] == pytest.approx([PX4_V_M_S, PX4_V_M_S])
+    assert [p.m_s for p in speed.params] == pytest.approx([fw_sitl.PX4_V_M_S, fw_sitl.PX4_V_M_S])
     assert 1.0 < speed.tas_per_eas < 1.1
     assert px4.result.upload.notes == (TAKEOFF_PITCH_NOTE,)
 
@@ -137,7 +113,7 @@ async def _arm_and_start(url: str) -> bool:
 
 
 def test_px4_plane_takes_a_loiter_ending_once_its_landing_requirement_is_lifted(tmp_path):
-    plan = px4_plan()
+    plan = fw_sitl.px4_plan()
     profile = dataclasses.replace(fw_sitl.PX4_PLANE.profile, end_action="loiter")
     m = mission.build(plan, profile)
     home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
