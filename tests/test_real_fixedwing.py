@@ -62,6 +62,7 @@ def check_flown(f: fw_sitl.Flight, hold: float) -> None:
 def test_plane_jet_enters_every_planned_disk_at_v_max(jet):
     assert jet.result.end == "loitering"
     check_flown(jet, 0.03)
+    assert jet.result.notes == []
 
 
 def test_plane_jet_flies_the_legs_in_the_plans_time(jet):
@@ -88,6 +89,8 @@ def test_px4_plane_accepts_the_landing_and_enters_every_disk_at_the_speed_it_hol
     assert px4.result.end == "landed"
     assert px4.mission.items[-1].command == mission.MAV_CMD_NAV_LAND
     check_flown(px4, PX4_HOLD)
+    (note,) = px4.result.notes  # and says it cannot hold what it was set to
+    assert note.startswith("the aircraft held ") and "cannot hold V_max = 13 m/s" in note
 
 
 def test_px4_plane_trim_airspeed_is_its_true_airspeed(px4):

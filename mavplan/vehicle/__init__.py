@@ -246,7 +246,37 @@ def fly(
 
     with contextlib.suppress(KeyboardInterrupt):
         asyncio.run(main())
+    if result.upload is not None and result.upload.vehicle == "fixedwing":
+        note = held_speed_note(out, uav.v_max_m_s, result.upload.speed.effective_m_s)
+        if note and result.end != "interrupted":
+            say(f"warning: {note}")
+            result.notes.append(note)
     return result
+
+
+HELD_FRACTION = 0.95
+"""A fixed wing holding less than this fraction of its set speed is said not to hold it."""
+
+
+def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> str | None:
+    """When a fixed wing's logged ground speed (its median over the samples above half the set
+    speed ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold
+    V_max and what to plan for instead; None otherwise."""
+    import numpy as np
+
+    from mavplan.report import read_flight
+
+    speeds = read_flight(log_path).ground_speed_m_s
+    flying = speeds[speeds > 0.5 * set_m_s]
+    if not len(flying) or np.median(flying) >= HELD_FRACTION * set_m_s:
+        return None
+    held = float(np.median(flying))
+    return (
+        f"the aircraft held {held:.1f} m/s (median in flight), not the {set_m_s:.1f} m/s it "
+        f"was set to: it cannot hold V_max = {v_max_m_s:g} m/s and the flight took about "
+        f"{v_max_m_s / held - 1:.0%} longer than planned; plan at the speed it holds "
+        f"(uav.v_max_m_s: {math.floor(held):d})"
+    )
 
 
 def log(
