@@ -238,3 +238,30 @@ def test_margin_keeps_waypoints_a_margin_deep_and_judges_true_disks() -> None:
     assert set(robust.stats["visited_within_margin"]) <= set(robust.visited)
     assert robust.stats["k_within_margin"] == len(robust.stats["visited_within_margin"])
     assert robust.length_m <= sc.uav.budget_m * (1 + 1e-6)
+
+
+def test_a_fixed_wing_mission_has_no_leg_under_30_m_and_lands_on_a_4_degree_glide_beyond_qf():
+    from mavplan.geodesy import LocalFrame
+    from mavplan.scenario import random_scenario
+
+    sc = random_scenario(8, 2000.0, 3, flight_time_s=120.0).with_overrides(turn_radius_m=300.0)
+    p = planning.plan(sc, "greedy", margin_m=10.0)
+    gaps = np.hypot(*np.diff(np.asarray(p.waypoints_m), axis=0).T)
+    assert gaps.min() < 5.0  # the curve's samples keep the slivers of its Dubins turns
+    m = M.build(p, M.VehicleProfile(vehicle="fixedwing", end_action="land"))
+    frame = LocalFrame(sc.origin)
+    wps = [it for it in m.items if it.command == M.MAV_CMD_NAV_WAYPOINT]
+    xy = np.column_stack(frame.to_enu(np.array([w.lat_deg for w in wps]), [w.lon_deg for w in wps]))
+    assert np.hypot(*np.diff(xy, axis=0).T).min() >= M.FIXED_WING_MIN_LEG_M - 1e-6
+    assert {w.sensor_id for w in wps} - {None} == {s for s in p.waypoint_sensors if s}
+    land = m.items[-1]
+    assert land.command == M.MAV_CMD_NAV_LAND and land.alt_m == 0.0
+    tx, ty = frame.to_enu(np.array([land.lat_deg]), np.array([land.lon_deg]))
+    run = np.array([tx[0], ty[0]]) - np.asarray(sc.end)
+    h = p.poses[-1, 2]
+    assert run @ [math.cos(h), math.sin(h)] == pytest.approx(
+        sc.uav.altitude_m / math.tan(math.radians(M.LANDING_GLIDE_SLOPE_DEG)), abs=0.5
+    )  # straight on along the end heading
+    mr = M.build(p, M.VehicleProfile(end_action="land"))  # a multirotor lands on qF
+    qf = [it for it in mr.items if it.command == M.MAV_CMD_NAV_WAYPOINT][-1]
+    assert (mr.items[-1].lat_deg, mr.items[-1].lon_deg) == (qf.lat_deg, qf.lon_deg)

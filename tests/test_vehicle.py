@@ -15,13 +15,15 @@ from dataclasses import replace
 import px4_facts
 import pytest
 
-from mavplan import cli
+from mavplan import cli, planning
 from mavplan import mission as mv
 from mavplan.errors import InputError, LinkError
+from mavplan.geodesy import Origin
+from mavplan.scenario import random_scenario
 from mavplan.sim import SimVehicle
 from mavplan.vehicle import upload
 from mavplan.vehicle.link import Link, check_url
-from mavplan.vehicle.speed import SpeedParam, SpeedSetting, speed_params
+from mavplan.vehicle.speed import SpeedParam, SpeedSetting, eas2tas, isa, speed_params
 from mavplan.vehicle.upload import RawItem, compare, expected_back
 
 
@@ -215,3 +217,48 @@ def test_the_builtin_px4_refuses_the_missions_real_px4_refuses(builtin_px4):
     assert px4_facts.upload_results(builtin_px4) == dict.fromkeys(
         px4_facts.PX4_REFUSES, "UNSUPPORTED"
     )
+
+
+def test_air_density_ratio_follows_the_standard_atmosphere_and_the_air_it_is_given():
+    assert isa(0.0) == pytest.approx((101325.0, 288.15))
+    assert isa(11000.0)[0] == pytest.approx(22632.0, rel=1e-3)  # the tropopause, textbook value
+    assert eas2tas(*isa(0.0)) == pytest.approx(1.0, abs=1e-4)
+    # 588 m: ArduPlane's own EAS2TAS there (plane-jet's TECS: 50 -> 51.4 m/s demanded)
+    assert eas2tas(*isa(488.0), 100.0) == pytest.approx(51.4 / 50.0, abs=1e-3)
+    # the same pressure in SITL's 25 °C air: what its 52.8 m/s over the ground at 50 implies
+    assert eas2tas(94455.0, 298.15) == pytest.approx(52.8 / 50.0, abs=3e-3)
+
+
+def test_fixed_wing_airspeeds_are_equivalent_airspeeds_whole_numbers_on_arduplane():
+    px4 = speed_params("px4", 20.0, "fixedwing", 1.05)
+    assert [(p.name, p.value, p.m_s) for p in px4] == [
+        ("FW_AIRSPD_MAX", pytest.approx(20.0 / 1.05), pytest.approx(20.0)),
+        ("FW_AIRSPD_TRIM", pytest.approx(20.0 / 1.05), pytest.approx(20.0)),
+    ]
+    ap = speed_params("ardupilot", 50.0, "fixedwing", 1.06)  # 47.17 EAS
+    assert [(p.name, p.value) for p in ap] == [("AIRSPEED_MAX", 48.0), ("AIRSPEED_CRUISE", 48.0)]
+    assert min(p.m_s for p in ap) >= 50.0  # at or above V_max: the plan's time holds
+    assert speed_params("ardupilot", 48.0 * 1.06, "fixedwing", 1.06)[0].value == 48.0
+    assert speed_params("px4", 60.0, "fixedwing", 1.0)[0].value == 40.0  # documented range
+
+
+def test_a_builtin_px4_plane_lifts_its_landing_requirement_for_a_loiter_ending_and_says_so():
+    port = free_udp_port()
+    home = (47.397742, 8.545594, 488.0)
+    with SimVehicle(
+        autopilot="px4", vehicle="fixedwing", url=f"udpout://127.0.0.1:{port}", home=home
+    ):
+        sc = random_scenario(4, 1000.0, 1, v_max_m_s=15.0, flight_time_s=200.0, radius_m=100.0)
+        p = planning.plan(replace(sc, origin=Origin(*home)), "greedy")
+        url = f"udpin://127.0.0.1:{port}"
+        loiter = upload(
+            mv.build(p, mv.VehicleProfile(vehicle="fixedwing", end_action="loiter")), url
+        )
+        land = upload(mv.build(p, mv.VehicleProfile(vehicle="fixedwing", end_action="land")), url)
+    lifted = [n for n in loiter.notes if "MIS_TKO_LAND_REQ" in n]
+    assert lifted == [
+        "PX4 requires a landing in every mission (MIS_TKO_LAND_REQ = 2) and this one ends with "
+        "NAV_LOITER_UNLIM: MIS_TKO_LAND_REQ set to 0 (no requirement); plan with --end-action "
+        "land for a mission landing"
+    ]
+    assert not [n for n in land.notes if "MIS_TKO_LAND_REQ" in n]
