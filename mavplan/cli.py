@@ -38,6 +38,13 @@ def cmd_scenario_random(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------- plan
+DEFAULT_MARGIN_M = 10.0
+TURNING_MARGIN_M = 30.0
+"""The default margin of a plan with a turn radius: ArduPlane's plane-jet at 50 m/s flew its
+441 m arcs 19-40 m outside (L1 period 12-17 s) and missed a disk by 8-31 m at a 10 m margin,
+none at 30 m; the built-in ArduPlane missed one by 7.7 m at 10 m, none at 20 or 30 m."""
+
+
 def _load_scenario(args: argparse.Namespace):
     """The scenario file with the overrides of ``args``. A fixed wing whose scenario gives no
     turn radius plans at ``scenario.DEFAULT_BANK_DEG``; ``--turn-radius-m`` overrides both."""
@@ -75,7 +82,10 @@ def _plan_scenario(args: argparse.Namespace, sc=None):
     elif args.solver != "fast":
         raise InputError(f"--solver {args.solver} needs --method greedy, not {method!r}")
     with ProgressLine(f"planning ({method})") as bar:
-        return planning.plan(sc, method, progress=bar, margin_m=args.margin_m, **options)
+        margin = args.margin_m
+        if margin is None:
+            margin = TURNING_MARGIN_M if sc.uav.turn_radius_m > 0 else DEFAULT_MARGIN_M
+        return planning.plan(sc, method, progress=bar, margin_m=margin, **options)
 
 
 def summary(plan, startup_s: float | None = None) -> str:
@@ -511,11 +521,11 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--margin-m",
         type=float,
-        default=10.0,
         metavar="M",
         help="plan against disks shrunk by M metres so a real autopilot still enters them: "
         "GPS error (~3 m) + cross-track error (~2 m) + the corner a pass-through waypoint cuts "
-        "(up to the acceptance radius, 5 m); 0 gives the paper's exact optimum (default 10)",
+        "(up to the acceptance radius, 5 m); 0 gives the paper's exact optimum (default 10, "
+        "30 for a plan with a turn radius: a real plane flies its arcs 20-40 m wide)",
     )
 
 

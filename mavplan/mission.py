@@ -92,6 +92,14 @@ SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
 PX4_TKO_PITCH_DEG = 10.0
 """PX4's fixed-wing climb-out pitch, FW_TKO_PITCH_MIN's default: PX4 keeps no NAV_TAKEOFF
 pitch (param1), so a PX4 climb-out is planned at this one."""
+FIXED_WING_MIN_LEG_M = 30.0
+"""A fixed wing's mission leaves out points closer than this to the one before: ArduPlane
+(plane-jet at 50 m/s) flew a full loop back at several of the 1-6 m legs that a Dubins path's
+slivers of turn leave at its pose points, and none with every leg 30 m or longer."""
+LANDING_GLIDE_SLOPE_DEG = 4.0
+"""A fixed wing lands this far beyond qF along its end heading, gliding down from H at this
+slope: PX4 refuses a steeper approach than FW_LND_ANG (5° by default: "Mission rejected: the
+landing glide slope is steeper than the vehicle setting"), and ArduPlane glides the same line."""
 FENCE_MARGIN_M = 200.0
 """The geofence is the bounding box of the area and the path, grown by this much (plus the loiter
 radius for a fixed-wing loiter at the end), so turns and overshoot stay inside it."""
@@ -261,6 +269,8 @@ def build(
         raise InputError(f"uav.altitude_m must be > 0 m above home, got {alt!r}")
     pts, labels = path_points(plan)
     fixed_wing = profile.vehicle == "fixedwing"
+    if fixed_wing:
+        pts, labels = _spaced(pts, labels, FIXED_WING_MIN_LEG_M)
     heading = None if plan.poses is None else float(plan.poses[0, 2])
     if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
         pitch = profile.takeoff_pitch_deg if profile.firmware == "ardupilot" else PX4_TKO_PITCH_DEG
@@ -325,6 +335,11 @@ def build(
             sensor_id=labels[k],
         )
     end = {"lat_deg": lat[-1], "lon_deg": lon[-1]}
+    touchdown = pts[-1:]
+    if profile.end_action == "land" and fixed_wing:
+        touchdown = _touchdown(plan, pts, alt)
+        tlat, tlon = frame.to_geodetic(touchdown[:, 0], touchdown[:, 1])
+        end = {"lat_deg": float(tlat[0]), "lon_deg": float(tlon[0])}
     if profile.end_action == "land":
         add(rel, MAV_CMD_NAV_LAND, param4=yaw, alt_m=0.0, **end)
     elif profile.end_action == "rtl":
@@ -339,10 +354,40 @@ def build(
         home_lon_deg=lon[0],
         home_alt_m=sc.origin.alt_m,
         cruise_speed_m_s=sc.uav.v_max_m_s,
-        geofence=_fence(pts, plan, profile, frame),
+        geofence=_fence(np.vstack([pts, touchdown]), plan, profile, frame),
         name=sc.name,
         start_heading_deg=None if heading is None else compass_deg(heading),
     )
+
+
+def _spaced(
+    pts: np.ndarray, labels: tuple[str | None, ...], min_m: float
+) -> tuple[np.ndarray, tuple[str | None, ...]]:
+    """The polyline without inner vertices closer than ``min_m`` to the vertex kept before them;
+    of such a pair a sensor's vertex is kept over an unlabelled one. The ends stay."""
+    keep = [0]
+    for k in range(1, len(pts) - 1):
+        if np.hypot(*(pts[k] - pts[keep[-1]])) >= min_m:
+            keep.append(k)
+        elif labels[k] is not None and labels[keep[-1]] is None and keep[-1] != 0:
+            keep[-1] = k
+    last = len(pts) - 1
+    near_end = np.hypot(*(pts[last] - pts[keep[-1]])) < min_m
+    if len(keep) > 1 and labels[keep[-1]] is None and near_end:
+        keep.pop()
+    keep.append(last)
+    return pts[keep], tuple(labels[k] for k in keep)
+
+
+def _touchdown(plan: Plan, pts: np.ndarray, alt_m: float) -> np.ndarray:
+    """Where a fixed wing lands: beyond qF along the end heading (the last pose's, or the last
+    leg's), far enough for a LANDING_GLIDE_SLOPE_DEG glide from ``alt_m``; shape (1, 2)."""
+    if plan.poses is not None:
+        h = float(plan.poses[-1, 2])
+    else:
+        h = math.atan2(pts[-1, 1] - pts[-2, 1], pts[-1, 0] - pts[-2, 0]) if len(pts) > 1 else 0.0
+    run = alt_m / math.tan(math.radians(LANDING_GLIDE_SLOPE_DEG))
+    return pts[-1:] + run * np.array([[math.cos(h), math.sin(h)]])
 
 
 MAX_PASS_RADIUS_M = 255.0
@@ -403,21 +448,13 @@ def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
         n = max(1, math.ceil(abs(seg.sweep) / arc_step_rad(seg.radius, deviation) - 1e-9))
         pts.extend(seg.point(seg.start_angle + seg.sweep * k / n) for k in range(1, n + 1))
     xy = np.asarray(pts, float)
-    keep = [0]  # a piece shorter than a metre (a Dubins word's sliver of a turn) adds no point
-    for k in range(1, len(xy)):
-        if np.hypot(*(xy[k] - xy[keep[-1]])) >= MIN_SPACING_M:
-            keep.append(k)
-        elif k == len(xy) - 1 and len(keep) > 1:  # the end stays, in place of the one before
-            keep[-1] = k
-        elif k == len(xy) - 1:
-            keep.append(k)
-    xy = xy[keep]
     xy[0], xy[-1] = plan.scenario.start, plan.scenario.end  # exactly, not as the pieces sum up
     labels: list[str | None] = [None] * len(xy)
     for wp, sid in zip(plan.waypoints_m, plan.waypoint_sensors, strict=True):
         if sid is not None:  # a pose point: it is a junction of the curve's pieces
             labels[int(np.argmin(np.hypot(*(xy - wp).T)))] = sid
-    return xy, tuple(labels)
+    # a piece shorter than a metre (a Dubins word's sliver of a turn) adds no point
+    return _spaced(xy, tuple(labels), MIN_SPACING_M)
 
 
 def _fence(pts: np.ndarray, plan: Plan, profile: VehicleProfile, frame: LocalFrame) -> tuple:

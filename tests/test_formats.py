@@ -733,7 +733,11 @@ def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, pr
     x, y = frame.to_enu(*back.path_deg.T)
     xy = np.column_stack([x, y])
     dense = geometry.sample_curve(curved.curve, math.radians(0.5))
-    points = M.path_points(curved)[0]
+    points, labels = M.path_points(curved)
+    if profile.vehicle == "fixedwing":  # no leg under FIXED_WING_MIN_LEG_M, lands beyond qF
+        points = M._spaced(points, labels, M.FIXED_WING_MIN_LEG_M)[0]
+        if profile.end_action == "land":
+            xy = xy[:-1]
     if profile.vehicle == "fixedwing":  # the climb-out along the start heading, through q0
         pitch = profile.takeoff_pitch_deg if profile.firmware == "ardupilot" else 10.0
         back_m = curved.scenario.uav.altitude_m / math.tan(math.radians(pitch))
@@ -742,7 +746,9 @@ def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, pr
         assert math.remainder(heading, 2 * math.pi) == pytest.approx(0, abs=1e-4)
         xy, points = xy[1:], points[1:]
     assert geometry.polyline_distances(dense, xy).max() <= 0.01  # every point on the curve
-    assert len(xy) == len(points) > len(curved.poses)  # the arcs, not only the poses
+    assert len(xy) == len(points)
+    if profile.vehicle == "multirotor":  # the arcs, not only the poses
+        assert len(xy) > len(curved.poses)
     lat, lon = frame.to_geodetic(dense[:, 0], dense[:, 1])
     fence = np.array(m.geofence)
     assert (fence.min(axis=0) < np.column_stack([lat, lon]).min(axis=0)).all()

@@ -490,6 +490,7 @@ PX4_FIXEDWING_PARAMS = (
     ParamSpec("FW_T_SINK_MAX", 5.0, min=2.0, max=15.0),
     ParamSpec("NAV_ACC_RAD", 10.0, min=0.05, max=200.0),
     ParamSpec("NAV_LOITER_RAD", 80.0, min=25.0, max=1000.0),
+    _int("MIS_TKO_LAND_REQ", 2, 0, 5),
     *_PX4_COMMON,
     _int("SYS_AUTOSTART", 1100, 0, 9999999),
 )
@@ -521,6 +522,7 @@ ARDUPLANE_PARAMS = (
     _int("WP_LOITER_RAD", 80, -32767, 32767, MAV_PARAM_TYPE_INT16),
     ParamSpec("RTL_ALTITUDE", 100.0, min=-1.0, max=1000.0),
     _int("TKOFF_ALT", 50, 0, 200, MAV_PARAM_TYPE_INT16),
+    _int("TKOFF_OPTIONS", 0, 0, 3),
     _int("LAND_DISARMDELAY", 20, 0, 127, MAV_PARAM_TYPE_INT8),
     _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
     *_AP_STREAMS,

@@ -19,7 +19,12 @@ from mavplan import geometry
 from mavplan.errors import InputError, LinkError
 from mavplan.progress import say
 from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link
-from mavplan.vehicle.speed import SpeedSetting, apply_acceptance_radius, apply_speed_limit
+from mavplan.vehicle.speed import (
+    SpeedSetting,
+    apply_acceptance_radius,
+    apply_speed_limit,
+    set_param,
+)
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, record
 from mavplan.vehicle.upload import RawItem, dropped, upload_and_verify
 
@@ -93,12 +98,14 @@ def mission_length_m(mission: Mission) -> float:
 async def _prepare(
     link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
 ) -> UploadResult:
-    speed = await apply_speed_limit(link, v_max_m_s)
+    from mavplan.vehicle.flight import cruise_altitude_m
+
+    speed = await apply_speed_limit(link, v_max_m_s, mission.home_alt_m, cruise_altitude_m(mission))
     say(f"speed limit set: {speed.describe()}")
     warning = speed.warning(length_m, budget_s)
     if warning:
         say(f"warning: {warning}")
-    notes = await _honour_dropped(link, mission)
+    notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
     items = await upload_and_verify(link, mission)
     say(f"uploaded {items} mission items, downloaded and verified")
     return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
@@ -124,6 +131,39 @@ async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
     for note in notes:
         say(note)
     return notes
+
+
+PX4_LANDING_REQUIRED = "MIS_TKO_LAND_REQ"
+"""PX4's mission check: 2 and above require a landing (its fixed-wing default is 2), so it
+refuses a mission that ends in a loiter or RTL: "Mission rejected: Landing waypoint/pattern
+required"."""
+
+
+async def _landing_requirement(link: Link, mission: Mission) -> list[str]:
+    """PX4 fixed wing, a mission without NAV_LAND: lift a landing requirement (set
+    MIS_TKO_LAND_REQ to 0) and say so; nothing otherwise."""
+    from mavsdk.plugins.param import ParamError
+
+    from mavplan.mission import MAV_CMD_NAV_LAND
+
+    if link.firmware != "px4" or link.vehicle != "fixedwing":
+        return []
+    if any(it.command == MAV_CMD_NAV_LAND for it in mission.items):
+        return []
+    try:
+        required = await link.param.get_param_int(PX4_LANDING_REQUIRED)
+    except ParamError:  # an older PX4 without the check
+        return []
+    if required < 2:
+        return []
+    kept = await set_param(link, PX4_LANDING_REQUIRED, 0)
+    note = (
+        f"PX4 requires a landing in every mission ({PX4_LANDING_REQUIRED} = {required}) and "
+        f"this one ends with {mission.items[-1].name}: {PX4_LANDING_REQUIRED} set to "
+        f"{kept:g} (no requirement); plan with --end-action land for a mission landing"
+    )
+    say(note)
+    return [note]
 
 
 def upload(
@@ -206,7 +246,37 @@ def fly(
 
     with contextlib.suppress(KeyboardInterrupt):
         asyncio.run(main())
+    if result.upload is not None and result.upload.vehicle == "fixedwing":
+        note = held_speed_note(out, uav.v_max_m_s, result.upload.speed.effective_m_s)
+        if note and result.end != "interrupted":
+            say(f"warning: {note}")
+            result.notes.append(note)
     return result
+
+
+HELD_FRACTION = 0.95
+"""A fixed wing holding less than this fraction of its set speed is said not to hold it."""
+
+
+def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> str | None:
+    """When a fixed wing's logged ground speed (its median over the samples above half the set
+    speed ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold
+    V_max and what to plan for instead; None otherwise."""
+    import numpy as np
+
+    from mavplan.report import read_flight
+
+    speeds = read_flight(log_path).ground_speed_m_s
+    flying = speeds[speeds > 0.5 * set_m_s]
+    if not len(flying) or np.median(flying) >= HELD_FRACTION * set_m_s:
+        return None
+    held = float(np.median(flying))
+    return (
+        f"the aircraft held {held:.1f} m/s (median in flight), not the {set_m_s:.1f} m/s it "
+        f"was set to: it cannot hold V_max = {v_max_m_s:g} m/s and the flight took about "
+        f"{v_max_m_s / held - 1:.0%} longer than planned; plan at the speed it holds "
+        f"(uav.v_max_m_s: {math.floor(held):d})"
+    )
 
 
 def log(
