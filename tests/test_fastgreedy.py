@@ -18,7 +18,7 @@ from mavplan.cli import main
 from mavplan.errors import InputError
 from mavplan.planning import plan
 from mavplan.planning.fastgreedy import FastGreedy, d_max, plan_fast_greedy
-from mavplan.planning.fastp4 import best_points
+from mavplan.planning.fastp4 import best_points, lower_bound, shortest_path_through_disks
 from mavplan.planning.greedy import plan_greedy
 from mavplan.planning.moves import lens_point
 from mavplan.planning.order import open_path_order
@@ -196,3 +196,23 @@ def test_fast_p4_agrees_with_cvxpy_on_random_instances():
         q, length = solve_p4(start, end, c, r, "fast")
         assert np.all(np.linalg.norm(q - c, axis=1) <= r * (1 + 1e-12))
         assert length == pytest.approx(ref, rel=1e-6)
+
+
+def test_lower_bound_is_below_the_p4_optimum_and_meets_it_there():
+    rng = np.random.default_rng(5)
+    start, end = np.array([-2000.0, -2000.0]), np.array([2000.0, 2000.0])
+    tight = 0
+    for _ in range(12):
+        k = int(rng.integers(1, 26))
+        c = rng.uniform(-2000, 2000, (k, 2))
+        r = rng.uniform(20, 500, k)
+        q, length = shortest_path_through_disks(start, end, c, r)
+        # at any waypoints, in their disks or not (the centres, random points), it is below
+        for guess in (c, q + rng.normal(0, 300, q.shape), rng.uniform(-2000, 2000, (k, 2))):
+            assert lower_bound(start, end, c, r, guess) <= length * (1 + 1e-12)
+        # at the optimum, where no two waypoints meet (there the directions are a guess), it is
+        # the optimum
+        if np.linalg.norm(np.diff(np.vstack((start, q, end)), axis=0), axis=1).min() > 1.0:
+            tight += 1
+            assert lower_bound(start, end, c, r, q) == pytest.approx(length, rel=1e-6)
+    assert tight >= 4

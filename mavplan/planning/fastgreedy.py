@@ -37,7 +37,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from mavplan.planning.fastp4 import shortest_path_through_disks
+from mavplan.planning.fastp4 import lower_bound, shortest_path_through_disks
 from mavplan.planning.moves import (
     choose,
     descend,
@@ -113,6 +113,15 @@ class FastGreedy:
     def _snapshot(self) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
         n = self.npts
         return self.p[:n].copy(), self.seq[:n].copy(), n, self.slot[: n - 1].copy()
+
+    def _at(self, snapshot: tuple[np.ndarray, np.ndarray, int, np.ndarray]) -> bool:
+        """True if the path is the one of ``snapshot``, point for point."""
+        p, seq, npts, _slot = snapshot
+        return (
+            self.npts == npts
+            and np.array_equal(self.p[:npts], p)
+            and np.array_equal(self.seq[:npts], seq)
+        )
 
     def _refresh(self, oldp, oldseq, oldnpts, oldslot) -> None:
         self.certified = False
@@ -277,21 +286,25 @@ class FastGreedy:
         """Run when nothing fits, up to ``CENTRE_ORDER_MAX`` sensors: the ``count`` cheapest
         candidates priced as the reference does, the Algorithm 2 order of C ∪ {u} over the
         centres with its (P4): by descent from the centres, and exactly when that is within
-        ``NEAR_REL`` above the limit. The shortest below ``limit`` is adopted. True if one was."""
+        ``NEAR_REL`` above the limit and could be the shortest yet. The shortest below
+        ``limit`` is adopted. True if one was."""
         if self.inside.all() or self.m >= CENTRE_ORDER_MAX:
             return False
         n, ends = self.npts + 1, self.p[[0, self.npts - 1]]
         best = (limit, None, None, -1)
         for u in self.cheapest(count):
             order = self._centre_order(np.append(self.order, u))
+            cs, rs = self.c[order], self.r[order]
             p, s = np.zeros_like(self.p), np.full_like(self.seq, -1)
-            p[0], p[n - 1], p[1 : n - 1], s[1 : n - 1] = ends[0], ends[1], self.c[order], order
+            p[0], p[n - 1], p[1 : n - 1], s[1 : n - 1] = ends[0], ends[1], cs, order
             descend(p, s, n, self.c, self.r, 1, n - 2, self.eps(), 50 * n)
             length = float(path_length(p[:n]))
-            if best[0] <= length < limit * (1 + NEAR_REL):
-                q, exact = shortest_path_through_disks(
-                    ends[0], ends[1], self.c[order], self.r[order], tol=P4_TOL
-                )
+            # not solved where the dual bound at these directions shows it cannot win (a
+            # margin of P4_TOL for the rounding of either)
+            if best[0] <= length < limit * (1 + NEAR_REL) and lower_bound(
+                *ends, cs, rs, p[1 : n - 1]
+            ) <= best[0] * (1 + P4_TOL):
+                q, exact = shortest_path_through_disks(ends[0], ends[1], cs, rs, tol=P4_TOL)
                 if exact < length:
                     p[1 : n - 1], length = q, exact
             if length < best[0]:
@@ -307,7 +320,9 @@ class FastGreedy:
         ``DROP2``), ban them, and grow again (``regrow``); up to ``CENTRE_ORDER_MAX`` sensors,
         also with each of the ``PAIR`` cheapest candidates put in first (a greedy step misses
         two that fit only together). The first copy holding more sensors than now is adopted.
-        True if one was."""
+        True if one was. Trials that would repeat an earlier one are not run: none when the
+        plain regrow cannot put in its first sensor (nor can any of them), nor one whose first
+        sensor leaves the path where the plain regrow's left it (it would fail the same way)."""
         if self.inside.all() or self.m == 0:
             return False
         n, p = self.npts, self.p
@@ -328,8 +343,13 @@ class FastGreedy:
             base.inside[out] = True  # banned from the refill: they would come straight back
             for first in [-1, *(base.cheapest(PAIR) if small else [])]:
                 trial = copy.deepcopy(base)
-                if first >= 0 and not trial.tentative(limit, np.array([first])):
-                    continue
+                if first < 0:
+                    # every trial of this out starts with one of these insertions
+                    if not (trial.step(limit) or trial.tentative(limit, base.cheapest(PAIR))):
+                        break
+                    started = trial._snapshot()
+                elif not trial.tentative(limit, np.array([first])) or trial._at(started):
+                    continue  # none fits, or where the first trial was: it would fail again
                 trial.regrow(limit, self.m + 1)
                 if trial.m > self.m:
                     for u in out:
@@ -362,26 +382,30 @@ class FastGreedy:
         self.table[u], self.exact[u], self.arg[u] = -np.inf, False, -1
 
     def grow(self, limit: float, count: int = RETRY) -> None:
-        """Greedy steps, then (each only when the previous found nothing) re-priced steps,
-        an exact (P4) reset, other orders and the reference's prices, for the ``count``
-        cheapest candidates, until nothing fits."""
-        while (
-            self.step(limit)
-            or self.tentative(limit, self.cheapest(count))
-            or self.exact_p4()
-            or self.polish()
-            or self.reference_prices(limit, count)
-        ):
+        """``steps``, then ``unstick``, for the ``count`` cheapest candidates: until nothing
+        fits."""
+        self.steps(limit, count)
+        self.unstick(limit, count)
+
+    def steps(self, limit: float, count: int) -> None:
+        """Greedy steps and, when one finds nothing, re-priced steps for the ``count``
+        cheapest candidates, until neither adds a sensor."""
+        while self.step(limit) or self.tentative(limit, self.cheapest(count)):
             pass
+
+    def unstick(self, limit: float, count: int) -> None:
+        """Run when ``steps`` found nothing: an exact (P4) reset, other orders and the
+        reference's prices, each only when the previous found nothing, and ``steps`` again
+        after any that changed the path."""
+        while self.exact_p4() or self.polish() or self.reference_prices(limit, count):
+            self.steps(limit, count)
 
     def regrow(self, limit: float, need: int) -> None:
         """``grow`` for a rescue trial, which counts only if it reaches ``need`` sensors:
-        greedy and re-priced steps for the ``PAIR`` cheapest, then the costlier stages once
-        it is one short."""
-        while self.step(limit) or self.tentative(limit, self.cheapest(PAIR)):
-            pass
+        ``steps`` for the ``PAIR`` cheapest, then ``unstick`` once it is one short."""
+        self.steps(limit, PAIR)
         if self.m == need - 1:
-            self.grow(limit, PAIR)
+            self.unstick(limit, PAIR)
 
 
 def d_max(scenario: Scenario) -> float:

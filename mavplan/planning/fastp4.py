@@ -231,6 +231,15 @@ def certify(
     return float(n.sum()), float(dual_terms(start, end, centers, radii, unit_ball(lam)).sum())
 
 
+def lower_bound(
+    start: np.ndarray, end: np.ndarray, centers: np.ndarray, radii: np.ndarray, q: np.ndarray
+) -> float:
+    """A lower bound on (P4) for this order: g(λ) at the directions of the path through the
+    waypoints ``q`` (K, 2), which need not lie in their disks, metres."""
+    path = path_with_ends(start, end, q)
+    return float(dual_terms(start, end, centers, radii, unit_ball(_lam_from_path(path))).sum())
+
+
 def _sweep(path: np.ndarray, centers: np.ndarray, radii: np.ndarray, parity: int) -> None:
     """Move every other waypoint (1-based index parity) to its best point between its fixed
     neighbours, in place."""
