@@ -93,6 +93,8 @@ class FastGreedy:
         self.counts = {"tentative": 0, "p4_resets": 0, "swaps": 0, "rescued": 0}
         self.certified = True  # the waypoints are the certified (P4) optimum of the order
         self.progress: Callable[[FastGreedy], None] | None = None  # told after each insertion
+        # (P4) optima by order (sensor indices as bytes), shared by the copies of a rescue
+        self.solved: dict[bytes, tuple[np.ndarray, float]] = {}
         self._refresh(np.zeros((0, 2)), np.zeros(0, np.int64), 0, np.zeros(0, np.int64))
 
     @property
@@ -198,11 +200,7 @@ class FastGreedy:
         if self.certified or len(order) == 0:
             return False
         before = self.length
-        # no warm start: descent left the waypoints at a coordinate-wise optimum, where the
-        # warm refinement cannot close the certificate; Clarabel goes straight to the optimum
-        q, length = shortest_path_through_disks(
-            self.p[0], self.p[self.npts - 1], self.c[order], self.r[order], tol=P4_TOL
-        )
+        q, length = self.p4(order)
         if length < before:
             p = self.p.copy()
             p[1 : self.npts - 1] = q
@@ -210,6 +208,27 @@ class FastGreedy:
             self.counts["p4_resets"] += 1
         self.certified = True  # ours is shorter than a certified path, or is that path
         return before - length > self.eps()
+
+    def p4(self, order: np.ndarray) -> tuple[np.ndarray, float]:
+        """The certified (P4) optimum from the start through the disks of ``order`` to the end:
+        waypoints and length (m), solved once per order."""
+        key = order.tobytes()
+        if key not in self.solved:
+            # no warm start: descent leaves the waypoints at a coordinate-wise optimum, where
+            # the warm refinement cannot close the certificate; Clarabel goes straight there
+            self.solved[key] = shortest_path_through_disks(
+                self.p[0], self.p[self.npts - 1], self.c[order], self.r[order], tol=P4_TOL
+            )
+        return self.solved[key]
+
+    def copy(self) -> FastGreedy:
+        """A copy to try changes on: its own path, table and counts; the same solved (P4)."""
+        twin = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                setattr(twin, name, value.copy())
+        twin.counts = dict(self.counts)
+        return twin
 
     def exchange(self) -> bool:
         """Swap one sensor of the path for a candidate where that makes the path shorter
@@ -304,7 +323,7 @@ class FastGreedy:
             if best[0] <= length < limit * (1 + NEAR_REL) and lower_bound(
                 *ends, cs, rs, p[1 : n - 1]
             ) <= best[0] * (1 + P4_TOL):
-                q, exact = shortest_path_through_disks(ends[0], ends[1], cs, rs, tol=P4_TOL)
+                q, exact = self.p4(order)
                 if exact < length:
                     p[1 : n - 1], length = q, exact
             if length < best[0]:
@@ -337,12 +356,12 @@ class FastGreedy:
         if small:
             outs += [[int(a), int(b)] for a, b in itertools.combinations(dearest[:DROP2], 2)]
         for out in outs:
-            base = copy.deepcopy(self)
+            base = self.copy()
             for u in out:
                 base.drop(int(np.flatnonzero(base.seq[: base.npts] == u)[0]))
             base.inside[out] = True  # banned from the refill: they would come straight back
             for first in [-1, *(base.cheapest(PAIR) if small else [])]:
-                trial = copy.deepcopy(base)
+                trial = base.copy()
                 if first < 0:
                     # every trial of this out starts with one of these insertions
                     if not (trial.step(limit) or trial.tentative(limit, base.cheapest(PAIR))):
