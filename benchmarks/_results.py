@@ -51,6 +51,11 @@ def machine() -> str:
     )
 
 
+def load_average(before: float) -> str:
+    """The 1-minute load average at the start of a run (``before``) and now, for a caption."""
+    return f"load average {before:.1f} before, {os.getloadavg()[0]:.1f} after"
+
+
 def write_section(name: str, body: str, path: Path = RESULTS) -> Path:
     """Replace section ``name`` of RESULTS.md by ``body`` (markdown), appending it if new."""
     begin, end = f"<!-- {name} -->", f"<!-- /{name} -->"

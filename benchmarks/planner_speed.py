@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import resource
 import statistics
 import subprocess
@@ -29,7 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from benchmarks._results import table, write_section  # noqa: E402
+from benchmarks._results import load_average, table, write_section  # noqa: E402
 from mavplan.planning import plan  # noqa: E402
 from mavplan.scenario import Scenario, clustered, load, random_scenario  # noqa: E402
 
@@ -103,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="N = 40 and 100 only; no RESULTS.md")
     args = ap.parse_args(argv)
     sizes = QUICK_SIZES if args.quick else SIZES
+    load_before = os.getloadavg()[0]
     warm_s = warm_up()
     cases: list[tuple[str, Scenario]] = [("paper scenario", load(ROOT / "missions/paper-n40.yaml"))]
     cases += [(layout, instance(layout, n)) for n in sizes for layout in ("paper", "clustered")]
@@ -146,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
             f"K lost against the reference: {len(lost)} of {len(ref)} instances where both ran"
             + (f" ({', '.join(f'{a} N={b}' for a, b in lost)})" if lost else "")
             + f". `mavplan --help`: {help_s:.3f} s (best of 5). Fast planner's first call"
-            + f" in the process: {warm_s:.2f} s.",
+            + f" in the process: {warm_s:.2f} s. The machine's {load_average(load_before)}.",
         ]
     )
     print(body)

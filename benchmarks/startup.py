@@ -32,7 +32,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from benchmarks._results import table, write_section  # noqa: E402
+from benchmarks._results import load_average, table, write_section  # noqa: E402
 
 SCENARIO = ROOT / "missions" / "paper-n40.yaml"
 FLIGHT_TIMES_S = (150, 175, 200, 225, 250)
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0]
     procs = processes(args.tree, args.repeats)
     found = greedy(args.tree)
-    load = f"{load:.1f} before, {os.getloadavg()[0]:.1f} after"
+    load = load_average(load)
     header = ["command", "case", "wall (s)", "CPU (s)", "runtime (s)", "start-up (s)", "iterations"]
     rows = []
     for t in FLIGHT_TIMES_S:
@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     body = "\n\n".join(
         [
             "## Start-up (`benchmarks/startup.py`)",
-            f"Whole processes (`python -m mavplan.cli`; load average {load}):",
+            f"Whole processes (`python -m mavplan.cli`; {load}):",
             table(header, procs),
             f"Greedy on 40 sensors of the paper's setup, seeds {SEEDS.start}-{SEEDS.stop - 1}:",
             table(
