@@ -64,7 +64,8 @@ def test_plan_writes_plan_json_and_png(scenario_file, tmp_path):
         float(re.search(rf"^{label}\s+([0-9.]+) s", done.stdout, re.M).group(1))
         for label in ("runtime", "start-up")
     )
-    assert runtime == pytest.approx(doc["runtime_s"], abs=5e-4)
+    # printed to 1 ms, stored to 0.1 ms: the two roundings differ by up to 0.55 ms
+    assert runtime == pytest.approx(doc["runtime_s"], abs=5.5e-4 + 1e-9)
     assert startup > 0 and runtime + startup < wall
 
 
