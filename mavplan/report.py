@@ -8,9 +8,12 @@ as QGroundControl and MAVProxy save it), read through pymavlink, or the autopilo
 
 Flight time is measured from *departure* (the last sample within ``STATION_RADIUS_M`` of the first
 position before the vehicle leaves it) to *arrival* (the first later sample within
-``STATION_RADIUS_M`` of the plan's end point); coverage, speeds and entry times are taken over the
-track up to arrival, so a return-to-launch leg after the mission does not count. Entry times are
-seconds after departure; a disk the vehicle sits in before it departs counts as entered at 0.
+``STATION_RADIUS_M`` of the plan's end point; for a plan with a turn radius, which a fixed wing
+flies past its end point rather than stopping on it, the first closest pass of the track within
+``PASS_RADIUS_M`` once it has been twice that far away, interpolated between samples); coverage,
+speeds and entry times are taken over the track up to arrival, so a return-to-launch leg after the
+mission does not count. Entry times are seconds after departure; a disk the vehicle sits in before
+it departs counts as entered at 0.
 """
 
 from __future__ import annotations
@@ -31,6 +34,10 @@ from mavplan.planning.result import Plan
 
 STATION_RADIUS_M = 3.0
 """Horizontal distance within which the vehicle counts as at its start or at the plan's end."""
+
+PASS_RADIUS_M = 50.0
+"""How close a fixed wing's track passing the end point counts as its arrival, metres: the real
+ArduPlane plane-jet and PX4 plane passed 17-32 m from it at the end of turn-aware plans."""
 
 SPEED_TOL_M_S = 0.5
 """Ground speed above V_max that still counts as within the cap (estimator and overshoot noise)."""
@@ -223,6 +230,8 @@ class Coverage:
         self.ids = sc.ids
         self.centers, self.radii = sc.centers, sc.radii
         self.end = sc.end
+        self.passing = plan.poses is not None
+        self._away = False  # a pass counts once the track has been 2·PASS_RADIUS_M from the end
         self.entries: dict[str, float] = {}
         self.t_departure: float | None = None
         self.t_arrival: float | None = None
@@ -259,8 +268,17 @@ class Coverage:
                 new.append((sid, self.entries[sid]))
             if len(hit):
                 self._todo = np.delete(self._todo, hit)
-        if self.t_departure is not None and np.linalg.norm(p - self.end) <= STATION_RADIUS_M:
-            self.t_arrival = t_s
+        if self.t_departure is None:
+            return new
+        if not self.passing:
+            if np.linalg.norm(p - self.end) <= STATION_RADIUS_M:
+                self.t_arrival = t_s
+            return new
+        self._away = self._away or np.linalg.norm(p - self.end) > 2 * PASS_RADIUS_M
+        d, u = geometry.segment_distances(prev[1], p, self.end)
+        # closest on this segment (u < 1), not still closing in
+        if self._away and d[0] <= PASS_RADIUS_M and u[0] < 1.0:
+            self.t_arrival = prev[0] + (t_s - prev[0]) * float(u[0])
         return new
 
     def since_departure(self, t_s: float) -> float:

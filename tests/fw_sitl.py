@@ -179,8 +179,8 @@ def fly(airframe: Airframe, plan: Plan, out: Path) -> Flight:
     # a plane passes qF rather than stopping on it: its closest approach is the arrival
     arrival = legs + int(np.argmin(np.hypot(*(xy[legs:] - np.asarray(plan.scenario.end)).T)))
     speeds = track.ground_speed_m_s
-    # report.analyse ends a flight within STATION_RADIUS_M (3 m) of qF, which a plane passing it
-    # may miss: judge the track up to its arrival, so a loiter after qF enters no disk
+    # judge the track up to its closest pass of qF once the legs have begun, so a loiter after
+    # qF enters no disk whatever the pass distance (report.PASS_RADIUS_M is 50 m)
     columns = {f.name: getattr(track, f.name) for f in dataclasses.fields(track)}
     upto = {k: v[: arrival + 1] for k, v in columns.items() if isinstance(v, np.ndarray)}
     doc = report.analyse(dataclasses.replace(track, **upto), plan)

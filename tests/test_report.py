@@ -204,3 +204,37 @@ def test_a_file_that_is_not_the_log_its_suffix_says_is_a_clear_error(
     out, err = capfd.readouterr()
     assert f"mavplan: error: {path}: {says}" in err
     assert "Traceback" not in err and "bad header" not in out + err
+
+
+def test_a_plane_arrives_where_it_passes_the_end_point_not_only_on_it():
+    """A plan with a turn radius is flown past qF: the closest pass within PASS_RADIUS_M ends
+    the flight (a disk entered on the loiter after it does not count); a multirotor's plan
+    still needs a sample within STATION_RADIUS_M."""
+    from mavplan.planning.result import finish_dubins_plan
+
+    sc = random_scenario(8, 1500.0, seed=3, v_max_m_s=15.0, flight_time_s=400.0, radius_m=120.0)
+    sc = sc.with_overrides(turn_radius_m=50.0)
+    order = [0, 5, 2]
+    pts = np.vstack([sc.start, sc.centers[order], sc.end])
+    heads = np.arctan2(*np.diff(pts, axis=0).T[::-1])
+    poses = np.column_stack([pts, [*heads, heads[-1]]])
+    plan = finish_dubins_plan(sc, "hand", poses, [None, *order, None], 0.0)
+    flown = geometry.sample_curve(plan.curve, np.radians(2.0))
+    h = poses[-1, 2]
+    side = 20.0 * np.array([-np.sin(h), np.cos(h)])  # passing 20 m to the left of qF
+    beyond = sc.end + 400.0 * np.array([np.cos(h), np.sin(h)])
+    unplanned = next(i for i in range(sc.n) if sc.ids[i] not in plan.visited)
+    path = np.vstack(
+        [
+            flown[:-1] + side * np.linspace(0, 1, len(flown) - 1)[:, None],
+            sc.end + side,
+            beyond,
+            sc.centers[unplanned],
+        ]
+    )
+    r = report.analyse(track(fly_polyline(plan, path)), plan)
+    assert r["reached_end"] and sc.ids[unplanned] not in r["flown"]
+    ends = geometry.path_length(path[:-2])
+    assert r["flight_time_s"] == pytest.approx(ends / SPEED, abs=2 * DT)
+    flat = finish_plan(sc.with_overrides(turn_radius_m=0.0), "hand", pts, [None, *order, None], 0.0)
+    assert not report.analyse(track(fly_polyline(flat, path)), flat)["reached_end"]
