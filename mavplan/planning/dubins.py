@@ -13,15 +13,29 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavplan.geometry import Arc, Line, Segment
+from mavplan.planning import kernels
 
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 
 Pose = tuple[float, float, float]
+DUBINS_ZERO = kernels.DUBINS_ZERO
 
 
 def _mod(angle: np.ndarray) -> np.ndarray:
-    return np.mod(angle, TWO_PI)
+    """Angles of turn in [0, 2π), a rounding below 2π taken as 0 (no turn, not a loop)."""
+    t = np.mod(angle, TWO_PI)
+    return np.where(t > TWO_PI - kernels.TURN_EPS, 0.0, t)
+
+
+def _clamp(p2: np.ndarray) -> np.ndarray:
+    """Squared straight pieces a rounding below 0 taken as 0 (a word with a zero-length piece:
+    a path that is a piece of another); truly negative ones stay NaN (no such word)."""
+    return np.where((p2 < 0) & (p2 >= DUBINS_ZERO), 0.0, p2)
+
+
+def _clamp_cos(c: np.ndarray) -> np.ndarray:
+    return np.where(np.abs(c) <= 1 - DUBINS_ZERO, np.clip(c, -1.0, 1.0), c)
 
 
 def _words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -32,26 +46,26 @@ def _words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
     cab = np.cos(alpha - beta)
     out = np.full((6, 3, len(d)), np.nan)
     with np.errstate(invalid="ignore"):
-        p2 = 2 + d**2 - 2 * cab + 2 * d * (sa - sb)  # LSL
-        th = np.arctan2(cb - ca, d + sa - sb)
-        out[0] = _mod(th - alpha), np.sqrt(p2), _mod(beta - th)
-        p2 = 2 + d**2 - 2 * cab + 2 * d * (sb - sa)  # RSR
-        th = np.arctan2(ca - cb, d - sa + sb)
-        out[1] = _mod(alpha - th), np.sqrt(p2), _mod(th - beta)
+        p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sa - sb)))  # LSL
+        th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(cb - ca, d + sa - sb))
+        out[0] = _mod(th - alpha), p, _mod(beta - th)
+        p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sb - sa)))  # RSR
+        th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(ca - cb, d - sa + sb))
+        out[1] = _mod(alpha - th), p, _mod(th - beta)
         p2 = -2 + d**2 + 2 * cab + 2 * d * (sa + sb)  # LSR
-        p = np.sqrt(p2)
+        p = np.sqrt(_clamp(p2))
         th = np.arctan2(-ca - cb, d + sa + sb) - np.arctan2(-2.0, p)
         out[2] = _mod(th - alpha), p, _mod(th - beta)
         p2 = -2 + d**2 + 2 * cab - 2 * d * (sa + sb)  # RSL
-        p = np.sqrt(p2)
+        p = np.sqrt(_clamp(p2))
         th = np.arctan2(ca + cb, d - sa - sb) - np.arctan2(2.0, p)
         out[3] = _mod(alpha - th), p, _mod(beta - th)
         c = (6 - d**2 + 2 * cab + 2 * d * (sa - sb)) / 8  # RLR
-        p = _mod(TWO_PI - np.arccos(c))
+        p = _mod(TWO_PI - np.arccos(_clamp_cos(c)))
         t = _mod(alpha - np.arctan2(ca - cb, d - sa + sb) + p / 2)
         out[4] = t, p, _mod(alpha - beta - t + p)
         c = (6 - d**2 + 2 * cab - 2 * d * (sa - sb)) / 8  # LRL
-        p = _mod(TWO_PI - np.arccos(c))
+        p = _mod(TWO_PI - np.arccos(_clamp_cos(c)))
         t = _mod(-alpha - np.arctan2(ca - cb, d + sa - sb) + p / 2)
         out[5] = t, p, _mod(beta - alpha - t + p)
     return out

@@ -856,6 +856,500 @@ def route_improve(dist, route, max_run):
             return r
 
 
+# ------------------------------------------------------------------------ Dubins paths (ρ > 0)
+# A pose is (x, y, heading): metres, heading in radians from east towards north. A tour is an
+# (M, 3) pose array: the start, one pose per disk of the sequence, the end. Words are numbered
+# as dubins.WORDS: LSL, RSR, LSR, RSL, RLR, LRL.
+TWO_PI = 2.0 * math.pi
+DUBINS_ZERO = -1e-10  # a word whose squared straight piece is this much below 0 is kept (at 0):
+# rounding, on paths that are a piece of another (a word with a zero-length piece)
+TURN_EPS = 1e-9  # rad
+PURE_ARC = 1e-9  # an LSL or RSR whose straight piece is shorter than this (× ρ) is one arc: the
+# direction of its straight piece is then rounding, so the whole turn goes into the last arc
+
+
+def _turn(angle):
+    """An angle of turn in [0, 2π), a rounding below 2π taken as 0 (no turn, not a loop)."""
+    t = angle % TWO_PI
+    return 0.0 if t > TWO_PI - TURN_EPS else t
+
+
+def dubins_word(x0, y0, h0, x1, y1, h1, rho):
+    """The shortest Dubins path between two poses with turn radius ``rho`` (m): (word index,
+    t, p, q), its three piece lengths in metres (Shkel & Lumelsky's closed forms)."""
+    dx, dy = x1 - x0, y1 - y0
+    d = math.hypot(dx, dy) / rho
+    th = math.atan2(dy, dx)
+    a = _turn(h0 - th)
+    b = _turn(h1 - th)
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    cab = math.cos(a - b)
+    word, t, p, q, best = -1, 0.0, 0.0, 0.0, math.inf
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)  # LSL
+    if p2 >= DUBINS_ZERO:
+        p1 = math.sqrt(max(p2, 0.0))
+        u = a if p1 < PURE_ARC else math.atan2(cb - ca, d + sa - sb)
+        t1, q1 = _turn(u - a), _turn(b - u)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 0, t1, p1, q1, t1 + p1 + q1
+    p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)  # RSR
+    if p2 >= DUBINS_ZERO:
+        p1 = math.sqrt(max(p2, 0.0))
+        u = a if p1 < PURE_ARC else math.atan2(ca - cb, d - sa + sb)
+        t1, q1 = _turn(a - u), _turn(u - b)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 1, t1, p1, q1, t1 + p1 + q1
+    p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb)  # LSR
+    if p2 >= DUBINS_ZERO:
+        p1 = math.sqrt(max(p2, 0.0))
+        u = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p1)
+        t1, q1 = _turn(u - a), _turn(u - b)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 2, t1, p1, q1, t1 + p1 + q1
+    p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb)  # RSL
+    if p2 >= DUBINS_ZERO:
+        p1 = math.sqrt(max(p2, 0.0))
+        u = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p1)
+        t1, q1 = _turn(a - u), _turn(b - u)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 3, t1, p1, q1, t1 + p1 + q1
+    c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0  # RLR
+    if abs(c) <= 1.0 - DUBINS_ZERO:
+        p1 = (TWO_PI - math.acos(min(max(c, -1.0), 1.0))) % TWO_PI
+        t1 = _turn(a - math.atan2(ca - cb, d - sa + sb) + p1 / 2.0)
+        q1 = _turn(a - b - t1 + p1)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 4, t1, p1, q1, t1 + p1 + q1
+    c = (6.0 - d * d + 2.0 * cab - 2.0 * d * (sa - sb)) / 8.0  # LRL
+    if abs(c) <= 1.0 - DUBINS_ZERO:
+        p1 = (TWO_PI - math.acos(min(max(c, -1.0), 1.0))) % TWO_PI
+        t1 = _turn(-a - math.atan2(ca - cb, d + sa - sb) + p1 / 2.0)
+        q1 = _turn(b - a - t1 + p1)
+        if t1 + p1 + q1 < best:
+            word, t, p, q, best = 5, t1, p1, q1, t1 + p1 + q1
+    return word, rho * t, rho * p, rho * q
+
+
+def dubins_length(x0, y0, h0, x1, y1, h1, rho):
+    """Length (m) of the shortest Dubins path between two poses, turn radius ``rho`` (m)."""
+    _, t, p, q = dubins_word(x0, y0, h0, x1, y1, h1, rho)
+    return t + p + q
+
+
+def _leg(poses, i, j, rho):
+    return dubins_length(
+        poses[i, 0], poses[i, 1], poses[i, 2], poses[j, 0], poses[j, 1], poses[j, 2], rho
+    )
+
+
+def tour_length(poses, rho):
+    """Length (m) of the Dubins tour through an (M, 3) pose array."""
+    total = 0.0
+    for i in range(len(poses) - 1):
+        total += _leg(poses, i, i + 1, rho)
+    return total
+
+
+def leg_lengths(poses, rho):
+    """Length (m) of each leg of the Dubins tour through an (M, 3) pose array, shape (M − 1,)."""
+    out = np.empty(len(poses) - 1)
+    for i in range(len(poses) - 1):
+        out[i] = _leg(poses, i, i + 1, rho)
+    return out
+
+
+def removal_savings(poses, rho):
+    """The length (m) saved by taking out each interior pose of the tour, its neighbours fixed,
+    shape (M − 2,)."""
+    out = np.empty(len(poses) - 2)
+    for k in range(1, len(poses) - 1):
+        out[k - 1] = (
+            _leg(poses, k - 1, k, rho) + _leg(poses, k, k + 1, rho) - _leg(poses, k - 1, k + 1, rho)
+        )
+    return out
+
+
+def layered_shortest(cand, offsets, rho):
+    """The shortest Dubins path through layers of candidate poses, one pose from each layer in
+    turn (layer k is ``cand[offsets[k]:offsets[k + 1]]``): the index into ``cand`` of the pose
+    taken from each layer, and the length (m). Dynamic programming, exact over the candidates;
+    a pair is not measured when its straight distance already rules it out (Dubins >= straight)."""
+    n_layers = len(offsets) - 1
+    cost = np.zeros(len(cand))
+    back = np.zeros(len(cand), np.int64)
+    for k in range(1, n_layers):
+        lo, hi = offsets[k - 1], offsets[k]
+        order = lo + np.argsort(cost[lo:hi])
+        for j in range(offsets[k], offsets[k + 1]):
+            best, arg = math.inf, order[0]
+            for i in order:
+                if cost[i] >= best:
+                    break
+                e = math.hypot(cand[j, 0] - cand[i, 0], cand[j, 1] - cand[i, 1])
+                if cost[i] + e >= best:
+                    continue
+                c = cost[i] + _leg_between(cand, i, j, rho)
+                if c < best:
+                    best, arg = c, i
+            cost[j], back[j] = best, arg
+    lo = offsets[n_layers - 1]
+    last = lo + np.argmin(cost[lo : offsets[n_layers]])
+    pick = np.zeros(n_layers, np.int64)
+    pick[n_layers - 1] = last
+    for k in range(n_layers - 1, 0, -1):
+        pick[k - 1] = back[pick[k]]
+    return pick, cost[last]
+
+
+def _leg_between(cand, i, j, rho):
+    return dubins_length(
+        cand[i, 0], cand[i, 1], cand[i, 2], cand[j, 0], cand[j, 1], cand[j, 2], rho
+    )
+
+
+def grid_tour(start, end, start_heading, seq, centers, radii, n_phi, n_psi, rho):
+    """The shortest Dubins tour from the point ``start`` to the point ``end`` through the disks
+    ``seq`` in order, over a grid of ``n_phi`` boundary points × ``n_psi`` headings per disk
+    (headings of the ends likewise; the start's is fixed when ``start_heading`` is finite):
+    (M, 3) poses and length (m)."""
+    k = len(seq)
+    per = n_phi * n_psi
+    n_first = 1 if math.isfinite(start_heading) else n_psi
+    cand = np.empty((n_first + k * per + n_psi, 3))
+    offsets = np.empty(k + 3, np.int64)
+    offsets[0] = 0
+    for j in range(n_first):
+        h = start_heading if n_first == 1 else TWO_PI * j / n_psi
+        cand[j, 0], cand[j, 1], cand[j, 2] = start[0], start[1], h
+    c = n_first
+    for layer in range(k):
+        offsets[layer + 1] = c
+        d = seq[layer]
+        # the headings start from the direction from the previous disk's centre to the next's
+        bx, by = (
+            (start[0], start[1])
+            if layer == 0
+            else (centers[seq[layer - 1], 0], centers[seq[layer - 1], 1])
+        )
+        fx, fy = (
+            (end[0], end[1])
+            if layer == k - 1
+            else (centers[seq[layer + 1], 0], centers[seq[layer + 1], 1])
+        )
+        tangent = math.atan2(fy - by, fx - bx)
+        for i in range(n_phi):
+            phi = TWO_PI * i / n_phi
+            px = centers[d, 0] + radii[d] * math.cos(phi)
+            py = centers[d, 1] + radii[d] * math.sin(phi)
+            for j in range(n_psi):
+                cand[c, 0], cand[c, 1], cand[c, 2] = px, py, tangent + TWO_PI * j / n_psi
+                c += 1
+    offsets[k + 1] = c
+    for j in range(n_psi):
+        cand[c, 0], cand[c, 1], cand[c, 2] = end[0], end[1], TWO_PI * j / n_psi
+        c += 1
+    offsets[k + 2] = c
+    pick, length = layered_shortest(cand, offsets, rho)
+    return cand[pick].copy(), length
+
+
+def refine_tour(
+    poses, seq, centers, radii, fixed_start, dphi, dpsi, width, rounds, halvings_max, rho
+):
+    """Multi-resolution dynamic programming on a window around the current poses, in place:
+    each round offers every disk pose (2·width + 1)² candidates (its current point or boundary
+    points ``dphi`` apart in polar angle about the centre, × headings ``dpsi`` apart around its
+    own), each end its heading only (the start none when ``fixed_start``), takes the shortest
+    tour over them, and halves both steps. The current poses are candidates, so the length
+    never grows. Returns the length (m)."""
+    m = len(poses)
+    side = 2 * width + 1
+    cand = np.empty((m * side * side, 3))
+    offsets = np.empty(m + 1, np.int64)
+    length = tour_length(poses, rho)
+    halvings = 0
+    for _ in range(rounds):
+        c = 0
+        for k in range(m):
+            offsets[k] = c
+            x, y, h = poses[k, 0], poses[k, 1], poses[k, 2]
+            if (k == 0 and fixed_start) or m == 1:
+                cand[c, 0], cand[c, 1], cand[c, 2] = x, y, h
+                c += 1
+                continue
+            if k == 0 or k == m - 1:
+                for j in range(-width, width + 1):
+                    cand[c, 0], cand[c, 1], cand[c, 2] = x, y, h + j * dpsi
+                    c += 1
+                continue
+            d = seq[k - 1]
+            cx, cy, r = centers[d, 0], centers[d, 1], radii[d]
+            phi0 = math.atan2(y - cy, x - cx)
+            for i in range(-width, width + 1):
+                px, py = x, y
+                if i != 0:
+                    px = cx + r * math.cos(phi0 + i * dphi)
+                    py = cy + r * math.sin(phi0 + i * dphi)
+                for j in range(-width, width + 1):
+                    cand[c, 0], cand[c, 1], cand[c, 2] = px, py, h + j * dpsi
+                    c += 1
+        offsets[m] = c
+        pick, new = layered_shortest(cand[:c], offsets, rho)
+        if new < length * (1.0 - 1e-4):
+            halvings += 0  # the same step again: the window moved
+        else:
+            halvings += 1
+            dphi *= 0.5
+            dpsi *= 0.5
+        if new < length:
+            for k in range(m):
+                poses[k, 0], poses[k, 1] = cand[pick[k], 0], cand[pick[k], 1]
+                poses[k, 2] = cand[pick[k], 2] % TWO_PI
+            length = new
+        if halvings >= halvings_max:
+            break
+    return length
+
+
+def _via(ax, ay, ah, bx, by, bh, px, py, ph, rho):
+    return dubins_length(ax, ay, ah, px, py, ph, rho) + dubins_length(px, py, ph, bx, by, bh, rho)
+
+
+def price_insertions(poses, centers, radii, cand, n_phi, n_psi, rounds, rho):
+    """The cheapest insertion of each candidate disk into the tour, its neighbours' poses fixed:
+    the best of ``n_phi`` boundary points × ``n_psi`` headings in every gap (gaps and points
+    whose straight detour rules them out are skipped), then the best one refined over ``rounds``
+    halvings of the grid step. Returns, per candidate, the gap g (insert after pose g; −1 if
+    none), the length added (m) and the pose (x, y, heading)."""
+    m = len(poses)
+    n = len(cand)
+    direct = np.empty(m - 1)
+    for g in range(m - 1):
+        direct[g] = _leg(poses, g, g + 1, rho)
+    gaps = np.full(n, -1, np.int64)
+    added = np.full(n, math.inf)
+    pose = np.zeros((n, 3))
+    bound = np.empty(m - 1)
+    for k in range(n):
+        d = cand[k]
+        cx, cy, r = centers[d, 0], centers[d, 1], radii[d]
+        for g in range(m - 1):
+            bound[g] = (
+                best_point(poses[g, 0], poses[g, 1], poses[g + 1, 0], poses[g + 1, 1], cx, cy, r)[2]
+                - direct[g]
+            )
+        best_phi, best_psi = 0.0, 0.0
+        for g in np.argsort(bound):
+            if bound[g] >= added[k]:
+                break
+            ax, ay, ah = poses[g, 0], poses[g, 1], poses[g, 2]
+            bx, by, bh = poses[g + 1, 0], poses[g + 1, 1], poses[g + 1, 2]
+            for i in range(n_phi):
+                phi = TWO_PI * i / n_phi
+                px, py = cx + r * math.cos(phi), cy + r * math.sin(phi)
+                eb = math.hypot(bx - px, by - py)
+                if math.hypot(px - ax, py - ay) + eb - direct[g] >= added[k]:
+                    continue
+                for j in range(n_psi):
+                    psi = TWO_PI * j / n_psi
+                    la = dubins_length(ax, ay, ah, px, py, psi, rho)
+                    if la + eb - direct[g] >= added[k]:
+                        continue
+                    v = la + dubins_length(px, py, psi, bx, by, bh, rho) - direct[g]
+                    if v < added[k]:
+                        added[k], gaps[k], best_phi, best_psi = v, g, phi, psi
+        g = gaps[k]
+        if g < 0:
+            continue
+        ax, ay, ah = poses[g, 0], poses[g, 1], poses[g, 2]
+        bx, by, bh = poses[g + 1, 0], poses[g + 1, 1], poses[g + 1, 2]
+        dphi, dpsi = TWO_PI / n_phi / 2.0, TWO_PI / n_psi / 2.0
+        for _ in range(rounds):
+            moved = True
+            while moved:
+                moved = False
+                for di in range(-1, 2):
+                    for dj in range(-1, 2):
+                        if di == 0 and dj == 0:
+                            continue
+                        phi, psi = best_phi + di * dphi, best_psi + dj * dpsi
+                        px, py = cx + r * math.cos(phi), cy + r * math.sin(phi)
+                        v = _via(ax, ay, ah, bx, by, bh, px, py, psi, rho) - direct[g]
+                        if v < added[k] - 1e-12:
+                            added[k], best_phi, best_psi, moved = v, phi, psi, True
+            dphi *= 0.5
+            dpsi *= 0.5
+        pose[k, 0] = cx + r * math.cos(best_phi)
+        pose[k, 1] = cy + r * math.sin(best_phi)
+        pose[k, 2] = best_psi % TWO_PI
+    return gaps, added, pose
+
+
+def _arc_nearest(ox, oy, big_r, a0, sweep, cx, cy):
+    """The polar angle about (ox, oy) of the point of an arc nearest to (cx, cy), and its
+    distance: the arc starts at polar angle ``a0`` and sweeps ``sweep`` (rad, signed)."""
+    alpha = math.atan2(cy - oy, cx - ox)
+    side = 1.0 if sweep >= 0.0 else -1.0
+    if (side * (alpha - a0)) % TWO_PI <= abs(sweep):
+        return alpha, abs(math.hypot(cx - ox, cy - oy) - big_r)
+    e0 = math.hypot(ox + big_r * math.cos(a0) - cx, oy + big_r * math.sin(a0) - cy)
+    a1 = a0 + sweep
+    e1 = math.hypot(ox + big_r * math.cos(a1) - cx, oy + big_r * math.sin(a1) - cy)
+    return (a0, e0) if e0 <= e1 else (a1, e1)
+
+
+def crossed(poses, centers, radii, cand, rho):
+    """Which candidate disks the Dubins tour enters on the way, and where: per candidate the gap
+    (−1 if not entered), the distance along the tour (m) and the pose of the point of the first
+    leg that enters it nearest to its centre (a pose inside the disk on the curve itself)."""
+    n = len(cand)
+    gap = np.full(n, -1, np.int64)
+    at = np.zeros(n)
+    pose = np.zeros((n, 3))
+    travelled = 0.0
+    for g in range(len(poses) - 1):
+        word, t, p, q = dubins_word(
+            poses[g, 0], poses[g, 1], poses[g, 2],
+            poses[g + 1, 0], poses[g + 1, 1], poses[g + 1, 2], rho,
+        )  # fmt: skip
+        x, y, h = poses[g, 0], poses[g, 1], poses[g, 2]
+        along = travelled
+        for piece in range(3):
+            length = t if piece == 0 else (p if piece == 1 else q)
+            turn = _turn_of(word, piece)
+            if turn == 0:
+                ex, ey = x + length * math.cos(h), y + length * math.sin(h)
+                for k in range(n):
+                    d = cand[k]
+                    if gap[k] >= 0:
+                        continue
+                    e, s = segment_gap(x, y, ex, ey, centers[d, 0], centers[d, 1])
+                    if e <= radii[d]:
+                        gap[k], at[k] = g, along + s * length
+                        pose[k, 0], pose[k, 1], pose[k, 2] = x + s * (ex - x), y + s * (ey - y), h
+                x, y = ex, ey
+            else:
+                ox, oy = x - turn * rho * math.sin(h), y + turn * rho * math.cos(h)
+                a0 = h - turn * math.pi / 2.0
+                sweep = turn * length / rho
+                for k in range(n):
+                    d = cand[k]
+                    if gap[k] >= 0:
+                        continue
+                    ang, e = _arc_nearest(ox, oy, rho, a0, sweep, centers[d, 0], centers[d, 1])
+                    if e <= radii[d]:
+                        gap[k] = g
+                        at[k] = along + rho * ((turn * (ang - a0)) % TWO_PI)
+                        pose[k, 0] = ox + rho * math.cos(ang)
+                        pose[k, 1] = oy + rho * math.sin(ang)
+                        pose[k, 2] = (ang + turn * math.pi / 2.0) % TWO_PI
+                x, y = ox + rho * math.cos(a0 + sweep), oy + rho * math.sin(a0 + sweep)
+                h = h + sweep
+            along += length
+        travelled = along
+    return gap, at, pose
+
+
+def _turn_of(word, piece):
+    """+1 for a left turn, −1 for a right turn, 0 for the straight piece of a Dubins word."""
+    letters = (
+        (1, 0, 1), (-1, 0, -1), (1, 0, -1), (-1, 0, 1), (-1, 1, -1), (1, -1, 1)
+    )  # fmt: skip
+    return letters[word][piece]
+
+
+# A sampled DOPN (the search's fast phase): every disk d has S candidate poses, rows
+# d·S … d·S + S − 1 of ``samples``; ``table`` holds the Dubins lengths between samples, a block
+# of S × S per ordered pair of disks, computed when first needed (``done``). A sampled tour is
+# a node sequence (start node first, end node last) and a sample index per node.
+
+
+def _block(table, done, samples, size, a, b, rho):
+    if done[a, b]:
+        return
+    for i in range(a * size, a * size + size):
+        for j in range(b * size, b * size + size):
+            table[i, j] = _leg_between(samples, i, j, rho)
+    done[a, b] = True
+
+
+def sampled_dp(table, done, samples, size, nodes, rho):
+    """The shortest tour of the node sequence over the samples: (sample index per node, length)."""
+    m = len(nodes)
+    cost = np.empty((m, size))
+    back = np.zeros((m, size), np.int64)
+    cost[0, :] = 0.0
+    for k in range(1, m):
+        a, b = nodes[k - 1], nodes[k]
+        _block(table, done, samples, size, a, b, rho)
+        for j in range(size):
+            best, arg = math.inf, 0
+            for i in range(size):
+                c = cost[k - 1, i] + table[a * size + i, b * size + j]
+                if c < best:
+                    best, arg = c, i
+            cost[k, j], back[k, j] = best, arg
+    pick = np.zeros(m, np.int64)
+    pick[m - 1] = np.argmin(cost[m - 1])
+    for k in range(m - 1, 0, -1):
+        pick[k - 1] = back[k, pick[k]]
+    return pick, cost[m - 1, pick[m - 1]]
+
+
+def sampled_grow(
+    table, done, samples, size, nodes, centers, radii, weights, cand, noise, budget, rho
+):
+    """Insert candidate disks into a sampled tour while one fits: each round the one with the best
+    weight per added length × its ``noise`` factor, priced between its neighbours' fixed samples
+    (gaps whose straight detour rules them out are skipped), then the tour's samples re-chosen by
+    ``sampled_dp``. Returns the new nodes, samples and length."""
+    nodes = nodes.copy()
+    pick, length = sampled_dp(table, done, samples, size, nodes, rho)
+    left = np.ones(len(cand), np.bool_)
+    while True:
+        m = len(nodes)
+        best_score, best_k, best_g = -1.0, -1, -1
+        for k in range(len(cand)):
+            if not left[k]:
+                continue
+            u = cand[k]
+            cx, cy, r = centers[u, 0], centers[u, 1], radii[u]
+            add_u, g_u = math.inf, -1
+            for g in range(m - 1):
+                ia = nodes[g] * size + pick[g]
+                ib = nodes[g + 1] * size + pick[g + 1]
+                direct = table[ia, ib]
+                bound = (
+                    math.hypot(samples[ia, 0] - cx, samples[ia, 1] - cy)
+                    + math.hypot(samples[ib, 0] - cx, samples[ib, 1] - cy)
+                    - 2.0 * r
+                    - direct
+                )
+                if length + bound > budget or bound >= add_u:
+                    continue
+                _block(table, done, samples, size, nodes[g], u, rho)
+                _block(table, done, samples, size, u, nodes[g + 1], rho)
+                for s in range(size):
+                    v = table[ia, u * size + s] + table[u * size + s, ib] - direct
+                    if v < add_u:
+                        add_u, g_u = v, g
+            if g_u < 0 or length + add_u > budget:
+                left[k] = False
+                continue
+            score = noise[k] * weights[u] / max(add_u, 1e-12)
+            if score > best_score:
+                best_score, best_k, best_g = score, k, g_u
+        if best_k < 0:
+            return nodes, pick, length
+        out = np.empty(m + 1, np.int64)
+        out[: best_g + 1] = nodes[: best_g + 1]
+        out[best_g + 1] = cand[best_k]
+        out[best_g + 2 :] = nodes[best_g + 1 :]
+        nodes = out
+        left[best_k] = False
+        pick, length = sampled_dp(table, done, samples, size, nodes, rho)
+
+
 # ---------------------------------------------------------------------------------- exports
 F, N = "f8", "i8"  # scalars; arrays are C-contiguous:
 F1, F2, I1, B1, B2 = "f8[::1]", "f8[:, ::1]", "i8[::1]", "b1[::1]", "b1[:, ::1]"
@@ -882,6 +1376,18 @@ EXPORTS: dict[str, tuple[str, ...]] = {
     "route_two_opt": ("b1", F2, I1),
     "route_or_opt": ("b1", F2, I1, N),
     "route_improve": (I1, F2, I1, N),
+    "dubins_word": ("Tuple((i8, f8, f8, f8))", F, F, F, F, F, F, F),
+    "dubins_length": (F, F, F, F, F, F, F, F),
+    "tour_length": (F, F2, F),
+    "leg_lengths": (F1, F2, F),
+    "removal_savings": (F1, F2, F),
+    "layered_shortest": (f"Tuple(({I1}, f8))", F2, I1, F),
+    "grid_tour": (f"Tuple(({F2}, f8))", F1, F1, F, I1, F2, F1, N, N, F),
+    "refine_tour": (F, F2, I1, F2, F1, "b1", F, F, N, N, N, F),
+    "price_insertions": (f"Tuple(({I1}, {F1}, {F2}))", F2, F2, F1, I1, N, N, N, F),
+    "crossed": (f"Tuple(({I1}, {F1}, {F2}))", F2, F2, F1, I1, F),
+    "sampled_dp": (f"Tuple(({I1}, f8))", F2, B2, F2, N, I1, F),
+    "sampled_grow": (f"Tuple(({I1}, {I1}, f8))", F2, B2, F2, N, I1, F2, F1, F1, I1, F1, F, F),
 }
 
 

@@ -1,0 +1,390 @@
+"""Planning for a vehicle with a minimum turn radius ρ > 0 (a fixed wing): the Dubins
+orienteering problem with neighbourhoods (DOPN).
+
+A tour is a visiting sequence of disks with one pose (x, y, heading) in each, between the start
+and the end point (their headings free, the start's fixed when the scenario says so); consecutive
+poses are joined by the shortest Dubins path of radius ρ, and the whole curve, arcs included,
+must fit V_max·T. A disk pose lies on the disk's boundary (every curve entering a disk from
+outside crosses it) or, for a disk the curve crosses on the way, at the crossing point nearest the
+centre: such a disk is taken into the sequence at no extra length (a piece of a shortest Dubins
+path is the shortest Dubins path between its ends), so re-optimising never loses it.
+
+The poses of a sequence are optimised by multi-resolution dynamic programming (kernels.py): the
+exact shortest tour over a small window of candidate poses around the current ones (boundary
+points and headings), the window halving every round; when the sequence changed a lot, first
+over a full grid of boundary points × headings per disk.
+
+``greedy`` is the paper's insertion priced in Dubins length: every round inserts the unvisited
+disk with the best weight per added length, its pose the best of a grid (refined) between its two
+neighbours' fixed poses (the exact length of a real curve, so an insertion that fits stays within
+budget), then re-optimises all poses. When no insertion fits, the best few that miss by up to
+``SQUEEZE`` of the budget are tried with a re-optimisation (grid, then window), kept if they fit.
+
+``search`` is an iterated local search from greedy's tour: remove a run of consecutive disks
+(longer while nothing improves), re-optimise, grow again with a random log-normal factor on each
+score; keep the best (weight, then length). ``min-time`` is the same with an unbounded budget:
+every disk is visited and the search shortens the curve (the Dubins close-enough TSP).
+Decisions depend only on the seed and the iteration count; the time limit only stops the loop.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from mavplan.planning import moves
+
+Progress = Callable[[float, str], None]
+
+GRID_PHI = 8  # boundary points per disk on the full grid
+GRID_PSI = 16  # headings per pose on the full grid
+PRICE_PHI = 12  # boundary points per disk when pricing an insertion
+PRICE_PSI = 12  # headings per pose when pricing an insertion
+PRICE_ROUNDS = 8  # halvings of the pricing grid's step around its best pose
+WINDOW = 1  # the window offers (2·WINDOW + 1)² poses per disk
+WINDOW_ROUNDS = 60  # rounds of the window at most ...
+HALVINGS = 8  # ... the step halving after every round that saved less than 1e-4 of the length
+SQUEEZE = 0.03  # insertions up to this much (relative to the budget) too long are tried ...
+SQUEEZE_TRIES = 3  # ... this many of them, best score first
+EPS_REL = 1e-9  # a tour must be shorter by this (relative) to count as shorter
+SIGMA = 0.3  # spread of the log-normal factor on the search's insertion scores
+RESTART = 30  # non-improving iterations before the search goes back to its best tour
+SAMPLE_PHI = 4  # boundary points per disk in the search's sampled problem
+SAMPLE_PSI = 8  # headings per pose in the search's sampled problem
+SAMPLE_TABLE_MAX = 2**23  # entries (8 bytes each) of the sampled problem's table at most
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A DOPN instance: start and end points (m), disk centres (n, 2) and radii (n,) (m),
+    weights (n,), the length budget (m), the turn radius ρ (m) and the start heading (rad from
+    east towards north; NaN = free)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    weights: np.ndarray
+    budget: float
+    rho: float
+    start_heading: float = math.nan
+
+    @property
+    def free(self) -> np.ndarray:
+        """Disks entered at the start or the end point whatever the curve: never in a sequence."""
+        gap = np.minimum(
+            np.hypot(*(self.centers - self.start).T), np.hypot(*(self.centers - self.end).T)
+        )
+        return gap <= self.radii
+
+
+@dataclass
+class Tour:
+    """A sequence of disk indices (K,), its poses (K + 2, 3) with the ends, and its length (m)."""
+
+    seq: np.ndarray
+    poses: np.ndarray
+    length: float
+
+    def copy(self) -> Tour:
+        return Tour(self.seq.copy(), self.poses.copy(), self.length)
+
+    def weight(self, prob: Problem) -> float:
+        return float(prob.weights[self.seq].sum())
+
+
+def _arrays(prob: Problem) -> tuple[np.ndarray, ...]:
+    return (
+        np.ascontiguousarray(prob.start, float),
+        np.ascontiguousarray(prob.end, float),
+        np.ascontiguousarray(prob.centers, float),
+        np.ascontiguousarray(prob.radii, float),
+    )
+
+
+def grid_tour(prob: Problem, seq: np.ndarray) -> Tour:
+    """The shortest tour of ``seq`` over the full grid of poses, window-refined."""
+    start, end, centers, radii = _arrays(prob)
+    seq = np.ascontiguousarray(seq, np.int64)
+    poses, _ = moves.grid_tour(
+        start, end, prob.start_heading, seq, centers, radii, GRID_PHI, GRID_PSI, prob.rho
+    )
+    tour = Tour(seq, poses, 0.0)
+    refine(prob, tour)
+    return tour
+
+
+def refine(prob: Problem, tour: Tour, step_rad: float = 2 * math.pi / GRID_PHI) -> None:
+    """Window dynamic programming on the tour's poses, in place (never longer)."""
+    _, _, centers, radii = _arrays(prob)
+    tour.length = moves.refine_tour(
+        tour.poses,
+        tour.seq,
+        centers,
+        radii,
+        bool(math.isfinite(prob.start_heading)),
+        step_rad,
+        step_rad,
+        WINDOW,
+        WINDOW_ROUNDS,
+        HALVINGS,
+        prob.rho,
+    )
+
+
+def optimise(prob: Problem, tour: Tour) -> None:
+    """Re-optimise the poses of the tour's sequence: the full grid, kept when shorter, then the
+    window (in place, never longer)."""
+    fresh = grid_tour(prob, tour.seq)
+    refine(prob, tour)
+    if fresh.length < tour.length * (1 - EPS_REL):
+        tour.poses, tour.length = fresh.poses, fresh.length
+
+
+def _outside(prob: Problem, tour: Tour, refused: set[int] = frozenset()) -> np.ndarray:
+    out = ~prob.free
+    out[tour.seq] = False
+    out[list(refused)] = False
+    return np.flatnonzero(out).astype(np.int64)
+
+
+def absorb(prob: Problem, tour: Tour) -> None:
+    """Take every disk the curve enters on the way into the sequence, posed on the curve (the
+    length does not change), in place."""
+    cand = _outside(prob, tour)
+    if not len(cand):
+        return
+    _, _, centers, radii = _arrays(prob)
+    gap, at, pose = moves.crossed(tour.poses, centers, radii, cand, prob.rho)
+    hit = np.flatnonzero(gap >= 0)
+    if not len(hit):
+        return
+    # the old poses sit at their own distance along the curve; merge by distance
+    along = np.concatenate([[0.0], np.cumsum(moves.leg_lengths(tour.poses, prob.rho))])
+    keys = np.concatenate([along, at[hit]])
+    keys[len(along) - 1] = np.inf  # the end stays last
+    order = np.argsort(keys, kind="stable")
+    poses = np.concatenate([tour.poses, pose[hit]])[order]
+    labels = np.concatenate([[-1], tour.seq, [-1], cand[hit]])[order]
+    tour.poses = np.ascontiguousarray(poses)
+    tour.seq = np.ascontiguousarray(labels[1:-1], np.int64)
+    tour.length = moves.tour_length(tour.poses, prob.rho)
+
+
+def insert(prob: Problem, tour: Tour, disk: int, gap: int, pose: np.ndarray) -> Tour:
+    """A copy of the tour with ``disk`` at ``pose`` after pose ``gap``, re-optimised (window)."""
+    poses = np.insert(tour.poses, gap + 1, pose, axis=0)
+    seq = np.insert(tour.seq, gap, disk)
+    out = Tour(np.ascontiguousarray(seq, np.int64), np.ascontiguousarray(poses), 0.0)
+    out.length = moves.tour_length(out.poses, prob.rho)
+    refine(prob, out, 2 * math.pi / GRID_PHI / 2)
+    return out
+
+
+def grow(
+    prob: Problem, tour: Tour, rng: np.random.Generator | None = None, budget: float | None = None
+) -> Tour:
+    """Insert disks while one fits (module docstring); ``rng`` puts a log-normal factor on each
+    score. Returns the grown tour."""
+    budget = prob.budget if budget is None else budget
+    _, _, centers, radii = _arrays(prob)
+    refused: set[int] = set()
+    absorb(prob, tour)
+    while True:
+        cand = _outside(prob, tour, refused)
+        if not len(cand):
+            return tour
+        gaps, added, pose = moves.price_insertions(
+            tour.poses, centers, radii, cand, PRICE_PHI, PRICE_PSI, PRICE_ROUNDS, prob.rho
+        )
+        score = prob.weights[cand] / np.maximum(added, 1e-9 * (1 + tour.length))
+        if rng is not None:
+            score = score * rng.lognormal(0.0, SIGMA, len(score))
+        score[gaps < 0] = -np.inf
+        fits = tour.length + added <= budget
+        if fits.any():
+            k = int(np.argmax(np.where(fits, score, -np.inf)))
+            tour = insert(prob, tour, int(cand[k]), int(gaps[k]), pose[k])
+            absorb(prob, tour)
+            continue
+        near = np.flatnonzero(tour.length + added <= budget * (1 + SQUEEZE))
+        grown = False
+        for k in near[np.argsort(-score[near], kind="stable")][:SQUEEZE_TRIES]:
+            trial = insert(prob, tour, int(cand[k]), int(gaps[k]), pose[k])
+            if trial.length > budget:
+                optimise(prob, trial)
+            if trial.length <= budget:
+                tour, grown = trial, True
+                absorb(prob, tour)
+                break
+        if not grown:
+            return tour
+
+
+def empty_tour(prob: Problem) -> Tour:
+    """The tour of no disk: start to end, headings chosen."""
+    return grid_tour(prob, np.zeros(0, np.int64))
+
+
+def shrink(prob: Problem, tour: Tour) -> None:
+    """Take disks out, in place, while the curve is longer than the budget: each time the one
+    whose removal saves the most length per weight (its neighbours fixed), then re-optimise."""
+    while tour.length > prob.budget and len(tour.seq):
+        p = tour.poses
+        saved = moves.removal_savings(p, prob.rho)
+        k = int(np.argmin(prob.weights[tour.seq] / np.maximum(saved, 1e-9 * tour.length)))
+        tour.poses = np.ascontiguousarray(np.delete(p, k + 1, axis=0))
+        tour.seq = np.ascontiguousarray(np.delete(tour.seq, k))
+        tour.length = moves.tour_length(tour.poses, prob.rho)
+        refine(prob, tour)
+
+
+def greedy(prob: Problem, order: np.ndarray) -> Tour:
+    """The greedy tour (module docstring) from a visiting ``order`` of disks (the polyline
+    greedy's); raises ValueError when even the shortest curve from start to end is longer than
+    the budget."""
+    if empty_tour(prob).length > prob.budget:
+        raise ValueError(
+            f"the shortest curve from start to end ({empty_tour(prob).length:.1f} m) is longer "
+            f"than the budget V_max·T ({prob.budget:.1f} m)"
+        )
+    order = np.asarray(order, np.int64)
+    tour = grid_tour(prob, order[~prob.free[order]])
+    shrink(prob, tour)
+    tour = grow(prob, tour)
+    while True:  # a full re-optimisation may make room for more
+        before = len(tour.seq)
+        optimise(prob, tour)
+        tour = grow(prob, tour)
+        if len(tour.seq) == before:
+            return tour
+
+
+def _better(a: Tour, b: Tour, prob: Problem) -> bool:
+    wa, wb = a.weight(prob), b.weight(prob)
+    return wa > wb + 1e-9 or (wa >= wb - 1e-9 and a.length < b.length * (1 - EPS_REL))
+
+
+class Sampled:
+    """The sampled DOPN of a problem (kernels.py): ``SAMPLE_PHI`` boundary points ×
+    ``SAMPLE_PSI`` headings per disk, the start and end points as two more nodes (n, n + 1)
+    with their headings sampled (the start's fixed when the problem fixes it)."""
+
+    def __init__(self, prob: Problem) -> None:
+        n = len(prob.centers)
+        self.prob = prob
+        self.size = SAMPLE_PHI * SAMPLE_PSI
+        self.centers = np.ascontiguousarray(np.vstack([prob.centers, prob.start, prob.end]), float)
+        self.radii = np.concatenate([prob.radii, [0.0, 0.0]])
+        self.weights = np.concatenate([prob.weights, [0.0, 0.0]])
+        phi = np.repeat(np.arange(SAMPLE_PHI) * 2 * np.pi / SAMPLE_PHI, SAMPLE_PSI)
+        psi = np.tile(np.arange(SAMPLE_PSI) * 2 * np.pi / SAMPLE_PSI, SAMPLE_PHI)
+        x = self.centers[:, None, 0] + self.radii[:, None] * np.cos(phi)
+        y = self.centers[:, None, 1] + self.radii[:, None] * np.sin(phi)
+        h = np.broadcast_to(psi, x.shape).copy()
+        if math.isfinite(prob.start_heading):
+            h[n] = prob.start_heading
+        self.samples = np.ascontiguousarray(np.stack([x, y, h], axis=-1).reshape(-1, 3))
+        m = len(self.samples)
+        self.table = np.empty((m, m))
+        self.done = np.zeros((n + 2, n + 2), bool)
+        self.ends = (n, n + 1)
+
+    @staticmethod
+    def fits(prob: Problem) -> bool:
+        """Whether the sample table of this problem stays within ``SAMPLE_TABLE_MAX`` entries."""
+        return ((len(prob.centers) + 2) * SAMPLE_PHI * SAMPLE_PSI) ** 2 <= SAMPLE_TABLE_MAX
+
+    def nodes(self, seq: np.ndarray) -> np.ndarray:
+        return np.concatenate([[self.ends[0]], seq, [self.ends[1]]]).astype(np.int64)
+
+    def grow(
+        self, nodes: np.ndarray, noise_of: Callable[[int], np.ndarray], budget: float
+    ) -> tuple[np.ndarray, float]:
+        """Insert disks into the node sequence while one fits (``kernels.sampled_grow``)."""
+        out = np.ones(len(self.prob.centers), bool)
+        out[nodes[1:-1]] = False
+        out &= ~self.prob.free
+        cand = np.flatnonzero(out).astype(np.int64)
+        nodes, _, length = moves.sampled_grow(
+            self.table, self.done, self.samples, self.size, nodes, self.centers, self.radii,
+            self.weights, cand, noise_of(len(cand)), budget, self.prob.rho,
+        )  # fmt: skip
+        return nodes, length
+
+    def tour(self, nodes: np.ndarray) -> Tour:
+        """The continuous tour of a node sequence: its sampled poses, window-refined."""
+        pick, _ = moves.sampled_dp(
+            self.table, self.done, self.samples, self.size, nodes, self.prob.rho
+        )
+        poses = np.ascontiguousarray(self.samples[nodes * self.size + pick])
+        tour = Tour(np.ascontiguousarray(nodes[1:-1]), poses, 0.0)
+        tour.length = moves.tour_length(poses, self.prob.rho)
+        refine(self.prob, tour)
+        return tour
+
+
+def search(
+    prob: Problem,
+    start: Tour,
+    *,
+    seed: int = 0,
+    time_limit_s: float = 5.0,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    budget: float | None = None,
+) -> tuple[Tour, dict]:
+    """Iterated local search from ``start`` (module docstring): the best tour and stats."""
+    budget = prob.budget if budget is None else budget
+    rng = np.random.default_rng(seed)
+    best = start.copy()
+    t0 = time.perf_counter()
+    history = [(0.0, 0, best.weight(prob), best.length)]
+    sampled = Sampled(prob)
+    ones = np.ones
+    nodes, length = sampled.grow(sampled.nodes(np.zeros(0, np.int64)), ones, budget)
+    cur = (prob.weights[nodes[1:-1]].sum(), -length, nodes)
+    top = cur
+    it, stale, run = 0, 0, 1
+
+    def noise(n: int) -> np.ndarray:
+        return rng.lognormal(0.0, SIGMA, n)
+
+    while iterations is None or it < iterations:
+        elapsed = time.perf_counter() - t0
+        if iterations is None and elapsed >= time_limit_s:
+            break
+        it += 1
+        nodes = cur[2]
+        k = len(nodes) - 2
+        if k:
+            size = min(k, run + int(rng.integers(0, 1 + k // 8)))
+            at = 1 + int(rng.integers(0, k - size + 1))
+            nodes = np.delete(nodes, np.s_[at : at + size])
+        nodes, length = sampled.grow(nodes, noise, budget)
+        trial = (prob.weights[nodes[1:-1]].sum(), -length, nodes)
+        if trial[:2] > cur[:2]:
+            cur = trial
+        if trial[:2] > top[:2]:
+            top = trial
+            tour = grow(prob, sampled.tour(nodes), None, budget)
+            if _better(tour, best, prob):
+                best = tour
+                history.append((time.perf_counter() - t0, it, best.weight(prob), best.length))
+            stale, run = 0, 1
+        else:
+            stale += 1
+            if stale % RESTART == 0:
+                cur = top
+                run += 1
+        if progress is not None:
+            frac = elapsed / time_limit_s if iterations is None else it / iterations
+            progress(
+                min(frac, 1.0),
+                f"best {best.weight(prob):g} ({len(best.seq)} disks), iteration {it}",
+            )
+    return best, {"iterations": it, "seed": seed, "history": history}
