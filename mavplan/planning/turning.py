@@ -36,7 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mavplan.errors import InfeasibleError, InputError
 from mavplan.planning import moves
+from mavplan.planning.result import Plan, finish_dubins_plan
+from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]
 
@@ -55,7 +58,8 @@ SIGMA = 0.3  # spread of the log-normal factor on the search's insertion scores
 RESTART = 30  # non-improving iterations before the search goes back to its best tour
 SAMPLE_PHI = 4  # boundary points per disk in the search's sampled problem
 SAMPLE_PSI = 8  # headings per pose in the search's sampled problem
-SAMPLE_TABLE_MAX = 2**23  # entries (8 bytes each) of the sampled problem's table at most
+SAMPLE_TABLE_MAX = 2**25  # entries of the sampled table at most (8 bytes each; the memory of a
+# block is touched only when it is computed)
 
 
 @dataclass(frozen=True)
@@ -215,8 +219,6 @@ def grow(
         grown = False
         for k in near[np.argsort(-score[near], kind="stable")][:SQUEEZE_TRIES]:
             trial = insert(prob, tour, int(cand[k]), int(gaps[k]), pose[k])
-            if trial.length > budget:
-                optimise(prob, trial)
             if trial.length <= budget:
                 tour, grown = trial, True
                 absorb(prob, tour)
@@ -243,14 +245,15 @@ def shrink(prob: Problem, tour: Tour) -> None:
         refine(prob, tour)
 
 
-def greedy(prob: Problem, order: np.ndarray) -> Tour:
+def greedy_tour(prob: Problem, order: np.ndarray) -> Tour:
     """The greedy tour (module docstring) from a visiting ``order`` of disks (the polyline
-    greedy's); raises ValueError when even the shortest curve from start to end is longer than
-    the budget."""
-    if empty_tour(prob).length > prob.budget:
-        raise ValueError(
-            f"the shortest curve from start to end ({empty_tour(prob).length:.1f} m) is longer "
-            f"than the budget V_max·T ({prob.budget:.1f} m)"
+    greedy's); raises InfeasibleError when even the shortest curve from start to end is longer
+    than the budget."""
+    shortest = empty_tour(prob).length
+    if shortest > prob.budget:
+        raise InfeasibleError(
+            f"the shortest curve from start to end at turn radius {prob.rho:g} m is "
+            f"{shortest:.1f} m, longer than V_max·T = {prob.budget:.1f} m"
         )
     order = np.asarray(order, np.int64)
     tour = grid_tour(prob, order[~prob.free[order]])
@@ -277,12 +280,13 @@ class Sampled:
     def __init__(self, prob: Problem) -> None:
         n = len(prob.centers)
         self.prob = prob
-        self.size = SAMPLE_PHI * SAMPLE_PSI
+        self.size = SAMPLE_PHI * SAMPLE_PSI + 1  # the last: the disk's pose in the best tour
         self.centers = np.ascontiguousarray(np.vstack([prob.centers, prob.start, prob.end]), float)
         self.radii = np.concatenate([prob.radii, [0.0, 0.0]])
         self.weights = np.concatenate([prob.weights, [0.0, 0.0]])
         phi = np.repeat(np.arange(SAMPLE_PHI) * 2 * np.pi / SAMPLE_PHI, SAMPLE_PSI)
         psi = np.tile(np.arange(SAMPLE_PSI) * 2 * np.pi / SAMPLE_PSI, SAMPLE_PHI)
+        phi, psi = np.append(phi, 0.0), np.append(psi, 0.0)
         x = self.centers[:, None, 0] + self.radii[:, None] * np.cos(phi)
         y = self.centers[:, None, 1] + self.radii[:, None] * np.sin(phi)
         h = np.broadcast_to(psi, x.shape).copy()
@@ -294,10 +298,18 @@ class Sampled:
         self.done = np.zeros((n + 2, n + 2), bool)
         self.ends = (n, n + 1)
 
+    def learn(self, tour: Tour) -> None:
+        """Make each pose of ``tour`` its disk's (and its end's) last sample, so that the sampled
+        tour of its sequence is at most as long as it."""
+        nodes = self.nodes(tour.seq)
+        self.samples[nodes * self.size + self.size - 1] = tour.poses
+        self.done[nodes, :] = False
+        self.done[:, nodes] = False
+
     @staticmethod
     def fits(prob: Problem) -> bool:
         """Whether the sample table of this problem stays within ``SAMPLE_TABLE_MAX`` entries."""
-        return ((len(prob.centers) + 2) * SAMPLE_PHI * SAMPLE_PSI) ** 2 <= SAMPLE_TABLE_MAX
+        return ((len(prob.centers) + 2) * (SAMPLE_PHI * SAMPLE_PSI + 1)) ** 2 <= SAMPLE_TABLE_MAX
 
     def nodes(self, seq: np.ndarray) -> np.ndarray:
         return np.concatenate([[self.ends[0]], seq, [self.ends[1]]]).astype(np.int64)
@@ -345,10 +357,12 @@ def search(
     t0 = time.perf_counter()
     history = [(0.0, 0, best.weight(prob), best.length)]
     sampled = Sampled(prob)
-    ones = np.ones
-    nodes, length = sampled.grow(sampled.nodes(np.zeros(0, np.int64)), ones, budget)
-    cur = (prob.weights[nodes[1:-1]].sum(), -length, nodes)
-    top = cur
+    sampled.learn(best)
+    nodes = sampled.nodes(best.seq)
+    _, length = moves.sampled_dp(
+        sampled.table, sampled.done, sampled.samples, sampled.size, nodes, prob.rho
+    )
+    cur = top = (best.weight(prob), -length, nodes)
     it, stale, run = 0, 0, 1
 
     def noise(n: int) -> np.ndarray:
@@ -371,9 +385,11 @@ def search(
             cur = trial
         if trial[:2] > top[:2]:
             top = trial
-            tour = grow(prob, sampled.tour(nodes), None, budget)
+            tour = sampled.tour(nodes)
+            absorb(prob, tour)
             if _better(tour, best, prob):
                 best = tour
+                sampled.learn(best)
                 history.append((time.perf_counter() - t0, it, best.weight(prob), best.length))
             stale, run = 0, 1
         else:
@@ -387,4 +403,94 @@ def search(
                 min(frac, 1.0),
                 f"best {best.weight(prob):g} ({len(best.seq)} disks), iteration {it}",
             )
+    best = grow(prob, best, None, budget)
+    history.append((time.perf_counter() - t0, it, best.weight(prob), best.length))
     return best, {"iterations": it, "seed": seed, "history": history}
+
+
+# ------------------------------------------------------------------------------ the planners
+def problem_of(scenario: Scenario, budget: float | None = None) -> Problem:
+    """The DOPN of a scenario: its disks, weights, V_max·T (or ``budget``), ρ, start heading."""
+    heading = scenario.uav.start_heading_rad
+    return Problem(
+        scenario.start,
+        scenario.end,
+        scenario.centers,
+        scenario.radii,
+        scenario.weights,
+        scenario.uav.budget_m if budget is None else budget,
+        scenario.uav.turn_radius_m,
+        math.nan if heading is None else heading,
+    )
+
+
+def _polyline_order(scenario: Scenario, flight_time_s: float | None = None) -> np.ndarray:
+    """The visiting order of the polyline greedy (ρ = 0) of the scenario, or of it with T
+    replaced."""
+    from mavplan.planning.fastgreedy import plan_fast_greedy
+
+    flat = scenario.with_overrides(turn_radius_m=0.0, flight_time_s=flight_time_s)
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    return np.array([index[s] for s in plan_fast_greedy(flat).waypoint_sensors if s], np.int64)
+
+
+def _finish(scenario: Scenario, method: str, tour: Tour, t0: float, stats: dict) -> Plan:
+    labels = [None, *(int(i) for i in tour.seq), None]
+    stats = {"solver": "turning", "turn_radius_m": scenario.uav.turn_radius_m, **stats}
+    return finish_dubins_plan(scenario, method, tour.poses, labels, time.perf_counter() - t0, stats)
+
+
+def plan_turning_greedy(
+    scenario: Scenario, *, progress: Progress | None = None, **_: object
+) -> Plan:
+    """Greedy for a vehicle with turn radius ρ > 0 (module docstring): the polyline greedy's
+    order made a Dubins curve within V_max·T, disks taken out and put in priced in Dubins length."""
+    t0 = time.perf_counter()
+    tour = greedy_tour(problem_of(scenario), _polyline_order(scenario))
+    if progress is not None:
+        progress(1.0, f"K = {len(tour.seq)}")
+    return _finish(scenario, "greedy", tour, t0, {})
+
+
+def _tour_of(plan: Plan) -> Tour:
+    index = {sid: i for i, sid in enumerate(plan.scenario.ids)}
+    seq = np.array([index[s] for s in plan.pose_sensors[1:-1]], np.int64)
+    poses = np.ascontiguousarray(plan.poses, float)
+    return Tour(seq, poses, moves.tour_length(poses, plan.scenario.uav.turn_radius_m))
+
+
+def plan_turning_search(
+    scenario: Scenario,
+    *,
+    objective: str = "max-weight",
+    seed: int = 0,
+    time_limit_s: float = 5.0,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    greedy: Plan | None = None,
+    **_: object,
+) -> Plan:
+    """``search`` for ρ > 0 (module docstring), from the greedy plan (never worse than it);
+    ``min-time``: the shortest curve entering every disk, T then its duration at V_max."""
+    from mavplan.planning.search import OBJECTIVES, check_options
+
+    if objective not in OBJECTIVES:
+        raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+    check_options(time_limit_s, iterations, seed)
+    t0 = time.perf_counter()
+    options = dict(seed=seed, time_limit_s=time_limit_s, iterations=iterations, progress=progress)
+    if objective == "min-time":
+        prob = problem_of(scenario, math.inf)
+        start = greedy_tour(prob, _polyline_order(scenario, 1e12 / scenario.uav.v_max_m_s))
+        best, stats = search(prob, start, **options) if Sampled.fits(prob) else (start, {})
+        t_min_s = best.length / scenario.uav.v_max_m_s
+        sc = scenario.with_overrides(flight_time_s=t_min_s) if t_min_s > 0 else scenario
+        stats.update(objective="min-time", min_flight_time_s=t_min_s, time_limit_s=time_limit_s)
+        return _finish(sc, "search", best, t0, stats)
+    if greedy is None:
+        greedy = plan_turning_greedy(scenario)
+    prob = problem_of(scenario)
+    start = _tour_of(greedy)
+    best, stats = search(prob, start, **options) if Sampled.fits(prob) else (start, {})
+    stats.update(time_limit_s=time_limit_s, greedy_k=greedy.k, greedy_weight=greedy.weight)
+    return _finish(scenario, "search", best, t0, stats)
