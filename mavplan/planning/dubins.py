@@ -48,9 +48,11 @@ def _words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sa - sb)))  # LSL
         th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(cb - ca, d + sa - sb))
+        p = np.where(p < kernels.PURE_ARC, 0.0, p)
         out[0] = _mod(th - alpha), p, _mod(beta - th)
         p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sb - sa)))  # RSR
         th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(ca - cb, d - sa + sb))
+        p = np.where(p < kernels.PURE_ARC, 0.0, p)
         out[1] = _mod(alpha - th), p, _mod(th - beta)
         p2 = -2 + d**2 + 2 * cab + 2 * d * (sa + sb)  # LSR
         p = np.sqrt(_clamp(p2))

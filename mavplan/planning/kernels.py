@@ -864,8 +864,9 @@ TWO_PI = 2.0 * math.pi
 DUBINS_ZERO = -1e-10  # a word whose squared straight piece is this much below 0 is kept (at 0):
 # rounding, on paths that are a piece of another (a word with a zero-length piece)
 TURN_EPS = 1e-9  # rad
-PURE_ARC = 1e-9  # an LSL or RSR whose straight piece is shorter than this (× ρ) is one arc: the
-# direction of its straight piece is then rounding, so the whole turn goes into the last arc
+PURE_ARC = 1e-7  # an LSL or RSR whose straight piece is shorter than this (× ρ) is one arc:
+# the piece is then the rounding of a square root of 0 and its direction meaningless, so the
+# whole turn goes into the last arc
 
 
 def _turn(angle):
@@ -888,14 +889,18 @@ def dubins_word(x0, y0, h0, x1, y1, h1, rho):
     p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb)  # LSL
     if p2 >= DUBINS_ZERO:
         p1 = math.sqrt(max(p2, 0.0))
-        u = a if p1 < PURE_ARC else math.atan2(cb - ca, d + sa - sb)
+        u = math.atan2(cb - ca, d + sa - sb)
+        if p1 < PURE_ARC:
+            p1, u = 0.0, a
         t1, q1 = _turn(u - a), _turn(b - u)
         if t1 + p1 + q1 < best:
             word, t, p, q, best = 0, t1, p1, q1, t1 + p1 + q1
     p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa)  # RSR
     if p2 >= DUBINS_ZERO:
         p1 = math.sqrt(max(p2, 0.0))
-        u = a if p1 < PURE_ARC else math.atan2(ca - cb, d - sa + sb)
+        u = math.atan2(ca - cb, d - sa + sb)
+        if p1 < PURE_ARC:
+            p1, u = 0.0, a
         t1, q1 = _turn(a - u), _turn(u - b)
         if t1 + p1 + q1 < best:
             word, t, p, q, best = 1, t1, p1, q1, t1 + p1 + q1
@@ -1273,64 +1278,129 @@ def _block(table, done, samples, size, a, b, rho):
     done[a, b] = True
 
 
-def sampled_dp(table, done, samples, size, nodes, rho):
-    """The shortest tour of the node sequence over the samples: (sample index per node, length)."""
+def _sampled_costs(table, done, samples, size, nodes, rho):
+    """Forward and backward DP over a node sequence: the shortest length from the start to each
+    sample of node k (forward[k]) and from it to the end (backward[k]), shape (M, size); and the
+    back pointers of the forward pass."""
     m = len(nodes)
-    cost = np.empty((m, size))
+    forward = np.zeros((m, size))
     back = np.zeros((m, size), np.int64)
-    cost[0, :] = 0.0
+    backward = np.zeros((m, size))
     for k in range(1, m):
         a, b = nodes[k - 1], nodes[k]
         _block(table, done, samples, size, a, b, rho)
         for j in range(size):
             best, arg = math.inf, 0
             for i in range(size):
-                c = cost[k - 1, i] + table[a * size + i, b * size + j]
+                c = forward[k - 1, i] + table[a * size + i, b * size + j]
                 if c < best:
                     best, arg = c, i
-            cost[k, j], back[k, j] = best, arg
+            forward[k, j], back[k, j] = best, arg
+    for k in range(m - 2, -1, -1):
+        a, b = nodes[k], nodes[k + 1]
+        for i in range(size):
+            best = math.inf
+            for j in range(size):
+                c = table[a * size + i, b * size + j] + backward[k + 1, j]
+                if c < best:
+                    best = c
+            backward[k, i] = best
+    return forward, backward, back
+
+
+def sampled_dp(table, done, samples, size, nodes, rho):
+    """The shortest tour of the node sequence over the samples: (sample index per node, length)."""
+    m = len(nodes)
+    forward, _, back = _sampled_costs(table, done, samples, size, nodes, rho)
     pick = np.zeros(m, np.int64)
-    pick[m - 1] = np.argmin(cost[m - 1])
+    pick[m - 1] = np.argmin(forward[m - 1])
     for k in range(m - 1, 0, -1):
         pick[k - 1] = back[k, pick[k]]
-    return pick, cost[m - 1, pick[m - 1]]
+    return pick, forward[m - 1, pick[m - 1]]
+
+
+def _disk_gap(centers, radii, a, b):
+    return max(
+        0.0,
+        math.hypot(centers[a, 0] - centers[b, 0], centers[a, 1] - centers[b, 1])
+        - radii[a]
+        - radii[b],
+    )
 
 
 def sampled_grow(
-    table, done, samples, size, nodes, centers, radii, weights, cand, noise, budget, rho
+    table,
+    done,
+    samples,
+    size,
+    nodes,
+    centers,
+    radii,
+    weights,
+    cand,
+    noise,
+    budget,
+    gaps_priced,
+    rho,
 ):
-    """Insert candidate disks into a sampled tour while one fits: each round the one with the best
-    weight per added length × its ``noise`` factor, priced between its neighbours' fixed samples
-    (gaps whose straight detour rules them out are skipped), then the tour's samples re-chosen by
-    ``sampled_dp``. Returns the new nodes, samples and length."""
+    """Insert candidate disks into a sampled tour while one fits: each round the one with the
+    best weight per added length × its ``noise`` factor. A candidate is priced in the
+    ``gaps_priced`` gaps of least straight detour (through its centre, between the samples the
+    tour takes), each exactly over the samples: forward and backward DP, so every other node may
+    change its sample too. Returns the new nodes and length."""
     nodes = nodes.copy()
-    pick, length = sampled_dp(table, done, samples, size, nodes, rho)
     left = np.ones(len(cand), np.bool_)
+    via_in = np.empty(size)
     while True:
         m = len(nodes)
+        forward, backward, back = _sampled_costs(table, done, samples, size, nodes, rho)
+        pick = np.zeros(m, np.int64)
+        pick[m - 1] = np.argmin(forward[m - 1])
+        for k in range(m - 1, 0, -1):
+            pick[k - 1] = back[k, pick[k]]
+        length = forward[m - 1, pick[m - 1]]
+        px = np.empty(m)
+        py = np.empty(m)
+        for k in range(m):
+            px[k] = samples[nodes[k] * size + pick[k], 0]
+            py[k] = samples[nodes[k] * size + pick[k], 1]
+        detour = np.empty(m - 1)
         best_score, best_k, best_g = -1.0, -1, -1
         for k in range(len(cand)):
             if not left[k]:
                 continue
             u = cand[k]
-            cx, cy, r = centers[u, 0], centers[u, 1], radii[u]
-            add_u, g_u = math.inf, -1
+            cx, cy = centers[u, 0], centers[u, 1]
             for g in range(m - 1):
-                ia = nodes[g] * size + pick[g]
-                ib = nodes[g + 1] * size + pick[g + 1]
-                direct = table[ia, ib]
-                bound = (
-                    math.hypot(samples[ia, 0] - cx, samples[ia, 1] - cy)
-                    + math.hypot(samples[ib, 0] - cx, samples[ib, 1] - cy)
-                    - 2.0 * r
-                    - direct
+                detour[g] = (
+                    math.hypot(px[g] - cx, py[g] - cy)
+                    + math.hypot(px[g + 1] - cx, py[g + 1] - cy)
+                    - math.hypot(px[g + 1] - px[g], py[g + 1] - py[g])
                 )
-                if length + bound > budget or bound >= add_u:
+            add_u, g_u = math.inf, -1
+            for g in np.argsort(detour)[:gaps_priced]:
+                a, b = nodes[g], nodes[g + 1]
+                if length + detour[g] - 2.0 * radii[u] > budget:
                     continue
-                _block(table, done, samples, size, nodes[g], u, rho)
-                _block(table, done, samples, size, u, nodes[g + 1], rho)
+                _block(table, done, samples, size, a, u, rho)
+                _block(table, done, samples, size, u, b, rho)
                 for s in range(size):
-                    v = table[ia, u * size + s] + table[u * size + s, ib] - direct
+                    best = math.inf
+                    for i in range(size):
+                        c = forward[g, i] + table[a * size + i, u * size + s]
+                        if c < best:
+                            best = c
+                    via_in[s] = best
+                bmin = backward[g + 1].min()
+                for s in range(size):
+                    if via_in[s] + bmin - length >= add_u:
+                        continue
+                    best = math.inf
+                    for j in range(size):
+                        c = table[u * size + s, b * size + j] + backward[g + 1, j]
+                        if c < best:
+                            best = c
+                    v = via_in[s] + best - length
                     if v < add_u:
                         add_u, g_u = v, g
             if g_u < 0 or length + add_u > budget:
@@ -1340,14 +1410,13 @@ def sampled_grow(
             if score > best_score:
                 best_score, best_k, best_g = score, k, g_u
         if best_k < 0:
-            return nodes, pick, length
+            return nodes, length
         out = np.empty(m + 1, np.int64)
         out[: best_g + 1] = nodes[: best_g + 1]
         out[best_g + 1] = cand[best_k]
         out[best_g + 2 :] = nodes[best_g + 1 :]
         nodes = out
         left[best_k] = False
-        pick, length = sampled_dp(table, done, samples, size, nodes, rho)
 
 
 # ---------------------------------------------------------------------------------- exports
@@ -1381,13 +1450,12 @@ EXPORTS: dict[str, tuple[str, ...]] = {
     "tour_length": (F, F2, F),
     "leg_lengths": (F1, F2, F),
     "removal_savings": (F1, F2, F),
-    "layered_shortest": (f"Tuple(({I1}, f8))", F2, I1, F),
     "grid_tour": (f"Tuple(({F2}, f8))", F1, F1, F, I1, F2, F1, N, N, F),
     "refine_tour": (F, F2, I1, F2, F1, "b1", F, F, N, N, N, F),
     "price_insertions": (f"Tuple(({I1}, {F1}, {F2}))", F2, F2, F1, I1, N, N, N, F),
     "crossed": (f"Tuple(({I1}, {F1}, {F2}))", F2, F2, F1, I1, F),
     "sampled_dp": (f"Tuple(({I1}, f8))", F2, B2, F2, N, I1, F),
-    "sampled_grow": (f"Tuple(({I1}, {I1}, f8))", F2, B2, F2, N, I1, F2, F1, F1, I1, F1, F, F),
+    "sampled_grow": (f"Tuple(({I1}, f8))", F2, B2, F2, N, I1, F2, F1, F1, I1, F1, F, N, F),
 }
 
 

@@ -56,8 +56,9 @@ SQUEEZE_TRIES = 3  # ... this many of them, best score first
 EPS_REL = 1e-9  # a tour must be shorter by this (relative) to count as shorter
 SIGMA = 0.3  # spread of the log-normal factor on the search's insertion scores
 RESTART = 30  # non-improving iterations before the search goes back to its best tour
-SAMPLE_PHI = 4  # boundary points per disk in the search's sampled problem
-SAMPLE_PSI = 8  # headings per pose in the search's sampled problem
+SAMPLE_PHI = 3  # boundary points per disk in the search's sampled problem
+SAMPLE_PSI = 10  # headings per pose in the search's sampled problem
+GAPS_PRICED = 3  # gaps (least straight detour) where the sampled search prices a candidate
 SAMPLE_TABLE_MAX = 2**25  # entries of the sampled table at most (8 bytes each; the memory of a
 # block is touched only when it is computed)
 
@@ -322,9 +323,9 @@ class Sampled:
         out[nodes[1:-1]] = False
         out &= ~self.prob.free
         cand = np.flatnonzero(out).astype(np.int64)
-        nodes, _, length = moves.sampled_grow(
+        nodes, length = moves.sampled_grow(
             self.table, self.done, self.samples, self.size, nodes, self.centers, self.radii,
-            self.weights, cand, noise_of(len(cand)), budget, self.prob.rho,
+            self.weights, cand, noise_of(len(cand)), budget, GAPS_PRICED, self.prob.rho,
         )  # fmt: skip
         return nodes, length
 

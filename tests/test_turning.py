@@ -1,0 +1,116 @@
+"""The planners for a turn radius ρ > 0 (turning.py) and their compiled Dubins kernels: lengths
+against OMPL, a piece of a shortest path is the shortest path between its ends (the property
+taking crossed disks in relies on), plans refereed on their exact curve, search never worse
+than greedy and reproducible, min-time entering every disk, a tiny ρ about the polyline's K."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mavplan import geometry, planning, scenario
+from mavplan.geometry import Arc
+from mavplan.planning import dubins, moves, turning
+
+
+def poses(n: int, seed: int, spread_m: float) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-spread_m, spread_m, (n, 2)), rng.uniform(-4, 4, n)])
+
+
+@pytest.mark.parametrize(("rho", "spread_m"), [(1.0, 3.0), (440.0, 500.0)])
+def test_compiled_lengths_and_words_equal_ompl_and_the_numpy_form(rho, spread_m):
+    ob = pytest.importorskip("ompl.base", reason="OMPL's Python wheel (dev extra) is the oracle")
+    space = ob.DubinsStateSpace(rho)
+    a_state, b_state = space.allocState(), space.allocState()
+    for a, b in zip(poses(200, 3, spread_m), poses(200, 4, spread_m), strict=True):
+        for state, (x, y, h) in ((a_state, a), (b_state, b)):
+            state.setX(x)
+            state.setY(y)
+            state.setYaw(h)
+        ours = moves.dubins_length(*a, *b, rho)
+        assert ours == pytest.approx(space.distance(a_state, b_state), rel=1e-9, abs=1e-9 * rho)
+        word, *pieces = moves.dubins_word(*a, *b, rho)
+        path = dubins.shortest(tuple(a), tuple(b), rho)
+        assert sum(pieces) == pytest.approx(path.length, rel=1e-9)
+        assert dubins.WORDS[word] == path.word
+
+
+def pose_along(segments, s: float) -> tuple[float, float, float]:
+    """The pose at distance ``s`` along a curve of lines and arcs (independent of the kernels)."""
+    for seg in segments:
+        if s <= seg.length or seg is segments[-1]:
+            if isinstance(seg, Arc):
+                angle = seg.start_angle + math.copysign(s / seg.radius, seg.sweep)
+                x, y = seg.point(angle)
+                return x, y, angle + math.copysign(math.pi / 2, seg.sweep)
+            h = math.atan2(seg.end[1] - seg.start[1], seg.end[0] - seg.start[0])
+            return seg.start[0] + s * math.cos(h), seg.start[1] + s * math.sin(h), h
+        s -= seg.length
+    raise AssertionError("unreachable")
+
+
+@pytest.mark.parametrize("rho", [1.0, 300.0])
+def test_a_piece_of_a_shortest_path_is_the_shortest_path_between_its_ends(rho):
+    """Split anywhere, also at piece ends (a pure arc left: no stray 2π loop, no lost word)."""
+    for a, b in zip(poses(60, 5, 3 * rho), poses(60, 6, 3 * rho), strict=True):
+        path = dubins.shortest(tuple(a), tuple(b), rho)
+        segs = path.segments()
+        ends = np.cumsum([s.length for s in segs])
+        for s in [*np.linspace(0.05, 0.95, 5) * path.length, *ends[:-1]]:
+            mid = pose_along(segs, float(s))
+            first = moves.dubins_length(*a, *mid, rho)
+            second = moves.dubins_length(*mid, *b, rho)
+            assert first + second == pytest.approx(path.length, rel=1e-7, abs=1e-7 * rho)
+            assert dubins.lengths(np.array(mid), b, rho) == pytest.approx(second, abs=1e-7 * rho)
+
+
+def paper(rho: float) -> scenario.Scenario:
+    sc = scenario.random_scenario(25, 3000.0, seed=11, flight_time_s=250.0)
+    return sc.with_overrides(turn_radius_m=rho)
+
+
+def test_crossed_disks_are_taken_in_without_changing_the_length():
+    sc = paper(300.0)
+    prob = turning.problem_of(sc)
+    rng = np.random.default_rng(2)
+    taken = 0
+    for _ in range(10):
+        tour = turning.grid_tour(prob, rng.choice(sc.n, 5, replace=False).astype(np.int64))
+        before, k = tour.length, len(tour.seq)
+        turning.absorb(prob, tour)
+        assert tour.length == pytest.approx(before, rel=1e-9)
+        taken += len(tour.seq) - k
+        segs = [s for a, b in zip(tour.poses, tour.poses[1:], strict=False)
+                for s in dubins.shortest(tuple(a), tuple(b), prob.rho).segments()]  # fmt: skip
+        entered, _ = geometry.curve_first_entries(segs, sc.centers, sc.radii)
+        assert set(entered.tolist()) - set(tour.seq.tolist()) <= set(np.flatnonzero(prob.free))
+    assert taken > 0
+
+
+def test_greedy_and_search_are_refereed_and_search_is_never_worse():
+    sc = paper(300.0)
+    greedy = planning.plan(sc, "greedy")  # finish_dubins_plan referees the exact curve
+    assert greedy.k >= 5 and greedy.length_m <= sc.uav.budget_m * (1 + 1e-9)
+    found = planning.plan(sc, "search", greedy=greedy, iterations=30)
+    assert found.weight >= greedy.weight
+    again = planning.plan(sc, "search", greedy=greedy, iterations=30)
+    assert again.visited == found.visited
+    np.testing.assert_array_equal(again.poses, found.poses)
+
+
+def test_min_time_enters_every_disk_and_sets_t_to_its_duration():
+    sc = paper(300.0)
+    plan = planning.plan(sc, "search", objective="min-time", iterations=10)
+    assert plan.k == sc.n
+    assert plan.scenario.uav.flight_time_s == pytest.approx(plan.duration_s)
+    assert plan.length_m == pytest.approx(geometry.curve_length(plan.curve))
+
+
+def test_a_tiny_turn_radius_plans_about_the_polyline_k():
+    flat = planning.plan(paper(0.0), "greedy")
+    tiny = planning.plan(paper(0.01), "greedy")
+    assert tiny.poses is not None and flat.poses is None
+    assert tiny.k >= flat.k - 1
