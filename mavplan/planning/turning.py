@@ -9,22 +9,32 @@ outside crosses it) or, for a disk the curve crosses on the way, at the crossing
 centre: such a disk is taken into the sequence at no extra length (a piece of a shortest Dubins
 path is the shortest Dubins path between its ends), so re-optimising never loses it.
 
-The poses of a sequence are optimised by multi-resolution dynamic programming (kernels.py): the
-exact shortest tour over a small window of candidate poses around the current ones (boundary
-points and headings), the window halving every round; when the sequence changed a lot, first
-over a full grid of boundary points × headings per disk.
+The poses of a sequence are optimised by dynamic programming (kernels.py): the exact shortest
+tour over a grid of ``GRID_PHI`` boundary points × ``GRID_PSI`` headings per disk, then over a
+small window of candidates around the current poses (multi-resolution: the window's step halves
+whenever a round gains little). The current poses are candidates, so the length never grows.
 
-``greedy`` is the paper's insertion priced in Dubins length: every round inserts the unvisited
-disk with the best weight per added length, its pose the best of a grid (refined) between its two
-neighbours' fixed poses (the exact length of a real curve, so an insertion that fits stays within
-budget), then re-optimises all poses. When no insertion fits, the best few that miss by up to
-``SQUEEZE`` of the budget are tried with a re-optimisation (grid, then window), kept if they fit.
+``greedy``: the polyline greedy's visiting order (ρ = 0, fast), its poses by the grid; disks
+taken out while the curve is too long (the one whose removal saves the most length per weight,
+its neighbours fixed); then the paper's insertion priced in Dubins length: every round inserts
+the disk with the best weight per added length, its pose the best of a grid (refined) between
+its neighbours' fixed poses (the exact length of a real curve, so an insertion that fits stays
+within budget), and re-optimises the window. When none fits, the best ``SQUEEZE_TRIES`` that
+miss by up to ``SQUEEZE`` of the budget are inserted and re-optimised, kept if they then fit.
 
-``search`` is an iterated local search from greedy's tour: remove a run of consecutive disks
-(longer while nothing improves), re-optimise, grow again with a random log-normal factor on each
-score; keep the best (weight, then length). ``min-time`` is the same with an unbounded budget:
-every disk is visited and the search shortens the curve (the Dubins close-enough TSP).
-Decisions depend only on the seed and the iteration count; the time limit only stops the loop.
+``search``: an iterated local search on a sampled DOPN (``SAMPLE_PHI`` points × ``SAMPLE_PSI``
+headings per disk, plus each disk's pose in the best tour found, so the sampled tour of the best
+is never longer than it; Dubins lengths between samples computed when first needed). One
+iteration removes a run of consecutive disks, or the disks nearest one of them (more while
+nothing improves), and grows the tour again, each insertion priced exactly over the samples
+(every other disk may change its sample) with a log-normal factor on its score. The walk takes
+any tour of at least its weight; after ``RESTART`` iterations without a new best it goes back
+to the best, every ``FRESH_AFTER``-th time to a fresh random construction instead. Each new best
+becomes a continuous tour (window DP, crossed disks taken in) and is kept if better (weight, then
+length) than the best so far, greedy's to begin with: never worse than greedy. The best is grown
+once more at the end. ``min-time`` is the same with an unbounded budget: every disk is visited
+and the search shortens the curve (the Dubins close-enough TSP). Decisions depend only on the
+seed and the iteration count; the time limit only stops the loop.
 """
 
 from __future__ import annotations
@@ -49,13 +59,15 @@ PRICE_PHI = 12  # boundary points per disk when pricing an insertion
 PRICE_PSI = 12  # headings per pose when pricing an insertion
 PRICE_ROUNDS = 8  # halvings of the pricing grid's step around its best pose
 WINDOW = 1  # the window offers (2·WINDOW + 1)² poses per disk
-WINDOW_ROUNDS = 60  # rounds of the window at most ...
+WINDOW_ROUNDS = 20  # rounds of the window at most ...
 HALVINGS = 8  # ... the step halving after every round that saved less than 1e-4 of the length
 SQUEEZE = 0.03  # insertions up to this much (relative to the budget) too long are tried ...
 SQUEEZE_TRIES = 3  # ... this many of them, best score first
 EPS_REL = 1e-9  # a tour must be shorter by this (relative) to count as shorter
 SIGMA = 0.3  # spread of the log-normal factor on the search's insertion scores
-RESTART = 30  # non-improving iterations before the search goes back to its best tour
+RESTART = 30  # non-improving iterations before the search goes back to its best tour ...
+FRESH_AFTER = 10  # ... every this many times to a fresh random construction instead
+FRESH_SIGMA = 1.0  # spread of the log-normal factor of that construction
 SAMPLE_PHI = 3  # boundary points per disk in the search's sampled problem
 SAMPLE_PSI = 10  # headings per pose in the search's sampled problem
 GAPS_PRICED = 3  # gaps (least straight detour) where the sampled search prices a candidate
@@ -139,15 +151,6 @@ def refine(prob: Problem, tour: Tour, step_rad: float = 2 * math.pi / GRID_PHI) 
         HALVINGS,
         prob.rho,
     )
-
-
-def optimise(prob: Problem, tour: Tour) -> None:
-    """Re-optimise the poses of the tour's sequence: the full grid, kept when shorter, then the
-    window (in place, never longer)."""
-    fresh = grid_tour(prob, tour.seq)
-    refine(prob, tour)
-    if fresh.length < tour.length * (1 - EPS_REL):
-        tour.poses, tour.length = fresh.poses, fresh.length
 
 
 def _outside(prob: Problem, tour: Tour, refused: set[int] = frozenset()) -> np.ndarray:
@@ -259,13 +262,7 @@ def greedy_tour(prob: Problem, order: np.ndarray) -> Tour:
     order = np.asarray(order, np.int64)
     tour = grid_tour(prob, order[~prob.free[order]])
     shrink(prob, tour)
-    tour = grow(prob, tour)
-    while True:  # a full re-optimisation may make room for more
-        before = len(tour.seq)
-        optimise(prob, tour)
-        tour = grow(prob, tour)
-        if len(tour.seq) == before:
-            return tour
+    return grow(prob, tour)
 
 
 def _better(a: Tour, b: Tour, prob: Problem) -> bool:
@@ -369,6 +366,9 @@ def search(
     def noise(n: int) -> np.ndarray:
         return rng.lognormal(0.0, SIGMA, n)
 
+    def wide(n: int) -> np.ndarray:
+        return rng.lognormal(0.0, FRESH_SIGMA, n)
+
     while iterations is None or it < iterations:
         elapsed = time.perf_counter() - t0
         if iterations is None and elapsed >= time_limit_s:
@@ -379,10 +379,15 @@ def search(
         if k:
             size = min(k, run + int(rng.integers(0, 1 + k // 8)))
             at = 1 + int(rng.integers(0, k - size + 1))
-            nodes = np.delete(nodes, np.s_[at : at + size])
+            if it % 2 == 0:  # the disks nearest to one of them
+                c = prob.centers[nodes[1:-1]]
+                near = np.argsort(np.hypot(*(c - c[at - 1]).T), kind="stable")[:size]
+                nodes = np.delete(nodes, 1 + near)
+            else:
+                nodes = np.delete(nodes, np.s_[at : at + size])
         nodes, length = sampled.grow(nodes, noise, budget)
         trial = (prob.weights[nodes[1:-1]].sum(), -length, nodes)
-        if trial[:2] > cur[:2]:
+        if trial[0] >= cur[0] - 1e-9:  # equal weight, any length: the walk moves sideways
             cur = trial
         if trial[:2] > top[:2]:
             top = trial
@@ -395,7 +400,12 @@ def search(
             stale, run = 0, 1
         else:
             stale += 1
-            if stale % RESTART == 0:
+            if stale % (RESTART * FRESH_AFTER) == 0:
+                empty = sampled.nodes(np.zeros(0, np.int64))
+                fresh, length = sampled.grow(empty, wide, budget)
+                cur = (prob.weights[fresh[1:-1]].sum(), -length, fresh)
+                run = 1
+            elif stale % RESTART == 0:
                 cur = top
                 run += 1
         if progress is not None:
