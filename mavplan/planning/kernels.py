@@ -993,7 +993,7 @@ def layered_shortest(cand, offsets, rho):
                 e = math.hypot(cand[j, 0] - cand[i, 0], cand[j, 1] - cand[i, 1])
                 if cost[i] + e >= best:
                     continue
-                c = cost[i] + _leg_between(cand, i, j, rho)
+                c = cost[i] + _leg(cand, i, j, rho)
                 if c < best:
                     best, arg = c, i
             cost[j], back[j] = best, arg
@@ -1004,12 +1004,6 @@ def layered_shortest(cand, offsets, rho):
     for k in range(n_layers - 1, 0, -1):
         pick[k - 1] = back[pick[k]]
     return pick, cost[last]
-
-
-def _leg_between(cand, i, j, rho):
-    return dubins_length(
-        cand[i, 0], cand[i, 1], cand[i, 2], cand[j, 0], cand[j, 1], cand[j, 2], rho
-    )
 
 
 def grid_tour(start, end, start_heading, seq, centers, radii, n_phi, n_psi, rho):
@@ -1274,7 +1268,7 @@ def _block(table, done, samples, size, a, b, rho):
         return
     for i in range(a * size, a * size + size):
         for j in range(b * size, b * size + size):
-            table[i, j] = _leg_between(samples, i, j, rho)
+            table[i, j] = _leg(samples, i, j, rho)
     done[a, b] = True
 
 
