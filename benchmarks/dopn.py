@@ -109,7 +109,7 @@ def rho_sweep(rhos, time_limit_s: float, seed: int) -> list[dict]:
 def section(anchor_rows: list[dict], sweep_rows: list[dict], time_limit_s: float, seed: int) -> str:
     parts = [
         "## Dubins orienteering with neighbourhoods (turn radius > 0)\n",
-        "`benchmarks/dopn.py`: `greedy`, then `search` (seed {seed}, "
+        f"`benchmarks/dopn.py`: `greedy`, then `search` (seed {seed}, "
         f"{time_limit_s:g} s after greedy) through `planning.plan`, every plan refereed on its "
         "exact curve. Chao's sets at rho = 1.0, delta = 0.5 against VNS-DOPN (Penicka, Faigl, "
         "Vana, Saska), start and end headings free.\n",
