@@ -1306,11 +1306,17 @@ def sampled_dp(table, done, samples, size, nodes, rho):
     """The shortest tour of the node sequence over the samples: (sample index per node, length)."""
     m = len(nodes)
     forward, _, back = _sampled_costs(table, done, samples, size, nodes, rho)
+    pick = _best_pick(forward, back, m)
+    return pick, forward[m - 1, pick[m - 1]]
+
+
+def _best_pick(forward, back, m):
+    """The sample index per node of the shortest sampled tour, from its DP tables."""
     pick = np.zeros(m, np.int64)
     pick[m - 1] = np.argmin(forward[m - 1])
     for k in range(m - 1, 0, -1):
         pick[k - 1] = back[k, pick[k]]
-    return pick, forward[m - 1, pick[m - 1]]
+    return pick
 
 
 def _disk_gap(centers, radii, a, b):
@@ -1348,10 +1354,7 @@ def sampled_grow(
     while True:
         m = len(nodes)
         forward, backward, back = _sampled_costs(table, done, samples, size, nodes, rho)
-        pick = np.zeros(m, np.int64)
-        pick[m - 1] = np.argmin(forward[m - 1])
-        for k in range(m - 1, 0, -1):
-            pick[k - 1] = back[k, pick[k]]
+        pick = _best_pick(forward, back, m)
         length = forward[m - 1, pick[m - 1]]
         px = np.empty(m)
         py = np.empty(m)
