@@ -404,6 +404,28 @@ def _controller(autopilot: str, kind: str = "multirotor"):
     return fc
 
 
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_a_fixed_wings_airspeeds_are_equivalent_and_it_flies_true_airspeed(autopilot):
+    """The real plane-jet at AIRSPEED_CRUISE 50 flew 52.8 m/s over the ground at 588 m: the
+    built-in plane turns its EAS parameters into TAS by the standard atmosphere where it is."""
+    from mavplan.vehicle.speed import eas2tas, isa
+
+    f = flavour(autopilot, "fixedwing")
+    fc = FlightController(f, ParamStore(f.params, f.param_encoding), home_alt_m=588.0)
+    fc.s.z = 100.0
+    eas = f.limits(fc.p)
+    k = eas2tas(*isa(688.0))
+    assert k == pytest.approx(1.035, abs=0.005)
+    tas = fc.limits
+    assert (tas.cruise_m_s, tas.max_m_s, tas.min_m_s) == pytest.approx(
+        (k * eas.cruise_m_s, k * eas.max_m_s, k * eas.min_m_s)
+    )
+    assert tas.turn_radius_m == pytest.approx(k**2 * eas.turn_radius_m)
+    assert fc.change_speed(1.0, 1000.0) == 0 and fc.cruise_m_s == pytest.approx(tas.max_m_s)
+    copter = _controller(autopilot)
+    assert copter.limits == copter.f.limits(copter.p)  # a multirotor's speeds are ground speeds
+
+
 def _run(fc, until, limit_s: float = 2000.0) -> None:
     while fc.t < limit_s and not until(fc):
         fc.step(0.02)

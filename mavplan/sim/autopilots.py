@@ -186,8 +186,10 @@ class Flavour:
         return mode_name_ardupilot(mode, self.vehicle)
 
     # ----------------------------------------------------------------- speeds
-    def limits(self, p) -> Limits:
-        """Envelope from the current parameters ``p`` (a ParamStore)."""
+    def limits(self, p, tas_per_eas: float = 1.0) -> Limits:
+        """Envelope from the current parameters ``p`` (a ParamStore). A fixed wing's airspeed
+        parameters are equivalent airspeeds: ``tas_per_eas`` (the air's sqrt(ρ0/ρ)) makes them
+        the true airspeed it flies (no wind: ground speed)."""
         if self.autopilot == "px4" and self.vehicle == "multirotor":
             vmax = p.get("MPC_XY_VEL_MAX")
             return Limits(
@@ -223,7 +225,8 @@ class Flavour:
         else:
             names = ("AIRSPEED_CRUISE", "AIRSPEED_MIN", "AIRSPEED_MAX", "ROLL_LIMIT_DEG")
             climb, sink, loiter = "TECS_CLMB_MAX", "TECS_SINK_MAX", "WP_LOITER_RAD"
-        trim, vmin, vmax, roll = (p.get(n) for n in names)
+        trim, vmin, vmax = (tas_per_eas * p.get(n) for n in names[:3])
+        roll = p.get(names[3])
         cruise = min(max(trim, vmin), vmax)
         return Limits(
             cruise_m_s=cruise,
@@ -239,9 +242,9 @@ class Flavour:
             loiter_radius_m=p.get(loiter),
         )
 
-    def change_speed(self, p, requested_m_s: float) -> float:
+    def change_speed(self, p, requested_m_s: float, tas_per_eas: float = 1.0) -> float:
         """Speed a DO_CHANGE_SPEED of ``requested_m_s`` results in, capped like the firmware."""
-        lim = self.limits(p)
+        lim = self.limits(p, tas_per_eas)
         return min(max(requested_m_s, lim.min_m_s), lim.max_m_s)
 
     # ----------------------------------------------------------------- navigation

@@ -38,6 +38,7 @@ from mavplan.sim.autopilots import (
     Mode,
 )
 from mavplan.sim.params import ParamStore
+from mavplan.vehicle.speed import eas2tas, isa
 
 NAV_COMMANDS = frozenset(
     {
@@ -114,9 +115,10 @@ class _Mission:
 class FlightController:
     """Flight logic of one vehicle; call :meth:`step` with the fixed simulated step (s)."""
 
-    def __init__(self, flavour: Flavour, params: ParamStore) -> None:
+    def __init__(self, flavour: Flavour, params: ParamStore, home_alt_m: float = 0.0) -> None:
         self.f = flavour
         self.p = params
+        self.home_alt_m = home_alt_m  # AMSL: the air's density makes airspeeds true ones
         self.s = dyn.State()
         self.t = 0.0
         self.ready = False
@@ -148,8 +150,15 @@ class FlightController:
             self.events.append(("current", seq))
 
     @property
+    def tas_per_eas(self) -> float:
+        """True over equivalent airspeed in the standard atmosphere where the vehicle is."""
+        if self.f.vehicle != "fixedwing":
+            return 1.0
+        return eas2tas(*isa(self.home_alt_m + self.s.z))
+
+    @property
     def limits(self) -> Limits:
-        return self.f.limits(self.p)
+        return self.f.limits(self.p, self.tas_per_eas)
 
     @property
     def cruise_m_s(self) -> float:
@@ -335,7 +344,7 @@ class FlightController:
         if speed_m_s == -2.0:
             self.speed_override = None
         elif speed_m_s > 0:
-            self.speed_override = self.f.change_speed(self.p, speed_m_s)
+            self.speed_override = self.f.change_speed(self.p, speed_m_s, self.tas_per_eas)
         return MAV_RESULT_ACCEPTED
 
     def reposition(self, x: float, y: float, z: float) -> int:

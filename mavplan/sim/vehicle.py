@@ -224,7 +224,7 @@ class SimVehicle:
             if name not in self.params:
                 raise InputError(f"unknown {autopilot} parameter {name!r}")
             self.params.set(name, value)
-        self.fc = FlightController(self.flavour, self.params)
+        self.fc = FlightController(self.flavour, self.params, self.origin.alt_m)
         self.fc.s.course = math.radians(90.0 - heading_deg)
         self.system_id = 1
         self._on_text = on_text
