@@ -153,7 +153,8 @@ def test_a_log_cut_short_reports_the_flight_up_to_the_cut_and_says_where(flight,
     cut = damaged(flight, tmp_path, "cut", lambda b: b.__delitem__(slice(at, None)))
     full, part = flight["track"], report.read_flight(cut)
     t_end = float(part.t_s[-1])
-    (warning,) = part.warnings
+    # the damage adds one warning to those of the whole log (a loaded SITL may leave real gaps)
+    (warning,) = set(part.warnings) - set(full.warnings)
     assert f"cut short: it stops at t = {t_end:.1f} s with the vehicle still armed" in warning
     r_full, r = report.analyse(full, plan), report.analyse(part, plan)
     assert r["warnings"] == [warning] and not r["reached_end"]
@@ -183,7 +184,8 @@ def test_a_log_overwritten_in_the_middle_is_read_around_the_damage_and_says_wher
     assert len(lost)
     a = float(part.t_s[part.t_s < lost.min()][-1])  # the last position before the damage
     assert np.array_equal(part.t_s[part.t_s <= a], full.t_s[full.t_s <= a])
-    (warning,) = part.warnings
+    # the damage adds one warning to those of the whole log (a loaded SITL may leave real gaps)
+    (warning,) = set(part.warnings) - set(full.warnings)
     r_full, r = report.analyse(full, plan), report.analyse(part, plan)
     if "damaged" in warning or flight["name"] == "px4":  # pyulog finds the next sync marker
         b = float(part.t_s[part.t_s > a][0])
