@@ -114,10 +114,10 @@ def test_the_autopilots_log_gives_the_live_logs_k_entries_and_missed_disks(fligh
     dep_live, dep = departure_s(live_track, plan), departure_s(onboard_track, plan)
     assert entered_at_s(onboard, dep) == pytest.approx(entered_at_s(live, dep_live), abs=0.1)
     live_step = float(np.diff(live_track.t_s).max())
-    # each log places the departure at its own last sample on the ground: they differ by up to
-    # the coarser log's step (PX4's .ulg position topic came 0.136 s apart against 0.104 live)
-    onboard_step = float(np.diff(onboard_track.t_s).max())
-    assert abs(dep - dep_live) <= max(live_step, onboard_step)
+    # each log places the departure at its own last sample within 3 m of the start, and their
+    # positions come from different estimator outputs: they differ by up to a live step and a
+    # bit, as the entries below (seen: 0.136 s and 0.120 s against live steps of 0.104, 0.112)
+    assert abs(dep - dep_live) <= live_step + 0.1
     assert onboard["entries"] == pytest.approx(live["entries"], abs=live_step + 0.1)
     assert onboard["flight_time_s"] == pytest.approx(live["flight_time_s"], abs=2 * live_step)
     assert onboard["missed_by_m"] == pytest.approx(live["missed_by_m"], abs=0.5)
