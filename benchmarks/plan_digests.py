@@ -55,6 +55,8 @@ def _digest_plan(path: Path) -> str:
     stats = doc.get("stats", {})
     for key in [k for k in stats if k.endswith("_s") or "time" in k]:
         stats.pop(key)
+    # the search's history is (seconds, iteration, weight): keep what does not depend on the clock
+    stats["history"] = [entry[1:] for entry in stats.get("history", [])]
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
