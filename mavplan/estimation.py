@@ -32,9 +32,21 @@ def mse(k: int, noise_var: float = 1.0, signal_range: float = 1.0, bits: int = 1
 
 
 def mse_weighted(weights: ArrayLike) -> float:
-    """(Σ 1/(σ_i² + δ_i²))⁻¹ given the collected sensors' weights w_i; inf when none."""
+    """(Σ w_i)⁻¹ given the collected sensors' precisions w_i = 1/(σ_i² + δ²); inf when none."""
     total = float(np.sum(np.asarray(weights, float)))
     return math.inf if total <= 0 else 1.0 / total
+
+
+def mse_collected(noise_vars: ArrayLike, signal_range: float = 1.0, bits: int = 10) -> float:
+    """Eq. (2) for the collected sensors with observation noise variances σ_i² (``noise_vars``):
+    (Σ 1/(σ_i² + δ²))⁻¹, which is (σ² + δ²)/K, computed as such, when all σ_i² are equal; inf
+    when none was collected."""
+    var = np.asarray(noise_vars, float).reshape(-1)
+    if len(var) == 0:
+        return math.inf
+    if np.all(var == var[0]):
+        return mse(len(var), float(var[0]), signal_range, bits)
+    return mse_weighted([sensor_weight(float(v), signal_range, bits) for v in var])
 
 
 def quantize(y: ArrayLike, signal_range: float, bits: int) -> np.ndarray:

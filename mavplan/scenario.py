@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InfeasibleError, InputError
+from mavplan.estimation import mse_collected, sensor_weight
 from mavplan.geodesy import LocalFrame, Origin
 from mavplan.ioutil import read_text
 
@@ -52,7 +54,9 @@ def turn_radius_for_bank(v_m_s: float, bank_deg: float) -> float:
 
 @dataclass(frozen=True)
 class Sensor:
-    """A sensor node: id, ENU position (m), communication radius (m) and objective weight."""
+    """A sensor node: id, ENU position (m), communication radius (m), objective weight (the
+    planner's priority for collecting it; it does not enter the MSE) and observation noise
+    variance σᵢ² (None: the scenario's ``estimation.noise_var``)."""
 
     id: str
     x_m: float
@@ -149,6 +153,21 @@ class Scenario:
     def weights(self) -> np.ndarray:
         """Objective weights, shape (N,); all ones gives the paper's K."""
         return np.array([s.weight for s in self.sensors], float)
+
+    @property
+    def noise_vars(self) -> np.ndarray:
+        """Observation noise variance σᵢ² of each sensor, shape (N,): its own ``noise_var``,
+        else the scenario's."""
+        e = self.estimation.noise_var
+        return np.array([e if s.noise_var is None else s.noise_var for s in self.sensors], float)
+
+    def mse(self, collected: Iterable[str]) -> float:
+        """Eq. (2) for the sensors with ids ``collected``: (Σ 1/(σᵢ² + δ²))⁻¹ over their noise
+        variances; inf for none."""
+        index = {s.id: i for i, s in enumerate(self.sensors)}
+        var = self.noise_vars[[index[sid] for sid in collected]]
+        e = self.estimation
+        return mse_collected(var, e.signal_range, e.bits)
 
     @property
     def start(self) -> np.ndarray:
@@ -412,14 +431,18 @@ def _sensor(
     if radius is None:
         raise InputError(f"{where}: no radius_m and no defaults.radius_m")
     noise_var = s.get("noise_var")
-    if noise_var is not None and (not _is_number(noise_var) or noise_var < 0):
-        raise InputError(f"{where}.noise_var must be a number >= 0, got {noise_var!r}")
+    if noise_var is not None and (
+        not _is_number(noise_var) or not math.isfinite(noise_var) or noise_var < 0
+    ):
+        raise InputError(f"{where}.noise_var must be a finite number >= 0, got {noise_var!r}")
     if "weight" in s:
         weight = _finite_positive(f"{where}.weight", s["weight"])
     elif noise_var is not None:
-        from mavplan.estimation import sensor_weight
-
-        weight = sensor_weight(noise_var, est.signal_range, est.bits)
+        # its precision relative to a sensor of the scenario's noise: what minimises the MSE
+        own, common = (
+            sensor_weight(v, est.signal_range, est.bits) for v in (noise_var, est.noise_var)
+        )
+        weight = default_weight * own / common
     else:
         weight = default_weight
     return Sensor(

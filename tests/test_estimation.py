@@ -9,6 +9,7 @@ import pytest
 
 from mavplan.estimation import (
     mse,
+    mse_collected,
     mse_weighted,
     quantization_noise_var,
     quantize,
@@ -30,6 +31,14 @@ def test_mse_formula_edges():
     assert math.isinf(mse(0)) and math.isinf(mse_weighted([]))
     assert mse(4, 0.5, 1.0, 10) == pytest.approx((0.5 + quantization_noise_var(1, 10)) / 4)
     assert mse_weighted([sensor_weight(0.5, 1.0, 10)] * 4) == pytest.approx(mse(4, 0.5, 1, 10))
+
+
+def test_mse_of_collected_noise_variances():
+    assert math.isinf(mse_collected([]))
+    # equal variances: eq. (2) as printed, to the bit
+    assert mse_collected([0.5] * 3, 2.0, 6) == mse(3, 0.5, 2.0, 6)
+    d2 = 4.0 / (3 * 63**2)  # δ² = W²/(3(2^S − 1)²), W = 2, S = 6
+    assert mse_collected([0.5, 2.0], 2.0, 6) == pytest.approx(1 / (1 / (0.5 + d2) + 1 / (2 + d2)))
 
 
 @pytest.mark.parametrize("k", [1, 5, 20])

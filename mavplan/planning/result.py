@@ -14,8 +14,6 @@ import numpy as np
 
 from mavplan import geometry
 from mavplan.errors import InputError, PlannerBugError
-from mavplan.estimation import mse as mse_homogeneous
-from mavplan.estimation import mse_weighted
 from mavplan.scenario import EXTENT_M, Scenario, from_dict
 
 
@@ -80,12 +78,8 @@ class Plan:
 
     @property
     def mse(self) -> float:
-        """Estimation MSE from the collected sensors (eq. 2, or its heterogeneous form)."""
-        sensors = {s.id: s for s in self.scenario.sensors}
-        if any(sensors[i].noise_var is not None for i in self.visited):
-            return mse_weighted([sensors[i].weight for i in self.visited])
-        e = self.scenario.estimation
-        return mse_homogeneous(self.k, e.noise_var, e.signal_range, e.bits)
+        """Estimation MSE of eq. (2) over the collected sensors' noise variances."""
+        return self.scenario.mse(self.visited)
 
     def to_dict(self) -> dict[str, Any]:
         """The plan.json document."""
