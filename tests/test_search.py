@@ -165,7 +165,8 @@ def test_noise_var_in_a_scenario_file_gives_the_weight_of_its_precision():
     }
     sc = from_dict(doc)
     delta2 = quantization_noise_var(2.0, 4)
-    assert sc.sensors[0].weight == pytest.approx(1 / (0.01 + delta2))
+    # its precision relative to a sensor of the scenario's σ² = 0.5
+    assert sc.sensors[0].weight == pytest.approx((0.5 + delta2) / (0.01 + delta2))
     assert sc.sensors[1].weight == 1.0 and sc.sensors[2].weight == 3.0  # an explicit weight wins
     p = plan_search(sc, iterations=5, time_limit_s=BIG_S)
     assert p.weight == pytest.approx(sum(s.weight for s in sc.sensors if s.id in p.visited))
