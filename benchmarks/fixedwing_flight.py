@@ -1,7 +1,7 @@
 """The paper's setting flown by a plane (issue 12): missions/paper-n40.yaml (N = 40, r = 200 m,
 V_max = 50 m/s, T = 400 s; for PX4, whose FW_AIRSPD_MAX stops at 40 m/s, the same 20 km at
 40 m/s) in the built-in fixed wing of each ``--autopilot``, through our
-MAVSDK code (``mavplan.sim.session.fly_builtin``), with the polyline plan and the turn-aware
+MAVSDK code (``mavplan.harness.fly_builtin``), with the polyline plan and the turn-aware
 plan (turn radius for ``--bank`` degrees at V_max), greedy, at each ``--margin``.
 
 K flown and missed are the report's, on the telemetry; flight time is from the take-off roll
@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from benchmarks._results import table, write_section  # noqa: E402
 from mavplan import mission, planning  # noqa: E402
+from mavplan.harness import fly_builtin  # noqa: E402
 from mavplan.scenario import load, turn_radius_for_bank  # noqa: E402
-from mavplan.sim.session import fly_builtin  # noqa: E402
 from mavplan.vehicle.speed import fit_to_vehicle  # noqa: E402
 
 SCENARIO = ROOT / "missions" / "paper-n40.yaml"

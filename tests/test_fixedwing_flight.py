@@ -17,8 +17,8 @@ import pytest
 from test_flight import entered_ids
 
 from mavplan import geometry, mission, planning
+from mavplan.harness import BuiltinFlight, fly_builtin
 from mavplan.scenario import DEFAULT_BANK_DEG, load, turn_radius_for_bank
-from mavplan.sim.session import BuiltinFlight, fly_builtin
 from mavplan.vehicle.speed import fit_to_vehicle, top_speed_m_s
 
 SPEEDUP = 25.0

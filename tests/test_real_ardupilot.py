@@ -34,12 +34,12 @@ import pytest
 
 import sitl
 from mavplan import cli, formats, mission, planning, report, vehicle
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.geodesy import Origin
 from mavplan.scenario import random_scenario
 from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.vehicle import flight
 from mavplan.vehicle.link import Link
-from mavplan.vehicle.speed import eas2tas, isa
 from mavplan.vehicle.upload import RawItem
 
 HOME = Origin(-35.363261, 149.165230, 584.0)

@@ -14,7 +14,7 @@ import fw_sitl
 import pytest
 
 from mavplan import mission
-from mavplan.vehicle.speed import eas2tas, isa
+from mavplan.atmosphere import eas2tas, isa
 
 pytestmark = pytest.mark.sitl
 

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from mavplan import cli
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import InputError
 from mavplan.mission import PX4_TKO_PITCH_DEG
 from mavplan.sim import SimVehicle, free_udp_port, parse_home, parse_url
@@ -408,8 +409,6 @@ def _controller(autopilot: str, kind: str = "multirotor"):
 def test_a_fixed_wings_airspeeds_are_equivalent_and_it_flies_true_airspeed(autopilot):
     """The real plane-jet at AIRSPEED_CRUISE 50 flew 52.8 m/s over the ground at 588 m: the
     built-in plane turns its EAS parameters into TAS by the standard atmosphere where it is."""
-    from mavplan.vehicle.speed import eas2tas, isa
-
     f = flavour(autopilot, "fixedwing")
     fc = FlightController(f, ParamStore(f.params, f.param_encoding), home_alt_m=588.0)
     fc.s.z = 100.0

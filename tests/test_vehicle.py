@@ -18,11 +18,12 @@ import pytest
 
 from mavplan import cli
 from mavplan import mission as mv
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import InputError, LinkError
 from mavplan.sim import SimVehicle
 from mavplan.vehicle import flight, upload
 from mavplan.vehicle.link import Link, check_url
-from mavplan.vehicle.speed import SpeedParam, SpeedSetting, eas2tas, isa, speed_params
+from mavplan.vehicle.speed import SpeedParam, SpeedSetting, speed_params
 from mavplan.vehicle.upload import RawItem, compare, expected_back
 
 

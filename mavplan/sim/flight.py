@@ -17,6 +17,7 @@ import itertools
 import math
 from dataclasses import dataclass, field
 
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.mission import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_DO_JUMP,
@@ -39,7 +40,6 @@ from mavplan.sim.autopilots import (
     Mode,
 )
 from mavplan.sim.params import ParamStore
-from mavplan.vehicle.speed import eas2tas, isa
 
 NAV_COMMANDS = frozenset(
     {

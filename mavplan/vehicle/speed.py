@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import LinkError, UploadError
 
 if TYPE_CHECKING:
@@ -49,29 +50,9 @@ ARDUCOPTER_WPNAV_RADIUS_CM = (5.0, 1000.0)
 ARDUPLANE_TKOFF_OPTIONS = ("TKOFF_OPTIONS", 1.0)
 """Bit 0: TECS controls the take-off climb's throttle (between TKOFF_THR_MIN and the maximum)."""
 
-SEA_LEVEL_DENSITY_KG_M3 = 1.225
-SEA_LEVEL_PRESSURE_PA = 101325.0
-SEA_LEVEL_TEMPERATURE_K = 288.15
-LAPSE_RATE_K_M = 0.0065
-GAS_CONSTANT_J_KG_K = 287.053
-PRESSURE_EXPONENT = 9.80665 / (GAS_CONSTANT_J_KG_K * LAPSE_RATE_K_M)
 BARO_TIMEOUT_S = 3.0
 MSG_SCALED_PRESSURE = 29
 MAV_CMD_REQUEST_MESSAGE = 512
-
-
-def isa(alt_amsl_m: float) -> tuple[float, float]:
-    """Pressure (Pa) and temperature (K) of the standard atmosphere at ``alt_amsl_m`` metres."""
-    t = SEA_LEVEL_TEMPERATURE_K - LAPSE_RATE_K_M * alt_amsl_m
-    return SEA_LEVEL_PRESSURE_PA * (t / SEA_LEVEL_TEMPERATURE_K) ** PRESSURE_EXPONENT, t
-
-
-def eas2tas(pressure_pa: float, temperature_k: float, climb_m: float = 0.0) -> float:
-    """True over equivalent airspeed, sqrt(ρ0/ρ), ``climb_m`` metres above air of the given
-    pressure and temperature (standard lapse rate above it)."""
-    t = temperature_k - LAPSE_RATE_K_M * climb_m
-    p = pressure_pa * (t / temperature_k) ** PRESSURE_EXPONENT
-    return math.sqrt(SEA_LEVEL_DENSITY_KG_M3 * GAS_CONSTANT_J_KG_K * t / p)
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,8 @@
 """A whole flight of a plan in the built-in vehicle, through our MAVSDK code, judged on its truth.
 
+A harness above both sides of the link: it drives ``mavplan.sim`` (the vehicle) with
+``mavplan.vehicle`` (the client), which never import each other.
+
 ``fly_builtin`` starts the built-in vehicle at the mission's home, standing in its start heading,
 flies the mission with ``mavplan.vehicle.fly`` (upload, speed cap, arm, log), stops the vehicle
 and returns the report on the telemetry together with the vehicle's true track and its phases.
