@@ -457,10 +457,10 @@ def test_fixedwing_flies_the_mission_and_lands(autopilot):
     items = [*home, NavItem(n, 22, z=40.0)]
     items += [NavItem(n + 1 + k, 16, x=x, y=y, z=60.0) for k, (x, y) in enumerate(pts)]
     items.append(NavItem(len(items), 21, x=-400.0, y=0.0))
-    fc.load_mission(items)
+    fc.mission.load(items)
     assert fc.arm()[0] == 0 and fc.set_mode(Mode.MISSION)[0] == 0
-    _run(fc, lambda c: c.mission_state == 5 and not c.armed)
-    assert fc.mission_state == 5 and not fc.armed
+    _run(fc, lambda c: c.mission.state == 5 and not c.armed)
+    assert fc.mission.state == 5 and not fc.armed
     track = np.array(fc.track)
     speed = np.hypot(track[:, 4], track[:, 5])
     assert speed.max() <= fc.limits.max_m_s + 1e-9
@@ -517,7 +517,7 @@ def test_fixedwing_takes_off_along_its_heading_at_the_takeoff_pitch(
     if autopilot == "px4":  # a mission without a landing, as the uploader lets PX4 take it
         fc.p.set("MIS_TKO_LAND_REQ", 0)
     home = [NavItem(0, 16)] if autopilot == "ardupilot" else []
-    fc.load_mission([*home, NavItem(len(home), 22, param1=pitch_deg, z=80.0)])
+    fc.mission.load([*home, NavItem(len(home), 22, param1=pitch_deg, z=80.0)])
     assert fc.arm()[0] == 0 and fc.set_mode(Mode.MISSION)[0] == 0
     _run(fc, lambda c: ("reached", len(home)) in c.events, limit_s=200.0)
     track = np.array(fc.track)
@@ -531,15 +531,15 @@ def test_fixedwing_takes_off_along_its_heading_at_the_takeoff_pitch(
 
 def test_end_actions_loiter_and_rtl():
     fc = _controller("px4")
-    fc.load_mission(
+    fc.mission.load(
         [NavItem(0, 22, z=10.0), NavItem(1, 16, x=50.0, y=0.0, z=10.0), NavItem(2, 17, x=50.0,
          y=50.0, z=10.0)]
     )  # fmt: skip
     fc.arm()
     fc.set_mode(Mode.MISSION)
-    _run(fc, lambda c: c.mission_current == 2 and c._task is not None and c._task.kind == "hold")
+    _run(fc, lambda c: c.mission.current == 2 and c.task is not None and c.task.kind == "hold")
     _run(fc, lambda c: False, limit_s=fc.t + 30.0)
-    assert fc.armed and fc.landed_state == 2
+    assert fc.armed and fc.land_detector.state == 2
     assert math.hypot(fc.s.x - 50.0, fc.s.y - 50.0) < 0.5  # loitering at the last point
     assert fc.set_mode(Mode.RTL)[0] == 0
     _run(fc, lambda c: not c.armed)
@@ -549,10 +549,10 @@ def test_end_actions_loiter_and_rtl():
 
 def test_px4_mission_without_landing_ends_loitering():
     fc = _controller("px4")
-    fc.load_mission([NavItem(0, 22, z=5.0), NavItem(1, 16, x=30.0, y=0.0, z=5.0)])
+    fc.mission.load([NavItem(0, 22, z=5.0), NavItem(1, 16, x=30.0, y=0.0, z=5.0)])
     fc.arm()
     fc.set_mode(Mode.MISSION)
-    _run(fc, lambda c: c.mission_state == 5)
+    _run(fc, lambda c: c.mission.state == 5)
     assert ("text", 6, "Mission finished, loitering") in fc.events
     assert fc.armed and not fc.s.on_ground
 

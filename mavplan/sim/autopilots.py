@@ -1,8 +1,8 @@
 """What makes the built-in vehicle look and behave like PX4 or like ArduPilot.
 
 Everything firmware-specific lives here: heartbeat identity, flight-mode numbering
-(``custom_mode``), the parameter table with its defaults and ranges, how those parameters
-set the flight speed and acceptance radius, mission quirks (ArduPilot's home at seq 0),
+(``custom_mode``), how the parameters (their tables are ``param_tables``) set the flight speed
+and acceptance radius, mission quirks (ArduPilot's home at seq 0),
 boot timing, command result codes and the status texts. The numbers are the firmware's
 documented defaults (PX4 1.17 SIH, ArduCopter/ArduPlane 4.7 SITL); see each table.
 """
@@ -13,14 +13,18 @@ import enum
 import math
 from dataclasses import dataclass
 
-from mavplan.sim.params import MAV_PARAM_TYPE_INT32, ParamSpec
+from mavplan.sim.param_tables import (
+    ARDUCOPTER_PARAMS,
+    ARDUPLANE_PARAMS,
+    PX4_FIXEDWING_PARAMS,
+    PX4_MULTIROTOR_PARAMS,
+)
+from mavplan.sim.params import ParamSpec
 
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_AUTOPILOT_PX4 = 12
 MAV_TYPE_FIXED_WING = 1
 MAV_TYPE_QUADROTOR = 2
-MAV_PARAM_TYPE_INT8 = 2
-MAV_PARAM_TYPE_INT16 = 4
 
 MAV_RESULT_ACCEPTED = 0
 MAV_RESULT_TEMPORARILY_REJECTED = 1
@@ -463,89 +467,6 @@ _PLANE_NAMES = {
 def mode_name_ardupilot(mode: Mode, vehicle: str) -> str:
     return (_PLANE_NAMES if vehicle == "fixedwing" else _COPTER_NAMES)[mode]
 
-
-def _int(name: str, default: int, lo: float, hi: float, t: int = MAV_PARAM_TYPE_INT32):
-    return ParamSpec(name, default, t, lo, hi)
-
-
-# ArduPilot's per-link stream-rate parameters (Hz) of its first MAVLink port (4.7: MAV1_*,
-# formerly SR0_*). 0 on a link MAVProxy does not manage: then only HEARTBEAT, STATUSTEXT, event
-# messages and what is asked for arrive.
-AP_STREAM_PREFIX = "MAV1_"
-_AP_STREAMS = tuple(
-    _int(f"{AP_STREAM_PREFIX}{g}", 0, 0, 50, MAV_PARAM_TYPE_INT16)
-    for g in ("EXT_STAT", "POSITION", "EXTRA1", "EXTRA2", "EXTRA3")
-)
-
-_PX4_COMMON = (
-    ParamSpec("MIS_TAKEOFF_ALT", 2.5, min=0.0, max=80.0),
-    ParamSpec("RTL_RETURN_ALT", 60.0, min=0.0, max=150.0),
-    ParamSpec("COM_DISARM_LAND", 2.0, min=-1.0, max=20.0),
-    ParamSpec("COM_DISARM_PRFLT", 10.0, min=-1.0, max=20.0),
-    _int("MAV_SYS_ID", 1, 1, 250),
-    _int("NAV_DLL_ACT", 0, 0, 6),
-)
-PX4_MULTIROTOR_PARAMS = (
-    ParamSpec("MPC_XY_CRUISE", 5.0, min=3.0, max=20.0),
-    ParamSpec("MPC_XY_VEL_MAX", 12.0, min=0.0, max=20.0),
-    ParamSpec("MPC_ACC_HOR", 3.0, min=2.0, max=15.0),
-    ParamSpec("MPC_Z_V_AUTO_UP", 3.0, min=0.5, max=8.0),
-    ParamSpec("MPC_Z_V_AUTO_DN", 1.5, min=0.5, max=4.0),
-    ParamSpec("MPC_TKO_SPEED", 1.5, min=1.0, max=5.0),
-    ParamSpec("MPC_LAND_SPEED", 0.7, min=0.6, max=4.0),
-    ParamSpec("MPC_LAND_ALT1", 10.0, min=0.0, max=122.0),
-    ParamSpec("NAV_ACC_RAD", 2.0, min=0.05, max=200.0),
-    ParamSpec("NAV_MC_ALT_RAD", 0.8, min=0.05, max=10.0),
-    *_PX4_COMMON,
-    _int("SYS_AUTOSTART", 10040, 0, 9999999),
-)
-PX4_FIXEDWING_PARAMS = (
-    ParamSpec("FW_AIRSPD_TRIM", 15.0, min=0.5, max=40.0),
-    ParamSpec("FW_AIRSPD_MIN", 10.0, min=0.5, max=40.0),
-    ParamSpec("FW_AIRSPD_MAX", 20.0, min=0.5, max=40.0),
-    ParamSpec("FW_R_LIM", 50.0, min=35.0, max=65.0),
-    ParamSpec("FW_T_CLMB_MAX", 5.0, min=1.0, max=15.0),
-    ParamSpec("FW_T_SINK_MAX", 5.0, min=2.0, max=15.0),
-    ParamSpec("NAV_ACC_RAD", 10.0, min=0.05, max=200.0),
-    ParamSpec("NAV_LOITER_RAD", 80.0, min=25.0, max=1000.0),
-    _int("MIS_TKO_LAND_REQ", 2, 0, 5),
-    ParamSpec("FW_LND_ANG", 5.0, min=1.0, max=15.0),
-    *_PX4_COMMON,
-    _int("SYS_AUTOSTART", 1100, 0, 9999999),
-)
-# Names and MAVLink types as ArduCopter/ArduPlane 4.7 SITL reports them (INT16 = 4, INT32 = 6).
-ARDUCOPTER_PARAMS = (
-    ParamSpec("WPNAV_SPEED", 1000.0, min=10.0, max=2000.0),
-    ParamSpec("WPNAV_SPEED_UP", 250.0, min=10.0, max=1000.0),
-    ParamSpec("WPNAV_SPEED_DN", 150.0, min=10.0, max=500.0),
-    ParamSpec("WPNAV_ACCEL", 250.0, min=50.0, max=500.0),
-    ParamSpec("WPNAV_RADIUS", 200.0, min=5.0, max=1000.0),
-    _int("LAND_SPEED", 50, 30, 200, MAV_PARAM_TYPE_INT16),
-    _int("LAND_ALT_LOW", 1000, 100, 10000, MAV_PARAM_TYPE_INT16),
-    _int("RTL_ALT", 1500, 200, 300000),
-    _int("RTL_SPEED", 0, 0, 2000, MAV_PARAM_TYPE_INT16),
-    _int("DISARM_DELAY", 10, 0, 127, MAV_PARAM_TYPE_INT8),
-    _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
-    _int("FRAME_CLASS", 1, 0, 15, MAV_PARAM_TYPE_INT8),
-    *_AP_STREAMS,
-)
-# The airframe values are those SITL's models/plane.parm sets for the `plane` model.
-ARDUPLANE_PARAMS = (
-    ParamSpec("AIRSPEED_CRUISE", 22.0, min=5.0, max=100.0),
-    _int("AIRSPEED_MIN", 10, 5, 100, MAV_PARAM_TYPE_INT16),
-    _int("AIRSPEED_MAX", 30, 5, 100, MAV_PARAM_TYPE_INT16),
-    ParamSpec("ROLL_LIMIT_DEG", 65.0, min=0.0, max=90.0),
-    ParamSpec("TECS_CLMB_MAX", 5.0, min=0.1, max=20.0),
-    ParamSpec("TECS_SINK_MAX", 5.0, min=0.0, max=20.0),
-    _int("WP_RADIUS", 50, 1, 32767, MAV_PARAM_TYPE_INT16),
-    _int("WP_LOITER_RAD", 80, -32767, 32767, MAV_PARAM_TYPE_INT16),
-    ParamSpec("RTL_ALTITUDE", 100.0, min=-1.0, max=1000.0),
-    _int("TKOFF_ALT", 50, 0, 200, MAV_PARAM_TYPE_INT16),
-    _int("TKOFF_OPTIONS", 0, 0, 3),
-    _int("LAND_DISARMDELAY", 20, 0, 127, MAV_PARAM_TYPE_INT8),
-    _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
-    *_AP_STREAMS,
-)
 
 _COPTER_ARMABLE = frozenset({Mode.STABILIZED, Mode.ALTCTL, Mode.POSCTL, Mode.HOLD, Mode.GUIDED})
 _PX4_ARMABLE = frozenset(

@@ -51,7 +51,9 @@ def free_udp_port(host: str = "127.0.0.1") -> int:
 class Link:
     """A pymavlink connection speaking MAVLink 2 (ardupilotmega dialect) with injected loss."""
 
-    def __init__(self, url: str, system_id: int, component_id: int, loss: float, seed: int) -> None:
+    def __init__(
+        self, url: str, system_id: int, component_id: int, loss: float, seed: int | str
+    ) -> None:
         from pymavlink import mavutil
         from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 

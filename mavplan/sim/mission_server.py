@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -36,7 +37,7 @@ from mavplan.mission import (
     stored_form,
 )
 from mavplan.sim.autopilots import Flavour
-from mavplan.sim.flight import DO_COMMANDS, NAV_COMMANDS
+from mavplan.sim.mission_runner import DO_COMMANDS, NAV_COMMANDS
 
 MAV_MISSION_TYPE_MISSION = 0
 MAV_MISSION_TYPE_FENCE = 1
@@ -84,9 +85,18 @@ class RawItem:
     mission_type: int = MAV_MISSION_TYPE_MISSION
 
 
+class Partner(NamedTuple):
+    """Who a transfer is with: the link (its pymavlink MAVLink object, to answer on) and the
+    ground's system and component ids. The same ground on another link is another partner."""
+
+    mav: Any
+    system: int
+    component: int
+
+
 @dataclass
 class _Upload:
-    partner: tuple[int, int]
+    partner: Partner
     mission_type: int
     count: int
     items: list[RawItem]
@@ -95,7 +105,8 @@ class _Upload:
 
 
 class MissionServer:
-    """Mission protocol state machine; ``mav`` is the pymavlink MAVLink object to send with.
+    """Mission protocol state machine of vehicle ``system_id``, answering on the link each
+    message came in on.
 
     ``home()`` gives (lat_e7, lon_e7, alt_amsl_m) or None while home is unknown;
     ``on_commit(mission_type, items)`` receives every complete, accepted upload or clear;
@@ -105,13 +116,13 @@ class MissionServer:
     def __init__(
         self,
         flavour: Flavour,
-        mav,
+        system_id: int,
         home: Callable[[], tuple[int, int, float] | None],
         on_commit: Callable[[int, list[RawItem]], None],
         booted: Callable[[], bool] = lambda: True,
     ) -> None:
         self.f = flavour
-        self.mav = mav
+        self.system_id = system_id
         self._home = home
         self._on_commit = on_commit
         self._booted = booted
@@ -119,7 +130,7 @@ class MissionServer:
         """STATUSTEXTs to send (the vehicle drains them)."""
         self.stores: dict[int, list[RawItem]] = {t: [] for t in MISSION_TYPES}
         self._upload: _Upload | None = None
-        self._last_done: tuple[tuple[int, int], int, int, float] | None = None
+        self._last_done: tuple[Partner, int, int, float] | None = None
         self.requests_resent = 0
 
     # ----------------------------------------------------------------- helpers
@@ -135,11 +146,12 @@ class MissionServer:
         )
         return [home_item, *stored[1:]]
 
-    def _ack(self, partner: tuple[int, int], result: int, mission_type: int) -> None:
-        self.mav.mission_ack_send(partner[0], partner[1], result, mission_type)
+    def _ack(self, partner: Partner, result: int, mission_type: int) -> None:
+        partner.mav.mission_ack_send(partner.system, partner.component, result, mission_type)
 
     def _request(self, up: _Upload, seq: int) -> None:
-        self.mav.mission_request_int_send(up.partner[0], up.partner[1], seq, up.mission_type)
+        p = up.partner
+        p.mav.mission_request_int_send(p.system, p.component, seq, up.mission_type)
 
     def _validate(self, item: RawItem) -> int:
         """MAV_MISSION_RESULT for one item as the firmware checks it on arrival."""
@@ -190,14 +202,15 @@ class MissionServer:
         return MAV_MISSION_ACCEPTED
 
     # ----------------------------------------------------------------- messages
-    def handle(self, msg, now: float) -> bool:
-        """Process a mission-protocol message received at wall time ``now``; False if not one."""
+    def handle(self, msg, now: float, mav) -> bool:
+        """Process a mission-protocol message received at wall time ``now`` on the link of
+        ``mav`` (a pymavlink MAVLink object); False if it is not one."""
         kind = msg.get_type()
         if kind not in _HANDLED:
             return False
-        if getattr(msg, "target_system", 0) not in (0, self.mav.srcSystem):
+        if getattr(msg, "target_system", 0) not in (0, self.system_id):
             return True
-        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        partner = Partner(mav, msg.get_srcSystem(), msg.get_srcComponent())
         getattr(self, "_on_" + kind.lower())(msg, partner, now)
         return True
 
@@ -289,8 +302,8 @@ class MissionServer:
         if mission_type not in MISSION_TYPES:
             self._ack(partner, MAV_MISSION_UNSUPPORTED, mission_type)
             return
-        self.mav.mission_count_send(
-            partner[0], partner[1], len(self.items(mission_type)), mission_type
+        partner.mav.mission_count_send(
+            partner.system, partner.component, len(self.items(mission_type)), mission_type
         )
 
     def _on_mission_request_int(self, msg, partner, now: float) -> None:
@@ -306,14 +319,15 @@ class MissionServer:
             self._ack(partner, MAV_MISSION_INVALID_SEQUENCE, mission_type)
             return
         it = items[msg.seq]
-        send = self.mav.mission_item_int_send if integer else self.mav.mission_item_send
+        mav = partner.mav
+        send = mav.mission_item_int_send if integer else mav.mission_item_send
         x, y = (it.x, it.y) if integer else (it.x / 1e7, it.y / 1e7)
         frame = it.frame
         if self.f.autopilot == "px4" and not integer:  # PX4 answers MISSION_ITEM in float frames
             frame = _PX4_FLOAT_FRAME.get(frame, frame)
         send(
-            partner[0],
-            partner[1],
+            partner.system,
+            partner.component,
             it.seq,
             frame,
             it.command,
