@@ -287,7 +287,14 @@ def cmd_sim(args: argparse.Namespace) -> int:
     def show(t_s: float, severity: int, text: str) -> None:
         print(f"[{t_s:9.1f} s] {text}", flush=True)
 
-    home, heading = parse_home(args.home) if args.home else (None, 0.0)
+    if args.mission and args.home:
+        raise InputError("give --mission or --home, not both")
+    home, heading, source = None, 0.0, ""
+    if args.home:
+        home, heading = parse_home(args.home)
+    elif args.mission:
+        home, heading, source = _mission_home(Path(args.mission))
+    gcs_url = None if args.gcs_url == "none" else args.gcs_url
     sim = SimVehicle(
         autopilot=args.autopilot,
         vehicle=args.vehicle,
@@ -298,20 +305,38 @@ def cmd_sim(args: argparse.Namespace) -> int:
         heading_deg=heading,
         seed=args.seed,
         on_text=show,
+        gcs_url=gcs_url,
     )
     o = sim.origin
+    links = args.url if gcs_url is None else f"{args.url} and {gcs_url}"
     with sim:
         try:  # a Ctrl-C as soon as the line below is out stops as cleanly as a later one
             print(
                 f"mavplan sim: {args.autopilot} {args.vehicle} at {o.lat_deg:.6f},"
-                f"{o.lon_deg:.6f},{o.alt_m:g} on {args.url}, speedup {args.speedup:g}, "
-                f"loss {args.loss:g} (Ctrl-C stops)",
+                f"{o.lon_deg:.6f},{o.alt_m:g} heading {heading:g}{source} on {links}, "
+                f"speedup {args.speedup:g}, loss {args.loss:g} (Ctrl-C stops)",
                 flush=True,
             )
             sim.join()
         except KeyboardInterrupt:
             print("mavplan sim: stopped", flush=True)
     return 0
+
+
+def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
+    """Home (lat_deg, lon_deg, alt_amsl_m) and start heading (compass degrees) of mission
+    ``path``, and where the heading came from (a .plan or .waypoints keeps none: then from the
+    .geojson written beside it, if there is one)."""
+    from mavplan import formats
+
+    m = formats.read(path)
+    heading, source = m.start_heading_deg, f" (from {path})"
+    beside = path.with_suffix(".geojson")
+    if heading is None and path.suffix.lower() in (".plan", ".waypoints") and beside.exists():
+        heading, source = formats.read(beside).start_heading_deg, f" (from {beside})"
+    if heading is None:
+        heading, source = 0.0, ""
+    return (m.home_lat_deg, m.home_lon_deg, m.home_alt_m), heading, source
 
 
 # --------------------------------------------------------------------------- fly
@@ -584,7 +609,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rp.set_defaults(func=cmd_reproduce)
 
-    sm = sub.add_parser("sim", help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)")
+    sm = sub.add_parser(
+        "sim",
+        help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)",
+        description="Run the built-in MAVLink vehicle until Ctrl-C: a PX4- or ArduPilot-like "
+        "multirotor or fixed wing that sends to --url (PX4 SITL's API port) and, as PX4 SITL, "
+        "to a ground station on --gcs-url, serving both.",
+    )
     sm.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
     sm.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
     sm.add_argument("--speedup", type=float, default=1.0, help="clock speed factor (default 1)")
@@ -597,9 +628,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="home, degrees and metres AMSL, and the compass heading it stands in (default 0)",
     )
     sm.add_argument(
+        "--mission",
+        metavar="FILE",
+        help="stand at this mission's home, in its start heading (.geojson and .kml keep it; "
+        "for a .plan or .waypoints, the .geojson beside it)",
+    )
+    sm.add_argument(
         "--url",
         default="udpout://127.0.0.1:14540",
         help="udpout://HOST:PORT (default, as PX4 SITL), udpin://HOST:PORT or tcpin://HOST:PORT",
+    )
+    sm.add_argument(
+        "--gcs-url",
+        default="udpout://127.0.0.1:14550",
+        help="second link, for a ground station or a logger, as PX4 SITL's "
+        "(default udpout://127.0.0.1:14550; none: no second link)",
     )
     sm.add_argument("--seed", type=int, default=0, help="seed of the packet-loss generator")
     sm.set_defaults(func=cmd_sim)

@@ -2,31 +2,43 @@
 # Start mavplan's built-in vehicle (mavplan sim) at a mission's home, as the SITL launchers do.
 #
 #   sitl/builtin.sh --mission out/paper/mission.plan [--autopilot px4|ardupilot] [--speedup 20]
+#   sitl/builtin.sh --home 47.38,8.52,488,45 --vehicle fixedwing --instance 1
 #
-# It sends MAVLink to udp 127.0.0.1:14540 like PX4 SITL (mavplan --connect udpin://0.0.0.0:14540).
+# Like PX4 SITL it sends MAVLink to two ports at once and serves both: the API port udp
+# 127.0.0.1:14540+N (mavplan --connect udpin://0.0.0.0:14540+N) and a ground station's, udp
+# 14550 (QGroundControl, or mavplan log --connect udpin://0.0.0.0:14550). --instance N (default
+# 0) is PX4's -i N. --vehicle multirotor (default) or fixedwing. --home takes an optional fourth
+# value, the heading in compass degrees; --mission stands the vehicle in the mission's start
+# heading (a .geojson or .kml keeps it; for a .plan or .waypoints, the .geojson beside it).
 # Ctrl-C stops it.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-. "$here/_home.sh"
 
 usage() {
-    echo "usage: $0 (--mission FILE|--home LAT,LON,ALT) [--autopilot px4|ardupilot]" \
-        "[--speedup N]" >&2
+    echo "usage: $0 (--mission FILE|--home LAT,LON,ALT[,HDG]) [--autopilot px4|ardupilot]" \
+        "[--vehicle multirotor|fixedwing] [--speedup N] [--instance N]" >&2
     exit 2
 }
-home="" autopilot=px4 speedup=1
+where=() autopilot=px4 vehicle=multirotor speedup=1 instance=0
 while [ $# -gt 0 ]; do
     case "$1" in
-    --mission) [ $# -ge 2 ] || usage; home="$(mission_home "$2")" || exit 2; shift 2 ;;
-    --home) [ $# -ge 2 ] || usage; home="${2//,/ }"; shift 2 ;;
+    --mission | --home) [ $# -ge 2 ] || usage; where=("$1" "$2"); shift 2 ;;
     --autopilot) [ $# -ge 2 ] || usage; autopilot="$2"; shift 2 ;;
+    --vehicle) [ $# -ge 2 ] || usage; vehicle="$2"; shift 2 ;;
     --speedup) [ $# -ge 2 ] || usage; speedup="$2"; shift 2 ;;
+    --instance) [ $# -ge 2 ] || usage; instance="$2"; shift 2 ;;
     *) usage ;;
     esac
 done
-[ -n "$home" ] || usage
+[ ${#where[@]} -eq 2 ] || usage
+case "$vehicle" in
+multirotor | fixedwing) ;;
+*) echo "error: --vehicle must be multirotor or fixedwing, got '$vehicle'" >&2; exit 2 ;;
+esac
+[[ "$instance" =~ ^[0-9]+$ ]] || { echo "error: --instance must be a number >= 0" >&2; exit 2; }
 
 mavplan="$here/../.venv/bin/mavplan"
 [ -x "$mavplan" ] || mavplan=mavplan
-read -r lat lon alt <<<"$home"
-exec "$mavplan" sim --autopilot "$autopilot" --home "$lat,$lon,$alt" --speedup "$speedup"
+exec "$mavplan" sim "${where[@]}" --autopilot "$autopilot" --vehicle "$vehicle" \
+    --speedup "$speedup" --url "udpout://127.0.0.1:$((14540 + instance))" \
+    --gcs-url udpout://127.0.0.1:14550

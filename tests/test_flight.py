@@ -288,6 +288,39 @@ def test_ctrl_c_stops_the_logger_cleanly_and_keeps_the_log(routed_flight):
         assert f"entered SN {sid} at t=" in stderr
 
 
+def test_a_logger_on_the_ground_station_port_watches_the_flight_fly_flies(vehicles, tmp_path):
+    """As PX4 SITL does, the built-in vehicle serves an API port and a ground station's at once:
+    ``vehicle.fly`` flies on one while ``mavplan log`` watches on the other, and both see the
+    same whole flight."""
+    plan = paper_like_plan(2)
+    plan.save(tmp_path / "plan.json")
+    m = build(plan, "px4")
+    api, gcs = free_udp_port(), free_udp_port()
+    vehicles(m, f"udpout://127.0.0.1:{api}", gcs_url=f"udpout://127.0.0.1:{gcs}")
+    logger = mavplan_process(
+        "log", "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "gcs.jsonl"),
+        "--connect", f"udpin://127.0.0.1:{gcs}",
+    )  # fmt: skip
+    try:
+        wait_for_lines(tmp_path / "gcs.jsonl", 1, 30.0, logger)
+        result = vehicle.fly(m, plan, f"udpin://127.0.0.1:{api}", tmp_path / "fly.jsonl")
+        time.sleep(0.5)  # the logger sees the vehicle on the ground after landing
+        logger.send_signal(signal.SIGINT)
+        _, stderr = logger.communicate(timeout=30.0)
+    finally:
+        if logger.poll() is None:
+            logger.kill()
+            logger.wait()
+    assert result.end == "landed" and set(result.log.entries) == set(plan.visited)
+    assert logger.returncode == 0, stderr
+    flown, watched = (report.read_flight(tmp_path / f) for f in ("fly.jsonl", "gcs.jsonl"))
+    assert watched.t_s[0] <= flown.t_s[0] and watched.t_s[-1] >= flown.t_s[-1]
+    for sid in plan.visited:  # the watcher's live entry lines, as the flight went
+        assert f"entered SN {sid} at t=" in stderr
+    a, b = report.analyse(flown, plan), report.analyse(watched, plan)
+    assert a["k_flown"] == b["k_flown"] == plan.k and set(a["entries"]) == set(b["entries"])
+
+
 ANALYSIS_KEYS_ONLY = ("source", "format", "samples", "sample_rate_hz")
 
 

@@ -5,20 +5,37 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import socket
 import subprocess
+import sys
+from pathlib import Path
 
 import pytest
+from pymavlink import mavutil
 
 import sitl
+from mavplan import mission
+from mavplan.cli import _mission_home
+from mavplan.formats import write
 
 HOME = (-35.363261, 149.165230, 584.0)
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def launcher_env(**env: str) -> dict[str, str]:
+    """The environment a launcher runs in: without the users' build folders, with this Python's
+    ``mavplan`` first on the PATH (builtin.sh runs it), and ``env``."""
+    clean = {k: v for k, v in os.environ.items() if k not in ("ARDUPILOT_DIR", "PX4_AUTOPILOT_DIR")}
+    clean["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{clean.get('PATH', '')}"
+    clean["PYTHONPATH"] = str(ROOT)
+    return {**clean, **env}
 
 
 def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedProcess:
-    clean = {k: v for k, v in os.environ.items() if k not in ("ARDUPILOT_DIR", "PX4_AUTOPILOT_DIR")}
     return subprocess.run(
         ["bash", str(sitl.LAUNCHERS / script), *args],
-        env={**clean, **env},
+        env=launcher_env(**env),
         capture_output=True,
         text=True,
         timeout=30,
@@ -51,6 +68,11 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
         ),
         ("px4_sih.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
         ("px4_sih.sh", ["--mission", "x.txt"], {}, "neither a .plan nor a .waypoints"),
+        ("builtin.sh", ["--speedup", "2"], {}, "usage"),
+        ("builtin.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
+        ("builtin.sh", ["--home", "1,2,3", "--instance", "-1"], {}, "--instance must be a number"),
+        ("builtin.sh", ["--mission", "x.txt"], {}, "unknown mission file extension '.txt'"),
+        ("builtin.sh", ["--home", "47.38,8.52,488,400"], {}, "compass degrees 0..360"),
     ],
 )
 def test_a_launcher_refuses_a_bad_setup_with_the_reason(script, args, env, says):
@@ -68,3 +90,61 @@ def test_each_real_build_starts_through_its_launcher_at_the_home_asked_for(name)
         assert math.isclose(lon, HOME[1], abs_tol=1e-5)
         assert abs(alt - HOME[2]) < 2.0
     assert ap.process.poll() is not None
+
+
+def _free_instance() -> int:
+    """A PX4 instance number N whose API port 14540+N nothing is bound to."""
+    for n in range(20, 400):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", 14540 + n))
+            except OSError:
+                continue
+            return n
+    raise AssertionError("no free port above 14560")
+
+
+def test_builtin_launcher_stands_a_plane_at_a_home_with_heading_on_its_instance_port():
+    """``--home LAT,LON,ALT,HEADING --vehicle fixedwing --instance N``: a plane (heartbeat
+    type 1) sending to 14540+N, as PX4 SITL instance N does, standing at that home in that
+    heading."""
+    n = _free_instance()
+    listen = mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + n}")
+    args = ["--home", "47.38,8.52,488,45", "--vehicle", "fixedwing", "--instance", str(n)]
+    proc = subprocess.Popen(
+        ["bash", str(sitl.LAUNCHERS / "builtin.sh"), *args, "--speedup", "5"],
+        env=launcher_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        heartbeat = listen.recv_match(type="HEARTBEAT", blocking=True, timeout=30)
+        position = listen.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=30)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+        listen.close()
+    assert heartbeat is not None and heartbeat.type == 1, err
+    assert position is not None, err
+    assert (position.lat / 1e7, position.lon / 1e7) == pytest.approx((47.38, 8.52), abs=1e-6)
+    assert position.hdg == 4500  # compass centidegrees
+    assert f"on udpout://127.0.0.1:{14540 + n} and udpout://127.0.0.1:14550" in out
+
+
+def test_sim_stands_at_a_missions_home_in_the_heading_its_geojson_gives(tmp_path):
+    """A .plan keeps no start heading: ``mavplan sim --mission`` takes the one of the .geojson
+    written beside it, as ``mavplan plan`` writes them; a .geojson gives its own."""
+    m = mission.Mission(
+        items=(),
+        home_lat_deg=47.38,
+        home_lon_deg=8.52,
+        home_alt_m=488.0,
+        start_heading_deg=45.0,
+    )
+    alone = write(m, tmp_path / "alone" / "mission.plan")
+    plan = write(m, tmp_path / "mission.plan")
+    geojson = write(m, tmp_path / "mission.geojson")
+    assert _mission_home(geojson) == ((47.38, 8.52, 488.0), 45.0, f" (from {geojson})")
+    assert _mission_home(plan) == ((47.38, 8.52, 488.0), 45.0, f" (from {geojson})")
+    assert _mission_home(alone)[1:] == (0.0, "")
