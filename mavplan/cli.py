@@ -616,8 +616,15 @@ def build_parser() -> argparse.ArgumentParser:
         "multirotor or fixed wing that sends to --url (PX4 SITL's API port) and, as PX4 SITL, "
         "to a ground station on --gcs-url, serving both.",
     )
-    sm.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
-    sm.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
+    sm.add_argument(
+        "--autopilot", choices=("px4", "ardupilot"), default="px4", help="(default px4)"
+    )
+    sm.add_argument(
+        "--vehicle",
+        choices=("multirotor", "fixedwing"),
+        default="multirotor",
+        help="(default multirotor)",
+    )
     sm.add_argument("--speedup", type=float, default=1.0, help="clock speed factor (default 1)")
     sm.add_argument(
         "--loss", type=float, default=0.0, help="fraction of packets dropped each way (default 0)"
@@ -636,7 +643,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument(
         "--url",
         default="udpout://127.0.0.1:14540",
-        help="udpout://HOST:PORT (default, as PX4 SITL), udpin://HOST:PORT or tcpin://HOST:PORT",
+        help="udpout://HOST:PORT (default udpout://127.0.0.1:14540, PX4 SITL's API port), "
+        "udpin://HOST:PORT or tcpin://HOST:PORT",
     )
     sm.add_argument(
         "--gcs-url",
@@ -644,7 +652,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="second link, for a ground station or a logger, as PX4 SITL's "
         "(default udpout://127.0.0.1:14550; none: no second link)",
     )
-    sm.add_argument("--seed", type=int, default=0, help="seed of the packet-loss generator")
+    sm.add_argument(
+        "--seed", type=int, default=0, help="seed of the packet-loss generator (default 0)"
+    )
     sm.set_defaults(func=cmd_sim)
 
     up = sub.add_parser("upload", help="cap the speed, upload a mission and verify it by download")

@@ -18,8 +18,9 @@ from mavplan.mission import PX4_TKO_PITCH_DEG
 from mavplan.sim import SimVehicle, free_udp_port, parse_home, parse_url
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import Mode, flavour
-from mavplan.sim.flight import FlightController, NavItem
+from mavplan.sim.flight import FlightController
 from mavplan.sim.params import ParamStore
+from mavplan.sim.tasks import NavItem
 
 FAST = 50.0  # speedup of the flight tests
 RETRY_S = 0.3  # the test ground station's mission-protocol timeout
@@ -597,6 +598,10 @@ def test_bad_options_are_input_errors(capsys):
     assert math.degrees(stands) == pytest.approx(90.0 - 135.0)
     assert cli.main(["sim", "--url", "tcp://x:1"]) == 2
     assert "scheme" in capsys.readouterr().err
+    assert cli.main(["sim", "--gcs-url", "udpout://x"]) == 2
+    assert "--gcs-url needs HOST:PORT" in capsys.readouterr().err
+    assert cli.main(["sim", "--home", "1,2,3", "--mission", "m.plan"]) == 2
+    assert "--mission or --home, not both" in capsys.readouterr().err
     assert parse_url("udpout://127.0.0.1:14540") == ("udpout", "127.0.0.1", 14540)
 
 

@@ -1,4 +1,4 @@
-"""The flight controller of the built-in vehicle: arming, modes, commands, RTL, landing.
+"""The flight controller of the built-in vehicle: arming, modes, commands, and each step.
 
 It owns the kinematic state and advances it in fixed simulated steps. It knows nothing of
 MAVLink framing: the vehicle module decodes commands into calls here and turns the events
@@ -6,8 +6,8 @@ queued here (status texts, items reached, current item, home) into messages. Pos
 local ENU metres about the origin (the initial home); altitudes are metres above it.
 
 Flying is a sequence of primitive tasks (``tasks``), each flown by the airframe's pilot
-(``airframes``); the mission engine (``mission_runner``), RTL and the flight modes choose the
-next task when one is done.
+(``airframes``); the mission engine (``mission_runner``), RTL (``rtl``) and the flight modes
+choose the next task when one is done; ``land_detector`` says when it is down.
 """
 
 from __future__ import annotations
@@ -29,9 +29,7 @@ from mavplan.sim.land_detector import LandDetector
 from mavplan.sim.mission_runner import MISSION_STATE_COMPLETE, MissionRunner
 from mavplan.sim.params import ParamStore
 from mavplan.sim.rtl import ReturnToLaunch
-from mavplan.sim.tasks import NavItem, Task, goto_task, hold_task, land_task, takeoff_task
-
-__all__ = ["FlightController", "NavItem"]
+from mavplan.sim.tasks import Task, goto_task, hold_task, land_task, takeoff_task
 
 MAV_SEVERITY_CRITICAL = 2
 MAV_SEVERITY_WARNING = 4

@@ -19,25 +19,26 @@ from mavplan.errors import InputError
 SCHEMES = ("udpout", "udpin", "tcpin")
 
 
-def parse_url(url: str) -> tuple[str, str, int]:
-    """``"udpout://127.0.0.1:14540"`` -> ("udpout", "127.0.0.1", 14540); InputError if bad."""
+def parse_url(url: str, option: str = "--url") -> tuple[str, str, int]:
+    """``"udpout://127.0.0.1:14540"`` -> ("udpout", "127.0.0.1", 14540); InputError naming
+    ``option`` if bad."""
     if not isinstance(url, str) or ":" not in url:
-        raise InputError(f"--url must look like udpout://HOST:PORT, got {url!r}")
+        raise InputError(f"{option} must look like udpout://HOST:PORT, got {url!r}")
     scheme, rest = url.split(":", 1)
     rest = rest[2:] if rest.startswith("//") else rest
     if scheme not in SCHEMES:
         raise InputError(
-            f"--url scheme must be one of {', '.join(s + '://' for s in SCHEMES)}, got {url!r}"
+            f"{option} scheme must be one of {', '.join(s + '://' for s in SCHEMES)}, got {url!r}"
         )
     host, sep, port_text = rest.rpartition(":")
     if not sep or not host:
-        raise InputError(f"--url needs HOST:PORT after {scheme}://, got {url!r}")
+        raise InputError(f"{option} needs HOST:PORT after {scheme}://, got {url!r}")
     try:
         port = int(port_text)
     except ValueError:
-        raise InputError(f"--url port must be a number, got {port_text!r} in {url!r}") from None
+        raise InputError(f"{option} port must be a number, got {port_text!r} in {url!r}") from None
     if not 1 <= port <= 65535:
-        raise InputError(f"--url port must be within 1..65535, got {port} in {url!r}")
+        raise InputError(f"{option} port must be within 1..65535, got {port} in {url!r}")
     return scheme, host, port
 
 

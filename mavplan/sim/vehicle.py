@@ -26,11 +26,12 @@ from mavplan.errors import InputError
 from mavplan.geodesy import LocalFrame, Origin
 from mavplan.sim import telemetry
 from mavplan.sim.autopilots import Flavour, flavour
-from mavplan.sim.flight import FlightController, NavItem
+from mavplan.sim.flight import FlightController
 from mavplan.sim.incoming import COMPONENT_ID, Incoming
 from mavplan.sim.link import Link, parse_url
 from mavplan.sim.mission_server import MAV_MISSION_TYPE_MISSION, MissionServer, RawItem
 from mavplan.sim.params import ParamStore
+from mavplan.sim.tasks import NavItem
 from mavplan.sim.telemetry import MSG_HOME_POSITION, MSG_MISSION_CURRENT, Streams
 
 DEFAULT_URL = "udpout://127.0.0.1:14540"
@@ -167,7 +168,7 @@ class SimVehicle:
             raise InputError(f"boot_s must be a non-negative number, got {boot_s!r}")
         parse_url(url)
         if gcs_url is not None:
-            parse_url(gcs_url)
+            parse_url(gcs_url, "--gcs-url")
         self.flavour: Flavour = flavour(autopilot, vehicle)
         if home is None:
             home = DEFAULT_HOME[autopilot]
@@ -397,16 +398,17 @@ class SimVehicle:
         """STATUSTEXT ``text`` on every link: over 50 bytes, as MAVLink 2 chunks of one id, as
         PX4 sends it."""
         data = text.encode()
-        for port in self.ports:
-            mav = port.link.mav
-            if len(data) <= STATUSTEXT_CHUNK:
-                mav.statustext_send(severity, data)
-                continue
-            if port is self.ports[0]:
-                self._text_id = self._text_id % 65535 + 1
+        parts = [(data, 0, 0)]
+        if len(data) > STATUSTEXT_CHUNK:
+            self._text_id = self._text_id % 65535 + 1
             # a last chunk shorter than a whole one ends the text (an empty one if need be)
-            for seq, at in enumerate(range(0, len(data) + 1, STATUSTEXT_CHUNK)):
-                mav.statustext_send(severity, data[at : at + STATUSTEXT_CHUNK], self._text_id, seq)
+            parts = [
+                (data[at : at + STATUSTEXT_CHUNK], self._text_id, seq)
+                for seq, at in enumerate(range(0, len(data) + 1, STATUSTEXT_CHUNK))
+            ]
+        for port in self.ports:
+            for chunk, text_id, seq in parts:
+                port.link.mav.statustext_send(severity, chunk, text_id, seq)
         entry = (self.fc.t, severity, text)
         with self.lock:
             self._texts.append(entry)
