@@ -39,6 +39,11 @@ fixedwing) autostart=10041 model=sihsim_airplane ;;
 *) echo "error: --vehicle must be multirotor or fixedwing, got '$vehicle'" >&2; exit 2 ;;
 esac
 [[ "$instance" =~ ^[0-9]+$ ]] || { echo "error: --instance must be a number >= 0" >&2; exit 2; }
+read -r lat lon alt heading <<<"$home"
+if [ -n "${heading:-}" ]; then
+    echo "error: --home $lat,$lon,$alt,$heading: PX4 SIH takes no start heading (LAT,LON,ALT)" >&2
+    exit 2
+fi
 
 if [ -z "${PX4_AUTOPILOT_DIR:-}" ]; then
     echo "error: set PX4_AUTOPILOT_DIR to your PX4-Autopilot checkout (with a SITL build)" \
@@ -56,7 +61,6 @@ if [ ! -x "$build/bin/px4" ] || [ ! -d "$build/etc" ]; then
     exit 2
 fi
 
-read -r lat lon alt <<<"$home"
 work="${work:-$(mktemp -d -t mavplan-px4-XXXXXX)}"
 mkdir -p "$work/bin"
 cd "$work"

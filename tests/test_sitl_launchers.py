@@ -68,6 +68,7 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
         ),
         ("px4_sih.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
         ("px4_sih.sh", ["--mission", "x.txt"], {}, "neither a .plan nor a .waypoints"),
+        ("px4_sih.sh", ["--home", "47.38,8.52,488,45"], {}, "PX4 SIH takes no start heading"),
         ("builtin.sh", ["--speedup", "2"], {}, "usage"),
         ("builtin.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
         ("builtin.sh", ["--home", "1,2,3", "--instance", "-1"], {}, "--instance must be a number"),
