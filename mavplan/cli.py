@@ -371,7 +371,7 @@ def _fly_and_report(
     report_dir: Path | None,
 ) -> int:
     """Fly ``source`` with ``plan`` on ``url`` (shared by 'fly' and 'demo'), then report."""
-    from mavplan import report, vehicle
+    from mavplan import flightlog, report, vehicle
 
     result = vehicle.fly(source, plan, url, log_path, timeout_s=timeout_s, rate_hz=rate_hz)
     log = result.log
@@ -383,7 +383,7 @@ def _fly_and_report(
         f"logged to {log_path}"
     )
     if report_dir is not None:
-        doc = report.write_report(report.read_flight(log_path), plan, report_dir)
+        doc = report.write_report(flightlog.read_flight(log_path), plan, report_dir)
         print(report.summary(doc))
         print(f"wrote      {report_dir / 'report.json'}, report.png, report.html")
     return 0
@@ -420,11 +420,11 @@ def cmd_log(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from mavplan import report
+    from mavplan import flightlog, report
     from mavplan.planning import load_plan
 
     plan = load_plan(args.plan)
-    doc = report.write_report(report.read_flight(args.flight), plan, args.output)
+    doc = report.write_report(flightlog.read_flight(args.flight), plan, args.output)
     print(report.summary(doc))
     out = Path(args.output)
     print(f"wrote      {out / 'report.json'}, {out / 'report.png'}, {out / 'report.html'}")

@@ -1,39 +1,43 @@
-"""The logs the autopilot itself writes: ArduPilot dataflash (.BIN) and PX4 ULog (.ulg).
+"""Every flight log mavplan reads, into one ``Track``: ours and the autopilot's.
 
-Both are read with the field's own readers (pymavlink's DFReader, pyulog) into the same ``Track``
-as our live JSONL, from the messages that the autopilot's GLOBAL_POSITION_INT is made of, so a
-report of the on-board log gives the K, entries and missed disks of the live log of that flight:
+- our JSONL (one ``FlightSample`` per line, written by ``mavplan log``/``fly``);
+- a MAVLink telemetry log (.tlog, as QGroundControl and MAVProxy save it), through pymavlink;
+- the logs the autopilot itself writes, with the field's own readers (pymavlink's DFReader,
+  pyulog): ArduPilot dataflash (.BIN) and PX4 ULog (.ulg), from the messages that the
+  autopilot's GLOBAL_POSITION_INT is made of, so a report of the on-board log gives the K,
+  entries and missed disks of the live log of that flight:
 
-- ArduPilot: ``POS`` (the AHRS/EKF position: Lat, Lng, RelHomeAlt), the horizontal velocity
-  VN, VE of ``XKF1`` from the primary EKF3 core (``XKF4.PI``), the current mission item from
-  ``MISE`` (mission items as they start; NAV commands only, as MISSION_CURRENT counts them).
-- PX4: ``vehicle_global_position`` (lat, lon), ``vehicle_local_position`` (vx, vy; z against
-  ``home_position.z`` for the altitude above home), ``mission_result.seq_current``.
+  - ArduPilot: ``POS`` (the AHRS/EKF position: Lat, Lng, RelHomeAlt), the horizontal velocity
+    VN, VE of ``XKF1`` from the primary EKF3 core (``XKF4.PI``), the current mission item from
+    ``MISE`` (mission items as they start; NAV commands only, as MISSION_CURRENT counts them).
+  - PX4: ``vehicle_global_position`` (lat, lon), ``vehicle_local_position`` (vx, vy; z against
+    ``home_position.z`` for the altitude above home), ``mission_result.seq_current``.
 
-Times are the autopilot's boot clock (``TimeUS``, ``timestamp``: µs) in seconds, as the live
-log's ``time_boot_ms``. A log that stops while the vehicle is still armed (a truncated file, or
-damage the reader cannot pass) or that has a hole in its position samples (damage the reader
-skipped) is read as far as it goes, with a warning in ``Track.warnings`` that says where. A
-message the damage begins inside is read whole by either reader, its tail as the damage left it:
-erased flash (0xff bytes) reads as NaN floats, so samples with a value no log holds are dropped.
+Times are the vehicle's own boot clock in seconds (``GLOBAL_POSITION_INT.time_boot_ms``;
+``TimeUS``, ``timestamp`` in µs), so a sped-up simulator gives vehicle time. An on-board log that
+stops while the vehicle is still armed (a truncated file, or damage the reader cannot pass) or
+that has a hole in its position samples (damage the reader skipped) is read as far as it goes,
+with a warning in ``Track.warnings`` that says where. A message the damage begins inside is read
+whole by either reader, its tail as the damage left it: erased flash (0xff bytes) reads as NaN
+floats, so samples with a value no log holds are dropped.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
+import json
 import math
 import os
 import sys
 from collections.abc import Iterator
-from dataclasses import replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mavplan.errors import InputError
-from mavplan.report import FlightSample, Track
 
 GAP_FACTOR = 5.0
 """A pause between position samples longer than this many times their median interval is a hole
@@ -44,6 +48,164 @@ MAV_CMD_NAV_LAST = 95
 
 PX4_ARMING_STATE_ARMED = 2
 """vehicle_status.arming_state when armed."""
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+@dataclass(frozen=True)
+class FlightSample:
+    """One position sample: one line of a JSONL flight log.
+
+    ``t_s`` is vehicle time (s), ``rel_alt_m`` the altitude above home (m), ``ground_speed_m_s``
+    the horizontal speed (m/s) and ``item`` the current mission item (None when unknown).
+    """
+
+    t_s: float
+    lat_deg: float
+    lon_deg: float
+    rel_alt_m: float
+    ground_speed_m_s: float
+    item: int | None = None
+
+    def to_json(self) -> str:
+        """The sample as one JSON line (no newline)."""
+        return json.dumps(asdict(self), allow_nan=False, separators=(",", ":"))
+
+    @classmethod
+    def from_json(cls, line: str) -> FlightSample:
+        """Parse one JSON line; ValueError/TypeError when it is not a sample."""
+        doc = json.loads(line)
+        sample = cls(**doc)
+        values = [sample.t_s, sample.lat_deg, sample.lon_deg, sample.rel_alt_m]
+        values.append(sample.ground_speed_m_s)
+        if not all(_is_number(v) and math.isfinite(v) for v in values):
+            raise ValueError(f"non-numeric field in {doc}")
+        if sample.item is not None and not isinstance(sample.item, int):
+            raise ValueError(f"item must be an integer or null, got {sample.item!r}")
+        return sample
+
+    @classmethod
+    def from_global_position_int(cls, msg: Any, item: int | None) -> FlightSample:
+        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields)."""
+        get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
+        return cls(
+            t_s=get("time_boot_ms") / 1000.0,
+            lat_deg=get("lat") / 1e7,
+            lon_deg=get("lon") / 1e7,
+            rel_alt_m=get("relative_alt") / 1000.0,
+            ground_speed_m_s=math.hypot(get("vx"), get("vy")) / 100.0,
+            item=item,
+        )
+
+
+@dataclass(frozen=True)
+class Track:
+    """A flown track: arrays of equal length, one entry per sample, in time order."""
+
+    t_s: np.ndarray
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    rel_alt_m: np.ndarray
+    ground_speed_m_s: np.ndarray
+    item: np.ndarray
+    """Current mission item per sample, −1 when unknown."""
+    source: str = ""
+    format: str = "jsonl"
+    warnings: tuple[str, ...] = ()
+    """What the reader found wrong with the log (cut short, damaged), each saying where."""
+
+    def __len__(self) -> int:
+        return len(self.t_s)
+
+    @classmethod
+    def from_samples(cls, samples: list[FlightSample], source: str, fmt: str) -> Track:
+        """Sort by time and drop samples that repeat an earlier timestamp (duplicated packets)."""
+        samples = sorted(samples, key=lambda s: s.t_s)
+        kept = [s for i, s in enumerate(samples) if i == 0 or s.t_s > samples[i - 1].t_s]
+        if not kept:
+            raise InputError(f"{source}: no position samples in the flight log")
+
+        def col(name: str) -> np.ndarray:
+            return np.array([getattr(s, name) for s in kept], float)
+
+        items = np.array([-1 if s.item is None else s.item for s in kept], int)
+        return cls(
+            col("t_s"),
+            col("lat_deg"),
+            col("lon_deg"),
+            col("rel_alt_m"),
+            col("ground_speed_m_s"),
+            items,
+            source,
+            fmt,
+        )
+
+
+# --------------------------------------------------------------------------- our JSONL, a .tlog
+
+
+def read_jsonl(path: str | Path) -> Track:
+    """Read our JSONL flight log. A last line cut short by a killed logger is ignored; any other
+    bad line is an InputError naming the line."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").split("\n")
+    except UnicodeDecodeError:
+        raise InputError(
+            f"{path}: not a JSONL flight log (not text); flight logs are read by their suffix: "
+            ".jsonl, .tlog, .BIN (ArduPilot), .ulg (PX4)"
+        ) from None
+    samples = []
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            samples.append(FlightSample.from_json(line))
+        except (ValueError, TypeError) as exc:
+            if n == len(lines):  # the unterminated last line of a log whose writer died
+                break
+            raise InputError(f"{path} line {n}: not a flight sample ({exc})") from None
+    return Track.from_samples(samples, str(path), "jsonl")
+
+
+def read_tlog(path: str | Path) -> Track:
+    """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item) from a MAVLink .tlog.
+
+    Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
+    also holds a ground station's own traffic or a second vehicle is read for one vehicle.
+    """
+    from pymavlink import mavutil
+
+    path = Path(path)
+    try:
+        mlog = mavutil.mavlink_connection(str(path), robust_parsing=True)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open as a MAVLink log: {exc}") from None
+    samples: list[FlightSample] = []
+    source: tuple[int, int] | None = None
+    item: int | None = None
+    try:
+        while True:
+            msg = mlog.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_CURRENT"])
+            if msg is None:
+                break
+            sender = (msg.get_srcSystem(), msg.get_srcComponent())
+            if msg.get_type() == "MISSION_CURRENT":
+                if source is None or sender == source:
+                    item = int(msg.seq)
+                continue
+            if source is None:
+                source = sender
+            if sender == source:
+                samples.append(FlightSample.from_global_position_int(msg, item))
+    finally:
+        mlog.close()
+    return Track.from_samples(samples, str(path), "tlog")
+
+
+# --------------------------------------------------------------------------- on-board logs
 
 
 def _readable(s: FlightSample) -> bool:
@@ -212,3 +374,17 @@ def read_ulog(path: str | Path) -> Track:
         raise InputError(f"{path}: no valid position samples in the ULog")
     armed = _latest(log, "vehicle_status", "arming_state", t[-1:], 0)[0] == PX4_ARMING_STATE_ARMED
     return _track(samples, path, "ulog", bool(armed))
+
+
+def read_flight(path: str | Path) -> Track:
+    """Read a flight log by its suffix: ``.tlog`` (MAVLink), ``.bin`` (ArduPilot dataflash),
+    ``.ulg`` (PX4 ULog) or anything else as our JSONL."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"flight log {str(path)!r} does not exist")
+    readers = {
+        ".tlog": read_tlog,
+        ".bin": read_dataflash,
+        ".ulg": read_ulog,
+    }
+    return readers.get(path.suffix.lower(), read_jsonl)(path)

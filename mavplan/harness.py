@@ -72,7 +72,7 @@ def fly_builtin(
 ) -> BuiltinFlight:
     """Fly mission ``m`` of ``plan`` in the built-in vehicle at ``speedup``, logging to
     ``out_dir``/flight.jsonl; the vehicle falls silent after ``timeout_s`` wall seconds."""
-    from mavplan import report, vehicle
+    from mavplan import flightlog, report, vehicle
 
     port = free_udp_port()
     sim = SimVehicle(
@@ -89,7 +89,7 @@ def fly_builtin(
     try:
         log = Path(out_dir) / "flight.jsonl"
         result = vehicle.fly(m, plan, f"udpin://127.0.0.1:{port}", log)
-        r = report.analyse(report.read_flight(log), plan)
+        r = report.analyse(flightlog.read_flight(log), plan)
         raw = sim.track()
     finally:
         watchdog.cancel()

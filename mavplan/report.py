@@ -1,10 +1,8 @@
 """Post-flight coverage report: which disks a flown track really entered, judged by the referee.
 
-Pure functions over a flight log and the plan it flew. A flight log is our JSONL (one
-``FlightSample`` per line, written by ``mavplan log``/``fly``), a MAVLink telemetry log (.tlog,
-as QGroundControl and MAVProxy save it), read through pymavlink, or the autopilot's own log
-(ArduPilot .BIN, PX4 .ulg: ``mavplan.flightlog``). Times are the vehicle's own clock
-(``GLOBAL_POSITION_INT.time_boot_ms``) in seconds, so a sped-up simulator reports vehicle time.
+Pure functions over a flown ``Track`` (as ``mavplan.flightlog`` reads any flight log: JSONL,
+.tlog, .BIN, .ulg) and the plan it flew. Times are the vehicle's own clock in seconds, so a
+sped-up simulator reports vehicle time.
 
 Flight time is measured from *departure* (the last sample within ``STATION_RADIUS_M`` of the first
 position before the vehicle leaves it) to *arrival* (the first later sample within
@@ -26,16 +24,15 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mavplan import geometry
-from mavplan.errors import InputError
+from mavplan.flightlog import Track
 from mavplan.planning.result import Plan
 
 STATION_RADIUS_M = 3.0
@@ -51,177 +48,6 @@ FIXED_WING_SPEED_RTOL = 0.05
 """The same for a plan with a turn radius, as a fraction of V_max when larger: a fixed wing holds
 its airspeed by trading height for speed (TECS) and its airspeed parameters are rounded (the
 real plane-jet's legs topped at 51.6 m/s, 3 % over, at V_max 50)."""
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-@dataclass(frozen=True)
-class FlightSample:
-    """One position sample: one line of a JSONL flight log.
-
-    ``t_s`` is vehicle time (s), ``rel_alt_m`` the altitude above home (m), ``ground_speed_m_s``
-    the horizontal speed (m/s) and ``item`` the current mission item (None when unknown).
-    """
-
-    t_s: float
-    lat_deg: float
-    lon_deg: float
-    rel_alt_m: float
-    ground_speed_m_s: float
-    item: int | None = None
-
-    def to_json(self) -> str:
-        """The sample as one JSON line (no newline)."""
-        return json.dumps(asdict(self), allow_nan=False, separators=(",", ":"))
-
-    @classmethod
-    def from_json(cls, line: str) -> FlightSample:
-        """Parse one JSON line; ValueError/TypeError when it is not a sample."""
-        doc = json.loads(line)
-        sample = cls(**doc)
-        values = [sample.t_s, sample.lat_deg, sample.lon_deg, sample.rel_alt_m]
-        values.append(sample.ground_speed_m_s)
-        if not all(_is_number(v) and math.isfinite(v) for v in values):
-            raise ValueError(f"non-numeric field in {doc}")
-        if sample.item is not None and not isinstance(sample.item, int):
-            raise ValueError(f"item must be an integer or null, got {sample.item!r}")
-        return sample
-
-    @classmethod
-    def from_global_position_int(cls, msg: Any, item: int | None) -> FlightSample:
-        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields)."""
-        get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
-        return cls(
-            t_s=get("time_boot_ms") / 1000.0,
-            lat_deg=get("lat") / 1e7,
-            lon_deg=get("lon") / 1e7,
-            rel_alt_m=get("relative_alt") / 1000.0,
-            ground_speed_m_s=math.hypot(get("vx"), get("vy")) / 100.0,
-            item=item,
-        )
-
-
-@dataclass(frozen=True)
-class Track:
-    """A flown track: arrays of equal length, one entry per sample, in time order."""
-
-    t_s: np.ndarray
-    lat_deg: np.ndarray
-    lon_deg: np.ndarray
-    rel_alt_m: np.ndarray
-    ground_speed_m_s: np.ndarray
-    item: np.ndarray
-    """Current mission item per sample, −1 when unknown."""
-    source: str = ""
-    format: str = "jsonl"
-    warnings: tuple[str, ...] = ()
-    """What the reader found wrong with the log (cut short, damaged), each saying where."""
-
-    def __len__(self) -> int:
-        return len(self.t_s)
-
-    @classmethod
-    def from_samples(cls, samples: list[FlightSample], source: str, fmt: str) -> Track:
-        """Sort by time and drop samples that repeat an earlier timestamp (duplicated packets)."""
-        samples = sorted(samples, key=lambda s: s.t_s)
-        kept = [s for i, s in enumerate(samples) if i == 0 or s.t_s > samples[i - 1].t_s]
-        if not kept:
-            raise InputError(f"{source}: no position samples in the flight log")
-
-        def col(name: str) -> np.ndarray:
-            return np.array([getattr(s, name) for s in kept], float)
-
-        items = np.array([-1 if s.item is None else s.item for s in kept], int)
-        return cls(
-            col("t_s"),
-            col("lat_deg"),
-            col("lon_deg"),
-            col("rel_alt_m"),
-            col("ground_speed_m_s"),
-            items,
-            source,
-            fmt,
-        )
-
-
-# --------------------------------------------------------------------------- reading logs
-
-
-def read_jsonl(path: str | Path) -> Track:
-    """Read our JSONL flight log. A last line cut short by a killed logger is ignored; any other
-    bad line is an InputError naming the line."""
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").split("\n")
-    except UnicodeDecodeError:
-        raise InputError(
-            f"{path}: not a JSONL flight log (not text); flight logs are read by their suffix: "
-            ".jsonl, .tlog, .BIN (ArduPilot), .ulg (PX4)"
-        ) from None
-    samples = []
-    for n, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            samples.append(FlightSample.from_json(line))
-        except (ValueError, TypeError) as exc:
-            if n == len(lines):  # the unterminated last line of a log whose writer died
-                break
-            raise InputError(f"{path} line {n}: not a flight sample ({exc})") from None
-    return Track.from_samples(samples, str(path), "jsonl")
-
-
-def read_tlog(path: str | Path) -> Track:
-    """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item) from a MAVLink .tlog.
-
-    Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
-    also holds a ground station's own traffic or a second vehicle is read for one vehicle.
-    """
-    from pymavlink import mavutil
-
-    path = Path(path)
-    try:
-        mlog = mavutil.mavlink_connection(str(path), robust_parsing=True)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot open as a MAVLink log: {exc}") from None
-    samples: list[FlightSample] = []
-    source: tuple[int, int] | None = None
-    item: int | None = None
-    try:
-        while True:
-            msg = mlog.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_CURRENT"])
-            if msg is None:
-                break
-            sender = (msg.get_srcSystem(), msg.get_srcComponent())
-            if msg.get_type() == "MISSION_CURRENT":
-                if source is None or sender == source:
-                    item = int(msg.seq)
-                continue
-            if source is None:
-                source = sender
-            if sender == source:
-                samples.append(FlightSample.from_global_position_int(msg, item))
-    finally:
-        mlog.close()
-    return Track.from_samples(samples, str(path), "tlog")
-
-
-def read_flight(path: str | Path) -> Track:
-    """Read a flight log by its suffix: ``.tlog`` (MAVLink), ``.bin`` (ArduPilot dataflash),
-    ``.ulg`` (PX4 ULog) or anything else as our JSONL."""
-    from mavplan import flightlog
-
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"flight log {str(path)!r} does not exist")
-    readers = {
-        ".tlog": read_tlog,
-        ".bin": flightlog.read_dataflash,
-        ".ulg": flightlog.read_ulog,
-    }
-    return readers.get(path.suffix.lower(), read_jsonl)(path)
 
 
 # --------------------------------------------------------------------------- coverage

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import sitl
-from mavplan import geometry, mission, planning, report, scenario, vehicle
+from mavplan import flightlog, geometry, mission, planning, report, scenario, vehicle
 from mavplan.planning.result import Plan
 from mavplan.vehicle import flight
 from mavplan.vehicle.link import Link
@@ -171,7 +171,7 @@ def fly(airframe: Airframe, plan: Plan, out: Path) -> Flight:
         wall = time.monotonic() - t0
         for log in ap.logs():  # the autopilot's own log, kept for a look afterwards
             shutil.copy(log, out)
-    track = report.read_flight(out / "flight.jsonl")
+    track = flightlog.read_flight(out / "flight.jsonl")
     xy = report.track_enu(track, plan)
     first_leg = 1 + next(
         i

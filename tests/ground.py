@@ -15,7 +15,7 @@ import threading
 import time
 from pathlib import Path
 
-from mavplan import report
+from mavplan import flightlog
 
 NOT_LISTENING_RETRY_S = 0.5
 """A ground station found not listening is sent nothing for this long (wall seconds), so that
@@ -135,7 +135,7 @@ def assert_valid_log(path: Path) -> list[dict]:
     text = path.read_text(encoding="utf-8")
     assert text.endswith("\n")
     lines = text.splitlines()
-    samples = [report.FlightSample.from_json(line) for line in lines]
+    samples = [flightlog.FlightSample.from_json(line) for line in lines]
     t = [s.t_s for s in samples]
     assert t == sorted(t)
     return [json.loads(line) for line in lines]

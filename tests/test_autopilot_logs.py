@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import sitl
-from mavplan import cli, mission, planning, report, vehicle
+from mavplan import cli, flightlog, mission, planning, report, vehicle
 from mavplan.errors import InputError
 from mavplan.scenario import random_scenario
 from mavplan.vehicle.flight import first
@@ -75,14 +75,14 @@ def flight(request, tmp_path_factory):
         (log,) = ap.logs()
         onboard = d / log.name
         shutil.copy(log, onboard)
-    track = report.read_flight(onboard)
+    track = flightlog.read_flight(onboard)
     return {"name": name, "plan": plan, "dir": d, "live": live, "log": onboard, "track": track}
 
 
 FORMAT = {"arducopter": "dataflash", "px4": "ulog"}
 
 
-def departure_s(track: report.Track, plan) -> float:
+def departure_s(track: flightlog.Track, plan) -> float:
     """Vehicle time (s) at which the report puts the departure."""
     cov = report.Coverage(plan)
     for t, (x, y) in zip(track.t_s.tolist(), report.track_enu(track, plan), strict=True):
@@ -100,7 +100,7 @@ def entered_at_s(r: dict, t_departure_s: float) -> dict[str, float]:
 @pytest.mark.parametrize("planned_t_s", [36.0, 55.0], ids=["plan-flown", "wider-plan"])
 def test_the_autopilots_log_gives_the_live_logs_k_entries_and_missed_disks(flight, planned_t_s):
     plan = flown_plan(planned_t_s)
-    live_track = report.read_flight(flight["live"])
+    live_track = flightlog.read_flight(flight["live"])
     live = report.analyse(live_track, plan)
     onboard_track = flight["track"]
     onboard = report.analyse(onboard_track, plan)
@@ -152,7 +152,7 @@ def test_a_log_cut_short_reports_the_flight_up_to_the_cut_and_says_where(flight,
     plan = flight["plan"]
     at, _ = mid_flight(flight)
     cut = damaged(flight, tmp_path, "cut", lambda b: b.__delitem__(slice(at, None)))
-    full, part = flight["track"], report.read_flight(cut)
+    full, part = flight["track"], flightlog.read_flight(cut)
     t_end = float(part.t_s[-1])
     # the damage adds one warning to those of the whole log (a loaded SITL may leave real gaps)
     (warning,) = set(part.warnings) - set(full.warnings)
@@ -204,7 +204,7 @@ def test_a_position_whose_values_are_erased_is_skipped_and_said(flight, tmp_path
         b[lo:hi] = b"\xff" * (hi - lo)
 
     full = flight["track"]
-    part = report.read_flight(damaged(flight, tmp_path, "erased", erase))
+    part = flightlog.read_flight(damaged(flight, tmp_path, "erased", erase))
     assert np.setdiff1d(full.t_s, part.t_s).tolist() == [t_hit]
     (warning,) = set(part.warnings) - set(full.warnings)
     assert warning == (
@@ -227,7 +227,7 @@ def test_a_log_overwritten_in_the_middle_is_read_around_the_damage_and_says_wher
 
     plan = flight["plan"]
     full = flight["track"]
-    part = report.read_flight(damaged(flight, tmp_path, "holed", overwrite))
+    part = flightlog.read_flight(damaged(flight, tmp_path, "holed", overwrite))
     lost = np.setdiff1d(full.t_s, part.t_s)
     assert t_hit in lost
     columns = (part.t_s, part.lat_deg, part.lon_deg, part.rel_alt_m, part.ground_speed_m_s)
@@ -252,4 +252,4 @@ def test_a_log_overwritten_in_the_middle_is_read_around_the_damage_and_says_wher
 def test_a_log_cut_to_its_first_kilobyte_is_a_clear_error(flight, tmp_path):
     cut = damaged(flight, tmp_path, "head", lambda b: b.__delitem__(slice(1024, None)))
     with pytest.raises(InputError, match=f"^{re.escape(str(cut))}: "):
-        report.read_flight(cut)
+        flightlog.read_flight(cut)

@@ -20,7 +20,7 @@ import px4_facts
 import pytest
 from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
-from mavplan import cli, formats, geometry, mission, planning, report, vehicle
+from mavplan import cli, flightlog, formats, geometry, mission, planning, report, vehicle
 from mavplan.errors import UploadError
 from mavplan.scenario import random_scenario, save
 from mavplan.sim import SimVehicle, free_udp_port
@@ -126,7 +126,7 @@ def test_a_flight_collects_the_planned_sensors_within_v_max(vehicles, tmp_path, 
     assert (sim.status().mission_state, sim.status().mission_current) == end
     assert sim.status().landed_state == 1
     # the report on the telemetry log
-    r = report.analyse(report.read_flight(log), plan)
+    r = report.analyse(flightlog.read_flight(log), plan)
     assert r["k_flown"] == r["k_planned"] == plan.k
     assert r["missed"] == [] and set(r["flown"]) == set(plan.visited)
     assert r["max_ground_speed_m_s"] <= V_MAX_M_S + SPEED_TOL_M_S
@@ -190,7 +190,7 @@ def test_the_logger_keeps_10_samples_per_second_of_vehicle_time(vehicles, tmp_pa
             return await record(link, plan, tmp_path / "f.jsonl", stop=stop, rate_hz=10.0)
 
     result = asyncio.run(log_for(2.0))
-    t = report.read_flight(tmp_path / "f.jsonl").t_s
+    t = flightlog.read_flight(tmp_path / "f.jsonl").t_s
     assert len(t) == result.samples >= 50  # 2 wall seconds are 10 vehicle seconds
     assert 0.09 <= np.median(np.diff(t)) <= 0.2  # 10 Hz asked, at least 5 Hz required
 
@@ -269,11 +269,11 @@ def test_a_killed_logger_leaves_a_valid_log_up_to_its_last_line(routed_flight):
     samples = assert_valid_log(d / "killed.jsonl")
     assert len(samples) >= routed_flight["lines_before_kill"] > 0
     # each line it wrote is a position the vehicle really sent (as the router recorded it)
-    tlog = report.read_flight(d / "flight.tlog")
+    tlog = flightlog.read_flight(d / "flight.tlog")
     sent = dict(zip(tlog.t_s.tolist(), zip(tlog.lat_deg, tlog.lon_deg, strict=True), strict=True))
     for s in samples:
         assert sent[s["t_s"]] == pytest.approx((s["lat_deg"], s["lon_deg"]), abs=1e-9)
-    assert report.read_flight(d / "killed.jsonl").t_s[-1] == samples[-1]["t_s"]
+    assert flightlog.read_flight(d / "killed.jsonl").t_s[-1] == samples[-1]["t_s"]
 
 
 def test_ctrl_c_stops_the_logger_cleanly_and_keeps_the_log(routed_flight):
@@ -313,7 +313,7 @@ def test_a_logger_on_the_ground_station_port_watches_the_flight_fly_flies(vehicl
             logger.wait()
     assert result.end == "landed" and set(result.log.entries) == set(plan.visited)
     assert logger.returncode == 0, stderr
-    flown, watched = (report.read_flight(tmp_path / f) for f in ("fly.jsonl", "gcs.jsonl"))
+    flown, watched = (flightlog.read_flight(tmp_path / f) for f in ("fly.jsonl", "gcs.jsonl"))
     assert watched.t_s[0] <= flown.t_s[0] and watched.t_s[-1] >= flown.t_s[-1]
     for sid in plan.visited:  # the watcher's live entry lines, as the flight went
         assert f"entered SN {sid} at t=" in stderr
@@ -326,10 +326,10 @@ ANALYSIS_KEYS_ONLY = ("source", "format", "samples", "sample_rate_hz")
 
 def test_a_tlog_of_the_flight_gives_the_same_report_as_its_jsonl(routed_flight):
     d, plan = routed_flight["dir"], routed_flight["plan"]
-    from_tlog = report.analyse(report.read_flight(d / "flight.tlog"), plan)
+    from_tlog = report.analyse(flightlog.read_flight(d / "flight.tlog"), plan)
     assert from_tlog["format"] == "tlog" and from_tlog["samples"] > 100
     for log in ("fly.jsonl", "interrupted.jsonl"):
-        from_jsonl = report.analyse(report.read_flight(d / log), plan)
+        from_jsonl = report.analyse(flightlog.read_flight(d / log), plan)
         for key in ANALYSIS_KEYS_ONLY:
             del from_jsonl[key]
         assert from_jsonl == {k: v for k, v in from_tlog.items() if k not in ANALYSIS_KEYS_ONLY}

@@ -142,7 +142,7 @@ def good(tmp_path_factory) -> Path:
     our JSONL and as a MAVLink .tlog."""
     from pymavlink.dialects.v20 import common
 
-    from mavplan import report
+    from mavplan import flightlog
     from mavplan.planning import load_plan
 
     d = tmp_path_factory.mktemp("good")
@@ -154,7 +154,7 @@ def good(tmp_path_factory) -> Path:
     xy = np.vstack([p[i] + np.outer(s, p[i + 1] - p[i]) for i in range(len(p) - 1)])
     lat, lon = plan.scenario.frame().to_geodetic(xy[:, 0], xy[:, 1])
     samples = [
-        report.FlightSample(float(t), float(a), float(b), 50.0, 10.0, 1).to_json()
+        flightlog.FlightSample(float(t), float(a), float(b), 50.0, 10.0, 1).to_json()
         for t, (a, b) in enumerate(zip(lat, lon, strict=True))
     ]
     (d / "flight.jsonl").write_text("\n".join(samples) + "\n")

@@ -33,7 +33,7 @@ import numpy as np
 import pytest
 
 import sitl
-from mavplan import cli, formats, mission, planning, report, vehicle
+from mavplan import cli, flightlog, formats, mission, planning, report, vehicle
 from mavplan.atmosphere import eas2tas, isa
 from mavplan.geodesy import Origin
 from mavplan.scenario import random_scenario
@@ -374,7 +374,7 @@ def _session(name: str, side: str, plan, profile: mission.VehicleProfile, d: Pat
             for f in ("mission.plan", "mission.waypoints")
         ]
     out["session_wall_s"] = time.monotonic() - t0
-    out["report"] = report.analyse(report.read_flight(d / "flight.jsonl"), plan)
+    out["report"] = report.analyse(flightlog.read_flight(d / "flight.jsonl"), plan)
     return out
 
 
@@ -462,7 +462,7 @@ def test_arduplane_flight_reports_what_it_collected(plane):
     assert result.end == "loitering"
     assert r["k_flown"] == r["k_planned"] == plane["plan"].k
     assert r["flown_length_m"] < 1.5 * r["planned_length_m"]  # no sample before the origin
-    speeds = report.read_flight(plane["dir"] / "flight.jsonl").ground_speed_m_s
+    speeds = flightlog.read_flight(plane["dir"] / "flight.jsonl").ground_speed_m_s
     assert np.median(speeds[speeds > 5.0]) <= 1.1 * PLANE_V_MAX_M_S  # cruise near AIRSPEED_CRUISE
 
 

@@ -20,7 +20,7 @@ import pytest
 from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
 import sitl
-from mavplan import formats, mission, planning, report, vehicle
+from mavplan import flightlog, formats, mission, planning, report, vehicle
 from mavplan.errors import UploadError
 from mavplan.geodesy import Origin
 from mavplan.scenario import random_scenario
@@ -194,7 +194,7 @@ def test_the_real_flight_collects_every_planned_sensor_within_v_max(real_px4):
     assert 0 < plan.k < plan.scenario.n
     assert result.upload.speed.effective_m_s == V_MAX_M_S and result.upload.warning is None
     assert result.end == "landed"
-    r = report.analyse(report.read_flight(real_px4["dir"] / "fly.jsonl"), plan)
+    r = report.analyse(flightlog.read_flight(real_px4["dir"] / "fly.jsonl"), plan)
     assert r["k_flown"] == r["k_planned"] == plan.k
     assert r["missed"] == [] and set(r["flown"]) == set(plan.visited)
     assert r["max_ground_speed_m_s"] <= 1.05 * V_MAX_M_S
@@ -213,9 +213,9 @@ def test_a_logger_whose_link_is_cut_mid_flight_ends_cleanly_with_its_log_whole(r
     assert f"link lost ({len(samples)} samples logged to {d / 'logger.jsonl'})" in stderr
     assert len(samples) >= real_px4["lines_at_cut"] > 0
     # it stopped with the cut, long before the landing; every line is a position PX4 really sent
-    fly = report.read_flight(d / "fly.jsonl")
+    fly = flightlog.read_flight(d / "fly.jsonl")
     assert samples[-1]["t_s"] < fly.t_s[-1] and samples[-1]["item"] < fly.item[-1]
-    tlog = report.read_flight(d / "flight.tlog")
+    tlog = flightlog.read_flight(d / "flight.tlog")
     sent = dict(zip(tlog.t_s.tolist(), zip(tlog.lat_deg, tlog.lon_deg, strict=True), strict=True))
     for s in samples:
         assert sent[s["t_s"]] == pytest.approx((s["lat_deg"], s["lon_deg"]), abs=1e-9)

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mavplan import cli, geometry, report
+from mavplan import cli, flightlog, geometry, report
 from mavplan.errors import InputError
 from mavplan.planning.result import finish_plan
 from mavplan.scenario import random_scenario
@@ -46,13 +46,13 @@ def fly_polyline(plan, polyline, speed=SPEED, dt=DT, ground_s=2.0):
     lat, lon = plan.scenario.frame().to_geodetic(x, y)
     moving = np.r_[np.zeros(len(t) - len(s)), np.full(len(s), speed)]
     return [
-        report.FlightSample(float(a), float(b), float(c), 50.0, float(v), i)
+        flightlog.FlightSample(float(a), float(b), float(c), 50.0, float(v), i)
         for i, (a, b, c, v) in enumerate(zip(t, lat, lon, moving, strict=True))
     ]
 
 
 def track(samples):
-    return report.Track.from_samples(samples, "test", "jsonl")
+    return flightlog.Track.from_samples(samples, "test", "jsonl")
 
 
 def departure_s(speed=SPEED, dt=DT):
@@ -143,7 +143,7 @@ def test_jsonl_round_trip_and_a_torn_last_line(plan, tmp_path):
     path = tmp_path / "flight.jsonl"
     text = "".join(s.to_json() + "\n" for s in samples)
     path.write_text(text + samples[0].to_json()[:17], encoding="utf-8")  # killed mid-write
-    t = report.read_flight(path)
+    t = flightlog.read_flight(path)
     assert len(t) == len(samples)
     assert t.t_s[0] == samples[0].t_s and t.lat_deg[-1] == samples[-1].lat_deg
     assert report.analyse(t, plan)["k_flown"] == plan.k
@@ -156,15 +156,15 @@ def test_a_bad_line_inside_the_log_names_its_line(plan, tmp_path):
     path = tmp_path / "flight.jsonl"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     with pytest.raises(InputError, match="line 3"):
-        report.read_flight(path)
+        flightlog.read_flight(path)
 
 
 def test_missing_or_empty_logs_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
-        report.read_flight(tmp_path / "nope.jsonl")
+        flightlog.read_flight(tmp_path / "nope.jsonl")
     (tmp_path / "empty.jsonl").write_text("", encoding="utf-8")
     with pytest.raises(InputError, match="no position samples"):
-        report.read_flight(tmp_path / "empty.jsonl")
+        flightlog.read_flight(tmp_path / "empty.jsonl")
 
 
 def test_live_coverage_matches_the_offline_report(plan):
@@ -197,7 +197,7 @@ def test_a_file_that_is_not_the_log_its_suffix_says_is_a_clear_error(
     path = tmp_path / name
     path.write_bytes(content)
     with pytest.raises(InputError, match=f"^{re.escape(str(path))}: {says}"):
-        report.read_flight(path)
+        flightlog.read_flight(path)
     plan.save(tmp_path / "plan.json")
     argv = ["report", str(path), "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "r")]
     assert cli.main(argv) == 2

@@ -267,7 +267,7 @@ def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> s
     V_max and what to plan for instead; None otherwise."""
     import numpy as np
 
-    from mavplan.report import read_flight
+    from mavplan.flightlog import read_flight
 
     speeds = read_flight(log_path).ground_speed_m_s
     flying = speeds[speeds > 0.5 * set_m_s]

@@ -19,8 +19,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from mavplan.errors import InputError, LinkError
+from mavplan.flightlog import FlightSample
 from mavplan.progress import ProgressLine, say
-from mavplan.report import Coverage, FlightSample
+from mavplan.report import Coverage
 
 if TYPE_CHECKING:
     from mavplan.planning.result import Plan
