@@ -31,7 +31,7 @@ import math
 import os
 import sys
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -75,16 +75,27 @@ class FlightSample:
 
     @classmethod
     def from_json(cls, line: str) -> FlightSample:
-        """Parse one JSON line; ValueError/TypeError when it is not a sample."""
-        doc = json.loads(line)
-        sample = cls(**doc)
-        values = [sample.t_s, sample.lat_deg, sample.lon_deg, sample.rel_alt_m]
-        values.append(sample.ground_speed_m_s)
-        if not all(_is_number(v) and math.isfinite(v) for v in values):
-            raise ValueError(f"non-numeric field in {doc}")
-        if sample.item is not None and not isinstance(sample.item, int):
-            raise ValueError(f"item must be an integer or null, got {sample.item!r}")
-        return sample
+        """Parse one JSON line; ValueError saying what is wrong when it is not a sample."""
+        try:
+            doc = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"not JSON ({exc.msg} at column {exc.colno})") from None
+        names = [f.name for f in fields(cls)]
+        if not isinstance(doc, dict):
+            raise ValueError(f"expected a JSON object with {', '.join(names)}")
+        missing = [k for k in names[:-1] if k not in doc]
+        if missing:
+            raise ValueError(f"missing {', '.join(missing)}")
+        unknown = [k for k in doc if k not in names]
+        if unknown:
+            raise ValueError(f"unknown field {unknown[0]!r} (a sample has {', '.join(names)})")
+        for k in names[:-1]:
+            if not (_is_number(doc[k]) and math.isfinite(doc[k])):
+                raise ValueError(f"{k} must be a finite number, got {json.dumps(doc[k])}")
+        item = doc.get("item")
+        if item is not None and not (isinstance(item, int) and not isinstance(item, bool)):
+            raise ValueError(f"item must be an integer or null, got {json.dumps(item)}")
+        return cls(**doc)
 
     @classmethod
     def from_global_position_int(cls, msg: Any, item: int | None) -> FlightSample:
@@ -163,10 +174,10 @@ def read_jsonl(path: str | Path) -> Track:
             continue
         try:
             samples.append(FlightSample.from_json(line))
-        except (ValueError, TypeError) as exc:
+        except ValueError as exc:
             if n == len(lines):  # the unterminated last line of a log whose writer died
                 break
-            raise InputError(f"{path} line {n}: not a flight sample ({exc})") from None
+            raise InputError(f"{path} line {n}: not a flight sample: {exc}") from None
     return Track.from_samples(samples, str(path), "jsonl")
 
 

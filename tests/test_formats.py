@@ -666,6 +666,31 @@ def test_cli_export_writes_each_format(tmp_path, plan, capsys) -> None:
     assert "must end in .kml" in capsys.readouterr().err
 
 
+def test_a_plan_for_a_mission_or_a_mission_for_a_plan_names_the_file_to_give(
+    tmp_path, plan, capsys
+) -> None:
+    from mavplan.cli import main
+
+    plan.save(tmp_path / "plan.json")
+    formats.write(M.build(plan, M.VehicleProfile()), tmp_path / "mission.plan")
+    pj, mp, url = str(tmp_path / "plan.json"), str(tmp_path / "mission.plan"), "udpin://0.0.0.0:1"
+    mission = tmp_path / "mission"
+    for argv in (["upload", pj, "--connect", url], ["fly", pj, "--plan", pj, "--connect", url]):
+        assert main(argv) == 2  # refused before connecting
+        err = capsys.readouterr().err
+        assert err == (
+            f"mavplan: error: {pj}: a plan (plan.json of 'mavplan plan'), not a mission: use the "
+            f"mission written beside it, {mission}.plan (or {mission}.waypoints)\n"
+        )
+    for argv in (["export", mp, "--format", "kml"], ["fly", mp, "--plan", mp, "--connect", url]):
+        assert main(argv) == 2
+        assert capsys.readouterr().err == (
+            f"mavplan: error: {mp}: a mission file, not a plan: give the plan.json that "
+            "'mavplan plan' wrote beside it\n"
+        )
+    assert not (tmp_path / "mission.kml").exists()
+
+
 def test_cli_plan_writes_the_four_mission_files(tmp_path, capsys) -> None:
     pytest.importorskip("mavplan.plots")  # plan.png comes from the plotting module
     from mavplan.cli import main

@@ -6,7 +6,6 @@ gives has an independent expected value. Flights of the built-in vehicle are in 
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import replace
 
@@ -149,14 +148,43 @@ def test_jsonl_round_trip_and_a_torn_last_line(plan, tmp_path):
     assert report.analyse(t, plan)["k_flown"] == plan.k
 
 
-def test_a_bad_line_inside_the_log_names_its_line(plan, tmp_path):
-    samples = fly_polyline(plan, plan.waypoints_m)[:5]
-    lines = [s.to_json() for s in samples]
-    lines[2] = json.dumps({"t_s": 1.0, "lat_deg": "north"})
+@pytest.mark.parametrize(
+    ("bad", "says"),
+    [
+        ('{"t_s": 1.0, "lat_deg": 47.4}', "missing lon_deg, rel_alt_m, ground_speed_m_s"),
+        ('{"t_s": 1.0, "lat_deg": "north"}', "missing lon_deg, rel_alt_m, ground_speed_m_s"),
+        (
+            '{"t_s":1,"lat_deg":"north","lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2}',
+            'lat_deg must be a finite number, got "north"',
+        ),
+        (
+            '{"t_s":1,"lat_deg":47,"lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2,"item":1.5}',
+            "item must be an integer or null, got 1.5",
+        ),
+        (
+            '{"t_s":1,"lat_deg":47,"lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2,"alt":3}',
+            "unknown field 'alt'",
+        ),
+        ("[1, 2, 3]", "expected a JSON object with t_s, lat_deg"),
+        ("t_s=1.0", "not JSON"),
+    ],
+)
+def test_a_bad_line_inside_the_log_is_one_line_naming_file_line_and_fault(
+    plan, tmp_path, capfd, bad, says
+):
+    lines = [s.to_json() for s in fly_polyline(plan, plan.waypoints_m)[:5]]
+    lines[2] = bad
     path = tmp_path / "flight.jsonl"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    with pytest.raises(InputError, match="line 3"):
+    with pytest.raises(InputError) as info:
         flightlog.read_flight(path)
+    assert str(info.value).startswith(f"{path} line 3: not a flight sample: {says}")
+    plan.save(tmp_path / "plan.json")
+    argv = ["report", str(path), "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "r")]
+    assert cli.main(argv) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and f"line 3: not a flight sample: {says}" in err
+    assert not (tmp_path / "r").exists()
 
 
 def test_missing_or_empty_logs_are_input_errors(tmp_path):

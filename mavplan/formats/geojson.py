@@ -171,6 +171,12 @@ def read(path: str | Path) -> Mission:
         raise InputError(
             f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"
         ) from None
+    if isinstance(doc, dict) and "scenario_spec" in doc:
+        beside = path.parent / "mission"
+        raise InputError(
+            f"{path}: a plan (plan.json of 'mavplan plan'), not a mission: use the mission "
+            f"written beside it, {beside}.plan (or {beside}.waypoints)"
+        )
     if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
         raise InputError(f"{path}: type: expected a GeoJSON FeatureCollection")
     meta = doc.get("mavplan")

@@ -249,6 +249,11 @@ def load_plan(path: str | Path) -> Plan:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"plan file {str(path)!r} does not exist")
+    if path.suffix.lower() in (".plan", ".waypoints", ".geojson", ".kml"):
+        raise InputError(
+            f"{path}: a mission file, not a plan: give the plan.json that 'mavplan plan' "
+            "wrote beside it"
+        )
     try:
         doc = json.loads(read_text(path))
         spec, wps, labels = doc["scenario_spec"], doc["waypoints_m"], doc["waypoint_sensors"]
