@@ -199,9 +199,10 @@ def save_report_figure(
         ax.add_patch(Circle(tuple(sc.centers[i]), sc.radii[i], fill=False, ec="tab:red", lw=1.2))
     draw_path(ax, plan.waypoints_m, color="tab:blue", lw=3.5, alpha=0.45, label="planned path")
     draw_path(ax, flown_xy, color="tab:red", lw=1.0, label="flown track")
+    t = report["flight_time_s"]  # None: never departed
     ax.set_title(
         f"flown: K = {report['k_flown']} of {report['k_planned']} planned ({sc.n} SNs), "
-        f"{report['flight_time_s']:.0f} s (T = {sc.uav.flight_time_s:g} s), "
+        f"{'never departed' if t is None else f'{t:.0f} s'} (T = {sc.uav.flight_time_s:g} s), "
         f"max {report['max_ground_speed_m_s']:.1f} m/s",
         fontsize=9,
     )

@@ -12,6 +12,9 @@ flies past its end point rather than stopping on it, the first closest pass of t
 speeds and entry times are taken over the track up to arrival, so a return-to-launch leg after the
 mission does not count. Entry times are seconds after departure; a disk the vehicle sits in before
 it departs counts as entered at 0.
+A vehicle that never leaves its first position by more than ``STATION_RADIUS_M`` never departs
+and has no flight time: ``flight_time_s`` and ``mean_ground_speed_m_s`` are null, ``departed``
+false, and the summary says so with the log's length (``log_duration_s``).
 
 A fixed wing flying a plan with a turn radius takes off behind q0 and climbs out through it
 (``mission.build``): its *take-off* runs from departure to its first pass of q0 within
@@ -183,6 +186,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         if miss_idx
         else []
     )
+    departed = cov.t_departure is not None
     flight_time = float(track.t_s[last] - (t_dep if t_legs is None else t_legs))
     speeds = track.ground_speed_m_s[window]
     climb = track.ground_speed_m_s[first:legs]
@@ -212,19 +216,22 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         "mse_planned": _mse_of(plan, planned),
         "mse": _mse_of(plan, flown),
         "max_ground_speed_m_s": round(max_speed, 3),
-        "mean_ground_speed_m_s": round(flown_len / flight_time, 3) if flight_time > 0 else 0.0,
+        "mean_ground_speed_m_s": (
+            round(flown_len / flight_time, 3) if departed and flight_time > 0 else None
+        ),
         "v_max_m_s": v_max,
         "speed_within_v_max": max_speed <= v_max + _speed_tol_m_s(plan),
-        "flight_time_s": round(flight_time, 3),
+        "flight_time_s": round(flight_time, 3) if departed else None,
         "flight_time_budget_s": budget,
         "takeoff_s": None if t_legs is None else round(t_legs - t_dep, 3),
         "takeoff_max_ground_speed_m_s": round(float(climb.max()), 3) if len(climb) else None,
         "within_budget": cov.done and flight_time <= budget,
-        "departed": cov.t_departure is not None,
+        "departed": departed,
         "reached_end": cov.done,
         "planned_length_m": round(plan.length_m, 3),
         "flown_length_m": round(flown_len, 3),
         "max_rel_alt_m": round(float(track.rel_alt_m.max()), 3),
+        "log_duration_s": round(float(track.t_s[-1] - track.t_s[0]), 3),
         "warnings": list(track.warnings),
     }
 
@@ -241,6 +248,18 @@ def _takeoff_note(r: dict[str, Any]) -> str:
     )
 
 
+def _never_departed(r: dict[str, Any]) -> str:
+    return (
+        f"never departed: the vehicle stayed within {STATION_RADIUS_M:g} m of where the "
+        f"{r['log_duration_s']:.1f} s log starts (T = {r['flight_time_budget_s']:g} s)"
+    )
+
+
+def _mean_speed(r: dict[str, Any]) -> str:
+    v = r["mean_ground_speed_m_s"]
+    return "-" if v is None else f"{v:.2f}"
+
+
 def summary(report: dict[str, Any]) -> str:
     """A few lines for the terminal."""
     r = report
@@ -250,11 +269,16 @@ def summary(report: dict[str, Any]) -> str:
         f"missed     {', '.join(f'{s} by {d:.1f} m' for s, d in r['missed_by_m'].items())}"
         if r["missed"]
         else "missed     none",
-        f"speed      max {r['max_ground_speed_m_s']:.2f} m/s, mean "
-        f"{r['mean_ground_speed_m_s']:.2f} m/s, V_max {r['v_max_m_s']:g} m/s",
-        f"time       {r['flight_time_s']:.1f} s of T = {r['flight_time_budget_s']:g} s"
-        + ("" if r["reached_end"] else " (never reached the end point)")
-        + _takeoff_note(r),
+        f"speed      max {r['max_ground_speed_m_s']:.2f} m/s, mean {_mean_speed(r)} m/s, "
+        f"V_max {r['v_max_m_s']:g} m/s",
+        "time       "
+        + (
+            f"{r['flight_time_s']:.1f} s of T = {r['flight_time_budget_s']:g} s"
+            + ("" if r["reached_end"] else " (never reached the end point)")
+            + _takeoff_note(r)
+            if r["departed"]
+            else _never_departed(r)
+        ),
         "MSE        " + ("inf" if r["mse"] is None else f"{r['mse']:.6g}"),
     ]
     if r["extra"]:
@@ -275,11 +299,13 @@ def _html(report: dict[str, Any], png: bytes) -> str:
         (
             "max / mean ground speed",
             f"{r['max_ground_speed_m_s']:.2f} / "
-            f"{r['mean_ground_speed_m_s']:.2f} m/s (V_max {r['v_max_m_s']:g} m/s)",
+            f"{_mean_speed(r)} m/s (V_max {r['v_max_m_s']:g} m/s)",
         ),
         (
             "flight time",
-            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)" + _takeoff_note(r),
+            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)" + _takeoff_note(r)
+            if r["departed"]
+            else _never_departed(r),
         ),
         (
             "path length",

@@ -1,11 +1,14 @@
 """The coverage report: pure analysis of flight logs against the plan they flew.
 
 Tracks here are sampled along known polylines at a known speed, so every number the report
-gives has an independent expected value. Flights of the built-in vehicle are in test_flight.py.
+gives has an independent expected value; one log is the built-in vehicle's, left on the ground.
+Flights of the built-in vehicle are in test_flight.py.
 """
 
 from __future__ import annotations
 
+import asyncio
+import json
 import re
 from dataclasses import replace
 
@@ -193,6 +196,49 @@ def test_missing_or_empty_logs_are_input_errors(tmp_path):
     (tmp_path / "empty.jsonl").write_text("", encoding="utf-8")
     with pytest.raises(InputError, match="no position samples"):
         flightlog.read_flight(tmp_path / "empty.jsonl")
+
+
+def test_a_vehicle_that_never_departed_has_no_flight_time(plan, tmp_path, capsys):
+    """A real log of the built-in vehicle left on the ground (logged, never armed): the report
+    says it never departed, with the log's length, and claims no flight time."""
+    from mavplan.sim import SimVehicle, free_udp_port
+    from mavplan.vehicle.link import Link
+    from mavplan.vehicle.telemetry import record
+
+    sc = plan.scenario
+    lat, lon = sc.frame().to_geodetic(*sc.start)
+    port = free_udp_port()
+    home = (float(lat), float(lon), sc.origin.alt_m)
+    sim = SimVehicle(url=f"udpout://127.0.0.1:{port}", home=home, speedup=20.0).start()
+
+    async def log_a_while() -> None:
+        async with Link(f"udpin://127.0.0.1:{port}") as link:
+            stop = asyncio.Event()
+            asyncio.get_running_loop().call_later(1.5, stop.set)
+            await record(link, plan, tmp_path / "ground.jsonl", stop=stop)
+
+    try:
+        asyncio.run(log_a_while())
+    finally:
+        sim.stop()
+    t = flightlog.read_flight(tmp_path / "ground.jsonl").t_s
+    assert len(t) >= 20
+    plan.save(tmp_path / "plan.json")
+    argv = ["report", str(tmp_path / "ground.jsonl"), "--plan", str(tmp_path / "plan.json")]
+    assert cli.main([*argv, "-o", str(tmp_path / "r")]) == 0
+    length = t[-1] - t[0]
+    out = capsys.readouterr().out
+    assert (
+        f"time       never departed: the vehicle stayed within 3 m of where the {length:.1f} s "
+        f"log starts (T = {sc.uav.flight_time_s:g} s)\n"
+    ) in out
+    assert "mean - m/s" in out
+    doc = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert doc["flight_time_s"] is None and doc["mean_ground_speed_m_s"] is None
+    assert not doc["departed"] and not doc["reached_end"] and not doc["within_budget"]
+    assert doc["log_duration_s"] == pytest.approx(length, abs=1e-3)
+    assert doc["k_flown"] == 0 and doc["missed"] == list(plan.visited)
+    assert "never departed" in (tmp_path / "r" / "report.html").read_text()
 
 
 def test_live_coverage_matches_the_offline_report(plan):
