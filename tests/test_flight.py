@@ -21,7 +21,7 @@ import pytest
 from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
 from mavplan import cli, flightlog, formats, geometry, mission, planning, report, vehicle
-from mavplan.errors import UploadError
+from mavplan.errors import InputError, UploadError
 from mavplan.scenario import random_scenario, save
 from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.vehicle.link import Link
@@ -153,13 +153,33 @@ def test_upload_over_a_20_percent_loss_link_verifies(vehicles, firmware):
     assert sim.link_stats()["dropped_tx"] > 0 and sim.link_stats()["dropped_rx"] > 0
 
 
-def test_a_mission_for_the_other_autopilot_is_refused_before_upload(vehicles):
+@pytest.mark.parametrize(("firmware", "other"), [("ardupilot", "px4"), ("px4", "ardupilot")])
+@pytest.mark.parametrize("command", ["upload", "fly"])
+def test_a_mission_for_the_other_autopilot_is_refused_before_anything_changes(
+    vehicles, tmp_path, firmware, other, command
+):
     plan = paper_like_plan(1)
     port = free_udp_port()
-    sim = vehicles(build(plan, "ardupilot"), f"udpout://127.0.0.1:{port}")
-    with pytest.raises(UploadError, match="built for px4 but the vehicle is ArduPilot"):
-        vehicle.upload(build(plan, "px4"), f"udpin://127.0.0.1:{port}")
-    assert sim.status().mission_count == 0
+    sim = vehicles(build(plan, firmware), f"udpout://127.0.0.1:{port}")
+    before = {n: sim.params.get(n) for n in sim.params.names()}
+    url, log = f"udpin://127.0.0.1:{port}", tmp_path / "flight.jsonl"
+    name = {"px4": "PX4", "ardupilot": "ArduPilot"}[firmware]
+    with pytest.raises(UploadError, match=f"built for {other} but the vehicle is {name}"):
+        if command == "upload":
+            vehicle.upload(build(plan, other), url)
+        else:
+            vehicle.fly(build(plan, other), plan, url, log)
+    assert sim.status().mission_count == 0 and not log.exists()
+    after = {n: sim.params.get(n) for n in sim.params.names()}
+    changed = {n for n in before if after[n] != before[n] and not n.startswith("MAV1_")}
+    assert not changed  # (MAV1_* are the stream rates MAVSDK asks for on connecting)
+
+
+def test_fly_to_an_unwritable_log_is_refused_before_connecting(tmp_path):
+    plan = paper_like_plan(1)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError, match=r"cannot write the flight log .*file is not a writable"):
+        vehicle.fly(build(plan, "px4"), plan, "udpin://127.0.0.1:1", tmp_path / "file" / "f.jsonl")
 
 
 def test_a_vehicle_slower_than_v_max_is_reported_before_the_upload(vehicles):

@@ -35,6 +35,7 @@ import pytest
 import sitl
 from mavplan import cli, flightlog, formats, mission, planning, report, vehicle
 from mavplan.atmosphere import eas2tas, isa
+from mavplan.errors import UploadError
 from mavplan.geodesy import Origin
 from mavplan.scenario import random_scenario
 from mavplan.sim import SimVehicle, free_udp_port
@@ -296,6 +297,37 @@ async def _probe(url: str, name: str) -> dict:
     return out
 
 
+SET_BY_UPLOAD = {
+    "arducopter": ("WPNAV_SPEED", "WPNAV_RADIUS"),
+    "arduplane": ("AIRSPEED_MAX", "AIRSPEED_CRUISE", "TKOFF_OPTIONS"),
+}
+"""The parameters an upload sets on each airframe (speed cap, acceptance radius, take-off)."""
+
+
+async def _values(url: str, names: tuple[str, ...]) -> dict[str, float]:
+    """The parameters ``names`` as the vehicle reports them."""
+    async with Link(url, 30.0) as link:
+        return {
+            n: await link.param.get_param_float(n)
+            if await _param_type(link, n) == "REAL"
+            else float(await link.param.get_param_int(n))
+            for n in names
+        }
+
+
+def _upload_of_a_px4_mission(url: str, name: str, plan, profile: mission.VehicleProfile) -> dict:
+    """``vehicle.upload`` of the plan's PX4 mission: its refusal, and the parameters an upload
+    sets as read before and after it."""
+    before = asyncio.run(_values(url, SET_BY_UPLOAD[name]))
+    try:
+        vehicle.upload(mission.build(plan, dataclasses.replace(profile, firmware="px4")), url)
+        refusal = None
+    except UploadError as exc:
+        refusal = str(exc)
+    after = asyncio.run(_values(url, SET_BY_UPLOAD[name]))
+    return {"refusal": refusal, "before": before, "after": after}
+
+
 RTL_MODE = {"arducopter": 6, "arduplane": 11}
 """ArduPilot's custom mode number of RTL."""
 
@@ -364,6 +396,7 @@ def _session(name: str, side: str, plan, profile: mission.VehicleProfile, d: Pat
         if name == "arducopter":
             out["early"] = asyncio.run(_early(url))
         out |= asyncio.run(_probe(url, name))
+        out["px4_mission"] = _upload_of_a_px4_mission(url, name, plan, profile)
         out["arm_in_rtl"] = asyncio.run(_arm_in_rtl(url, name))
         t1 = time.monotonic()
         out["result"] = vehicle.fly(m, plan, url, d / "flight.jsonl")
@@ -523,6 +556,23 @@ def test_arducopter_download_hands_back_what_it_stores(copter):
 
 def test_arduplane_download_hands_back_what_it_stores(plane):
     check_download(plane, "arduplane")
+
+
+def check_refused_before_any_change(s: dict) -> None:
+    got = s["px4_mission"]
+    assert got["refusal"] == (
+        "the mission was built for px4 but the vehicle is ArduPilot: write it again with "
+        "--firmware ardupilot"
+    )
+    assert got["after"] == got["before"]
+
+
+def test_arducopter_refuses_a_px4_mission_before_changing_a_parameter(copter):
+    check_refused_before_any_change(copter)
+
+
+def test_arduplane_refuses_a_px4_mission_before_changing_a_parameter(plane):
+    check_refused_before_any_change(plane)
 
 
 def test_arducopter_parameters_have_its_names_and_types(copter):

@@ -25,8 +25,8 @@ from mavplan.vehicle.speed import (
     apply_speed_limit,
     set_param,
 )
-from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, record
-from mavplan.vehicle.upload import RawItem, dropped, upload_and_verify
+from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
+from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -98,8 +98,11 @@ def mission_length_m(mission: Mission) -> float:
 async def _prepare(
     link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
 ) -> UploadResult:
+    """Everything that can refuse the mission is checked before anything on the vehicle changes:
+    then its speed cap, the parameters for what it does not store, and the verified upload."""
     from mavplan.vehicle.flight import cruise_altitude_m
 
+    check_mission(mission, link.firmware, link.name)
     speed = await apply_speed_limit(link, v_max_m_s, mission.home_alt_m, cruise_altitude_m(mission))
     say(f"speed limit set: {speed.describe()}")
     warning = speed.warning(length_m, budget_s)
@@ -222,6 +225,7 @@ def fly(
     the log (``end`` is then "interrupted")."""
     from mavplan.vehicle.flight import operate
 
+    check_writable(out)
     result = FlightResult(LogResult(Path(out)))
     uav = plan.scenario.uav
 
@@ -292,6 +296,7 @@ def log(
 ) -> LogResult:
     """Log the vehicle on ``url`` to ``out`` against ``plan`` until Ctrl-C; returns what was
     logged (the log keeps every line written)."""
+    check_writable(out)
     result = LogResult(Path(out))
 
     async def main() -> None:

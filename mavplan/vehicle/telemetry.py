@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -30,6 +31,22 @@ if TYPE_CHECKING:
 DEFAULT_RATE_HZ = 10.0
 STALL_TIMEOUT_S = 10.0
 """Wall-clock seconds without a position sample after which the link counts as lost."""
+
+
+def check_writable(path: str | Path) -> None:
+    """InputError, as FlightLog's, when a flight log cannot be written at ``path``; creates
+    nothing (so that a flight refused for it has changed nothing)."""
+    p = Path(path).absolute()
+    folder = next(a for a in p.parents if a.exists())
+    if p.is_dir():
+        problem = "it is a folder"
+    elif p.exists() and not os.access(p, os.W_OK):
+        problem = "it is not writable"
+    elif not p.exists() and not (folder.is_dir() and os.access(folder, os.W_OK | os.X_OK)):
+        problem = f"{folder} is not a writable folder"
+    else:
+        return
+    raise InputError(f"cannot write the flight log {str(path)!r}: {problem}")
 
 
 class FlightLog:

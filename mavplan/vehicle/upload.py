@@ -200,13 +200,16 @@ def dropped(sent: list[RawItem], firmware: Firmware, vehicle: VehicleKind) -> li
     return out
 
 
-def check_firmware(mission: Mission, firmware: Firmware, vehicle_name: str) -> None:
-    """A mission built for the other autopilot has the wrong seq 0: refuse it clearly."""
+def check_mission(mission: Mission, firmware: Firmware, vehicle_name: str) -> None:
+    """Refuse, clearly, a mission the vehicle cannot take: one built for the other autopilot
+    (its seq 0 is wrong) or one without items."""
     if mission.profile.firmware != firmware:
         raise UploadError(
             f"the mission was built for {mission.profile.firmware} but the vehicle is "
             f"{vehicle_name}: write it again with --firmware {firmware}"
         )
+    if not mission.items:
+        raise UploadError("the mission has no items")
 
 
 async def _download(link: Link) -> list[Any]:
@@ -248,10 +251,8 @@ async def upload_and_verify(link: Link, mission: Mission) -> int:
     After a failed attempt the vehicle's mission is downloaded all the same: when it already
     holds every item (only the final acknowledgement was lost) that is the verified success;
     otherwise the upload starts again, up to TRANSFER_ATTEMPTS times."""
-    check_firmware(mission, link.firmware, link.name)
+    check_mission(mission, link.firmware, link.name)
     sent = [RawItem.from_item(it) for it in mission.items]
-    if not sent:
-        raise UploadError("the mission has no items")
     wire = [r.to_mavsdk(current=(i == 0)) for i, r in enumerate(sent)]
     failure = None
     for _ in range(TRANSFER_ATTEMPTS):
