@@ -340,11 +340,6 @@ def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
 
 
 # --------------------------------------------------------------------------- fly
-def _speed_line(up) -> str:
-    s = up.speed
-    return f"speed      {s.describe()} ({s.effective_m_s:g} m/s kept for V_max {s.requested_m_s:g})"
-
-
 def cmd_upload(args: argparse.Namespace) -> int:
     from mavplan import vehicle
 
@@ -354,10 +349,8 @@ def cmd_upload(args: argparse.Namespace) -> int:
         v_max_m_s=args.v_max,
         timeout_s=args.timeout,
     )
+    # the speed cap and its warning were said as they were set, in fly's words
     print(f"uploaded   {up.items} items to {up.firmware} {up.vehicle}, verified by download")
-    print(_speed_line(up))
-    if up.warning:
-        print(f"warning    {up.warning}")
     return 0
 
 

@@ -421,10 +421,11 @@ def test_cli_upload_verifies_and_reports_success(vehicles, tmp_path, capsys):
     port = free_udp_port()
     vehicles(build(plan, "ardupilot"), f"udpout://127.0.0.1:{port}")
     assert cli.main(["upload", str(mission_plan), "--connect", f"udpin://127.0.0.1:{port}"]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     n = len(build(plan, "ardupilot").items)
-    assert f"uploaded   {n} items to ardupilot multirotor, verified by download" in out
-    assert "speed      WPNAV_SPEED = 1200 (12 m/s kept for V_max 12)" in out
+    assert out == f"uploaded   {n} items to ardupilot multirotor, verified by download\n"
+    assert "\nspeed limit set: WPNAV_SPEED = 1200\n" in err  # once, in fly's words
+    assert "uploaded" not in err
 
 
 def test_cli_upload_rejected_by_the_vehicle_is_a_failure(vehicles, tmp_path, capsys):

@@ -110,7 +110,6 @@ async def _prepare(
         say(f"warning: {warning}")
     notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
     items = await upload_and_verify(link, mission)
-    say(f"uploaded {items} mission items, downloaded and verified")
     return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
 
 
@@ -235,6 +234,7 @@ def fly(
             result.upload = await _prepare(
                 link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s
             )
+            say(f"uploaded {result.upload.items} mission items, downloaded and verified")
             stop = asyncio.Event()
             logger = asyncio.create_task(
                 record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log)
