@@ -115,8 +115,9 @@ radius for a fixed-wing loiter at the end), so turns and overshoot stay inside i
 class VehicleProfile:
     """What will fly the mission: firmware, airframe, end action and acceptance radius (m).
 
-    ``takeoff_pitch_deg`` is the fixed-wing climb-out pitch (NAV_TAKEOFF param1, both PX4 and
-    ArduPilot); ``loiter_radius_m`` the fixed-wing loiter circle at the end (NAV_LOITER_UNLIM
+    ``takeoff_pitch_deg`` is ArduPlane's climb-out pitch (NAV_TAKEOFF param1); PX4 keeps no
+    take-off pitch and climbs at its own (PX4_TKO_PITCH_DEG), so its missions carry none;
+    ``loiter_radius_m`` the fixed-wing loiter circle at the end (NAV_LOITER_UNLIM
     param3). Multirotors ignore both and get 0.
     """
 
@@ -314,7 +315,9 @@ def build(
             lon_deg=lon[0],
             alt_m=sc.origin.alt_m,
         )
-    pitch = profile.takeoff_pitch_deg if fixed_wing else 0.0
+    # PX4 keeps no take-off pitch (px4_stored_form): a PX4 climb-out carries none
+    ardupilot_fw = fixed_wing and profile.firmware == "ardupilot"
+    pitch = profile.takeoff_pitch_deg if ardupilot_fw else 0.0
     add(
         rel,
         MAV_CMD_NAV_TAKEOFF,

@@ -100,7 +100,9 @@ def test_loiter_end_and_fixed_wing_params(plan, vehicle) -> None:
     assert loiter.command == M.MAV_CMD_NAV_LOITER_UNLIM and loiter.alt_m == 60.0
     fw = vehicle == "fixedwing"
     assert loiter.param3 == (90.0 if fw else 0.0)
-    assert takeoff.param1 == (12.0 if fw else 0.0)
+    assert takeoff.param1 == 0.0  # PX4 keeps no take-off pitch: none is written
+    ardupilot = M.build(plan, replace(prof, firmware="ardupilot")).items[1]
+    assert ardupilot.param1 == (12.0 if fw else 0.0)
 
 
 def test_waypoints_lie_in_the_true_disks_on_the_ellipsoid(scenario, plan) -> None:

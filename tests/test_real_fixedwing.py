@@ -21,8 +21,6 @@ pytestmark = pytest.mark.sitl
 PX4_HOLD = 0.15
 """Trimmed for 13 m/s the SIH airplane flies 11.6 m/s (PX4's TECS leaves the throttle at 0.77):
 a steady 11 % under-speed."""
-TAKEOFF_PITCH_NOTE = "warning: item 0 NAV_TAKEOFF param1 = 15 is kept as 0"
-"""PX4 keeps no take-off pitch (mission.px4_stored_form)."""
 TIME_SLACK = 1.02
 """Legs may take 2 % more than the plan's time: the jet flies its arcs 19-22 m wide."""
 
@@ -94,7 +92,7 @@ def test_px4_plane_trim_airspeed_is_its_true_airspeed(px4):
     assert [p.name for p in speed.params] == ["FW_AIRSPD_MAX", "FW_AIRSPD_TRIM"]
     assert [p.m_s for p in speed.params] == pytest.approx([fw_sitl.PX4_V_M_S, fw_sitl.PX4_V_M_S])
     assert 1.0 < speed.tas_per_eas < 1.1
-    assert px4.result.upload.notes == (TAKEOFF_PITCH_NOTE,)
+    assert px4.result.upload.notes == ()  # no warning about a take-off pitch PX4 does not keep
 
 
 def test_px4_plane_refuses_a_loiter_ending_or_a_steep_glide_until_the_uploader_lifts_it():
@@ -105,5 +103,5 @@ def test_px4_plane_refuses_a_loiter_ending_or_a_steep_glide_until_the_uploader_l
     with fw_sitl.sitl.autopilot("px4-plane", home, speedup=1.0) as ap:
         refused, notes, started = fw_sitl.landing_rules(ap.url)
     assert refused == {"loiter": False, "steep": False}
-    assert notes == (TAKEOFF_PITCH_NOTE, fw_sitl.LIFTED_NOTE)
+    assert notes == (fw_sitl.LIFTED_NOTE,)
     assert started
