@@ -163,7 +163,8 @@ def test_cli_upload_of_each_mission_file_is_verified_on_real_px4(real_px4, ext):
     rc, stdout, stderr = real_px4[f"cli_{ext}"]
     assert rc == 0, stderr
     assert f"uploaded   {len(m.items)} items to px4 multirotor, verified by download" in stdout
-    assert "MPC_XY_VEL_MAX = 10" in stdout and "MPC_XY_CRUISE = 10" in stdout
+    assert stdout.count("\n") == 1  # the speed cap is said once, on stderr as fly says it
+    assert "speed limit set: MPC_XY_VEL_MAX = 10, MPC_XY_CRUISE = 10\n" in stderr
     sent = (
         formats.waypoints.read(path, firmware="px4") if ext == "waypoints" else formats.read(path)
     )
