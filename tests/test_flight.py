@@ -341,7 +341,8 @@ def test_a_logger_on_the_ground_station_port_watches_the_flight_fly_flies(vehicl
     assert a["k_flown"] == b["k_flown"] == plan.k and set(a["entries"]) == set(b["entries"])
 
 
-ANALYSIS_KEYS_ONLY = ("source", "format", "samples", "sample_rate_hz")
+ANALYSIS_KEYS_ONLY = ("source", "format", "samples", "sample_rate_hz", "log_duration_s")
+"""What a report says of the log it read rather than of the flight."""
 
 
 def test_a_tlog_of_the_flight_gives_the_same_report_as_its_jsonl(routed_flight):
