@@ -173,11 +173,16 @@ def test_a_log_cut_short_reports_the_flight_up_to_the_cut_and_says_where(flight,
 
 
 STORED = {
-    "px4": lambda lat, lon: struct.pack("<dd", lat, lon),
-    "arducopter": lambda lat, lon: struct.pack("<ii", round(lat * 1e7), round(lon * 1e7)),
+    "px4": lambda t, lat, lon: (struct.pack("<dd", lat, lon), 0),
+    "arducopter": lambda t, lat, lon: (
+        struct.pack("<Qii", round(t * 1e6), round(lat * 1e7), round(lon * 1e7)),
+        8,
+    ),
 }
-"""A position's latitude and longitude as each log stores them, side by side: PX4's
-vehicle_global_position as doubles (degrees), ArduPilot's POS as int32 (1e-7 degrees)."""
+"""A position sample (time s, latitude, longitude) as each log stores it, and where its latitude
+is in those bytes: PX4's vehicle_global_position lat, lon side by side as doubles (degrees);
+ArduPilot's POS TimeUS (µs) then Lat, Lng as int32 (1e-7 degrees): without its time, the same
+Lat, Lng also matches a TERR message of that moment."""
 VALUES_BYTES = {"px4": 20, "arducopter": 16}
 """Bytes from a position message's latitude to the end of its altitude: PX4's lat, lon (double)
 and alt (float); ArduPilot's Lat, Lng (int32), Alt and RelHomeAlt (float)."""
@@ -191,8 +196,9 @@ def position_offset(flight, at: int) -> tuple[int, float]:
     t0, t1 = float(full.t_s[0]), float(full.t_s[-1])
     near = np.abs(full.t_s - (t0 + (t1 - t0) * at / len(data))) < 5.0
     for t, lat, lon in zip(full.t_s[near], full.lat_deg[near], full.lon_deg[near], strict=True):
-        if (offset := data.find(STORED[flight["name"]](lat, lon), at, at + 100_000)) >= 0:
-            return offset, float(t)
+        stored, lat_at = STORED[flight["name"]](t, lat, lon)
+        if (offset := data.find(stored, at, at + 100_000)) >= 0:
+            return offset + lat_at, float(t)
     raise AssertionError("no position of the track is stored within 100 kB after the offset")
 
 
