@@ -340,11 +340,6 @@ def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
 
 
 # --------------------------------------------------------------------------- fly
-def _speed_line(up) -> str:
-    s = up.speed
-    return f"speed      {s.describe()} ({s.effective_m_s:g} m/s kept for V_max {s.requested_m_s:g})"
-
-
 def cmd_upload(args: argparse.Namespace) -> int:
     from mavplan import vehicle
 
@@ -354,10 +349,8 @@ def cmd_upload(args: argparse.Namespace) -> int:
         v_max_m_s=args.v_max,
         timeout_s=args.timeout,
     )
+    # the speed cap and its warning were said as they were set, in fly's words
     print(f"uploaded   {up.items} items to {up.firmware} {up.vehicle}, verified by download")
-    print(_speed_line(up))
-    if up.warning:
-        print(f"warning    {up.warning}")
     return 0
 
 
@@ -371,7 +364,7 @@ def _fly_and_report(
     report_dir: Path | None,
 ) -> int:
     """Fly ``source`` with ``plan`` on ``url`` (shared by 'fly' and 'demo'), then report."""
-    from mavplan import report, vehicle
+    from mavplan import flightlog, report, vehicle
 
     result = vehicle.fly(source, plan, url, log_path, timeout_s=timeout_s, rate_hz=rate_hz)
     log = result.log
@@ -383,7 +376,7 @@ def _fly_and_report(
         f"logged to {log_path}"
     )
     if report_dir is not None:
-        doc = report.write_report(report.read_flight(log_path), plan, report_dir)
+        doc = report.write_report(flightlog.read_flight(log_path), plan, report_dir)
         print(report.summary(doc))
         print(f"wrote      {report_dir / 'report.json'}, report.png, report.html")
     return 0
@@ -420,11 +413,11 @@ def cmd_log(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from mavplan import report
+    from mavplan import flightlog, report
     from mavplan.planning import load_plan
 
     plan = load_plan(args.plan)
-    doc = report.write_report(report.read_flight(args.flight), plan, args.output)
+    doc = report.write_report(flightlog.read_flight(args.flight), plan, args.output)
     print(report.summary(doc))
     out = Path(args.output)
     print(f"wrote      {out / 'report.json'}, {out / 'report.png'}, {out / 'report.html'}")

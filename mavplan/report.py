@@ -1,10 +1,8 @@
 """Post-flight coverage report: which disks a flown track really entered, judged by the referee.
 
-Pure functions over a flight log and the plan it flew. A flight log is our JSONL (one
-``FlightSample`` per line, written by ``mavplan log``/``fly``), a MAVLink telemetry log (.tlog,
-as QGroundControl and MAVProxy save it), read through pymavlink, or the autopilot's own log
-(ArduPilot .BIN, PX4 .ulg: ``mavplan.flightlog``). Times are the vehicle's own clock
-(``GLOBAL_POSITION_INT.time_boot_ms``) in seconds, so a sped-up simulator reports vehicle time.
+Pure functions over a flown ``Track`` (as ``mavplan.flightlog`` reads any flight log: JSONL,
+.tlog, .BIN, .ulg) and the plan it flew. Times are the vehicle's own clock in seconds, so a
+sped-up simulator reports vehicle time.
 
 Flight time is measured from *departure* (the last sample within ``STATION_RADIUS_M`` of the first
 position before the vehicle leaves it) to *arrival* (the first later sample within
@@ -14,6 +12,9 @@ flies past its end point rather than stopping on it, the first closest pass of t
 speeds and entry times are taken over the track up to arrival, so a return-to-launch leg after the
 mission does not count. Entry times are seconds after departure; a disk the vehicle sits in before
 it departs counts as entered at 0.
+A vehicle that never leaves its first position by more than ``STATION_RADIUS_M`` never departs
+and has no flight time: ``flight_time_s`` and ``mean_ground_speed_m_s`` are null, ``departed``
+false, and the summary says so with the log's length (``log_duration_s``).
 
 A fixed wing flying a plan with a turn radius takes off behind q0 and climbs out through it
 (``mission.build``): its *take-off* runs from departure to its first pass of q0 within
@@ -26,16 +27,15 @@ from __future__ import annotations
 
 import base64
 import html
-import json
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mavplan import geometry
-from mavplan.errors import InputError
+from mavplan.flightlog import Track
 from mavplan.planning.result import Plan
 
 STATION_RADIUS_M = 3.0
@@ -51,177 +51,6 @@ FIXED_WING_SPEED_RTOL = 0.05
 """The same for a plan with a turn radius, as a fraction of V_max when larger: a fixed wing holds
 its airspeed by trading height for speed (TECS) and its airspeed parameters are rounded (the
 real plane-jet's legs topped at 51.6 m/s, 3 % over, at V_max 50)."""
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
-@dataclass(frozen=True)
-class FlightSample:
-    """One position sample: one line of a JSONL flight log.
-
-    ``t_s`` is vehicle time (s), ``rel_alt_m`` the altitude above home (m), ``ground_speed_m_s``
-    the horizontal speed (m/s) and ``item`` the current mission item (None when unknown).
-    """
-
-    t_s: float
-    lat_deg: float
-    lon_deg: float
-    rel_alt_m: float
-    ground_speed_m_s: float
-    item: int | None = None
-
-    def to_json(self) -> str:
-        """The sample as one JSON line (no newline)."""
-        return json.dumps(asdict(self), allow_nan=False, separators=(",", ":"))
-
-    @classmethod
-    def from_json(cls, line: str) -> FlightSample:
-        """Parse one JSON line; ValueError/TypeError when it is not a sample."""
-        doc = json.loads(line)
-        sample = cls(**doc)
-        values = [sample.t_s, sample.lat_deg, sample.lon_deg, sample.rel_alt_m]
-        values.append(sample.ground_speed_m_s)
-        if not all(_is_number(v) and math.isfinite(v) for v in values):
-            raise ValueError(f"non-numeric field in {doc}")
-        if sample.item is not None and not isinstance(sample.item, int):
-            raise ValueError(f"item must be an integer or null, got {sample.item!r}")
-        return sample
-
-    @classmethod
-    def from_global_position_int(cls, msg: Any, item: int | None) -> FlightSample:
-        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields)."""
-        get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
-        return cls(
-            t_s=get("time_boot_ms") / 1000.0,
-            lat_deg=get("lat") / 1e7,
-            lon_deg=get("lon") / 1e7,
-            rel_alt_m=get("relative_alt") / 1000.0,
-            ground_speed_m_s=math.hypot(get("vx"), get("vy")) / 100.0,
-            item=item,
-        )
-
-
-@dataclass(frozen=True)
-class Track:
-    """A flown track: arrays of equal length, one entry per sample, in time order."""
-
-    t_s: np.ndarray
-    lat_deg: np.ndarray
-    lon_deg: np.ndarray
-    rel_alt_m: np.ndarray
-    ground_speed_m_s: np.ndarray
-    item: np.ndarray
-    """Current mission item per sample, −1 when unknown."""
-    source: str = ""
-    format: str = "jsonl"
-    warnings: tuple[str, ...] = ()
-    """What the reader found wrong with the log (cut short, damaged), each saying where."""
-
-    def __len__(self) -> int:
-        return len(self.t_s)
-
-    @classmethod
-    def from_samples(cls, samples: list[FlightSample], source: str, fmt: str) -> Track:
-        """Sort by time and drop samples that repeat an earlier timestamp (duplicated packets)."""
-        samples = sorted(samples, key=lambda s: s.t_s)
-        kept = [s for i, s in enumerate(samples) if i == 0 or s.t_s > samples[i - 1].t_s]
-        if not kept:
-            raise InputError(f"{source}: no position samples in the flight log")
-
-        def col(name: str) -> np.ndarray:
-            return np.array([getattr(s, name) for s in kept], float)
-
-        items = np.array([-1 if s.item is None else s.item for s in kept], int)
-        return cls(
-            col("t_s"),
-            col("lat_deg"),
-            col("lon_deg"),
-            col("rel_alt_m"),
-            col("ground_speed_m_s"),
-            items,
-            source,
-            fmt,
-        )
-
-
-# --------------------------------------------------------------------------- reading logs
-
-
-def read_jsonl(path: str | Path) -> Track:
-    """Read our JSONL flight log. A last line cut short by a killed logger is ignored; any other
-    bad line is an InputError naming the line."""
-    path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").split("\n")
-    except UnicodeDecodeError:
-        raise InputError(
-            f"{path}: not a JSONL flight log (not text); flight logs are read by their suffix: "
-            ".jsonl, .tlog, .BIN (ArduPilot), .ulg (PX4)"
-        ) from None
-    samples = []
-    for n, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            samples.append(FlightSample.from_json(line))
-        except (ValueError, TypeError) as exc:
-            if n == len(lines):  # the unterminated last line of a log whose writer died
-                break
-            raise InputError(f"{path} line {n}: not a flight sample ({exc})") from None
-    return Track.from_samples(samples, str(path), "jsonl")
-
-
-def read_tlog(path: str | Path) -> Track:
-    """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item) from a MAVLink .tlog.
-
-    Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
-    also holds a ground station's own traffic or a second vehicle is read for one vehicle.
-    """
-    from pymavlink import mavutil
-
-    path = Path(path)
-    try:
-        mlog = mavutil.mavlink_connection(str(path), robust_parsing=True)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot open as a MAVLink log: {exc}") from None
-    samples: list[FlightSample] = []
-    source: tuple[int, int] | None = None
-    item: int | None = None
-    try:
-        while True:
-            msg = mlog.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_CURRENT"])
-            if msg is None:
-                break
-            sender = (msg.get_srcSystem(), msg.get_srcComponent())
-            if msg.get_type() == "MISSION_CURRENT":
-                if source is None or sender == source:
-                    item = int(msg.seq)
-                continue
-            if source is None:
-                source = sender
-            if sender == source:
-                samples.append(FlightSample.from_global_position_int(msg, item))
-    finally:
-        mlog.close()
-    return Track.from_samples(samples, str(path), "tlog")
-
-
-def read_flight(path: str | Path) -> Track:
-    """Read a flight log by its suffix: ``.tlog`` (MAVLink), ``.bin`` (ArduPilot dataflash),
-    ``.ulg`` (PX4 ULog) or anything else as our JSONL."""
-    from mavplan import flightlog
-
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"flight log {str(path)!r} does not exist")
-    readers = {
-        ".tlog": read_tlog,
-        ".bin": flightlog.read_dataflash,
-        ".ulg": flightlog.read_ulog,
-    }
-    return readers.get(path.suffix.lower(), read_jsonl)(path)
 
 
 # --------------------------------------------------------------------------- coverage
@@ -357,6 +186,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         if miss_idx
         else []
     )
+    departed = cov.t_departure is not None
     flight_time = float(track.t_s[last] - (t_dep if t_legs is None else t_legs))
     speeds = track.ground_speed_m_s[window]
     climb = track.ground_speed_m_s[first:legs]
@@ -386,19 +216,22 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         "mse_planned": _mse_of(plan, planned),
         "mse": _mse_of(plan, flown),
         "max_ground_speed_m_s": round(max_speed, 3),
-        "mean_ground_speed_m_s": round(flown_len / flight_time, 3) if flight_time > 0 else 0.0,
+        "mean_ground_speed_m_s": (
+            round(flown_len / flight_time, 3) if departed and flight_time > 0 else None
+        ),
         "v_max_m_s": v_max,
         "speed_within_v_max": max_speed <= v_max + _speed_tol_m_s(plan),
-        "flight_time_s": round(flight_time, 3),
+        "flight_time_s": round(flight_time, 3) if departed else None,
         "flight_time_budget_s": budget,
         "takeoff_s": None if t_legs is None else round(t_legs - t_dep, 3),
         "takeoff_max_ground_speed_m_s": round(float(climb.max()), 3) if len(climb) else None,
         "within_budget": cov.done and flight_time <= budget,
-        "departed": cov.t_departure is not None,
+        "departed": departed,
         "reached_end": cov.done,
         "planned_length_m": round(plan.length_m, 3),
         "flown_length_m": round(flown_len, 3),
         "max_rel_alt_m": round(float(track.rel_alt_m.max()), 3),
+        "log_duration_s": round(float(track.t_s[-1] - track.t_s[0]), 3),
         "warnings": list(track.warnings),
     }
 
@@ -415,6 +248,18 @@ def _takeoff_note(r: dict[str, Any]) -> str:
     )
 
 
+def _never_departed(r: dict[str, Any]) -> str:
+    return (
+        f"never departed: the vehicle stayed within {STATION_RADIUS_M:g} m of where the "
+        f"{r['log_duration_s']:.1f} s log starts (T = {r['flight_time_budget_s']:g} s)"
+    )
+
+
+def _mean_speed(r: dict[str, Any]) -> str:
+    v = r["mean_ground_speed_m_s"]
+    return "-" if v is None else f"{v:.2f}"
+
+
 def summary(report: dict[str, Any]) -> str:
     """A few lines for the terminal."""
     r = report
@@ -424,11 +269,16 @@ def summary(report: dict[str, Any]) -> str:
         f"missed     {', '.join(f'{s} by {d:.1f} m' for s, d in r['missed_by_m'].items())}"
         if r["missed"]
         else "missed     none",
-        f"speed      max {r['max_ground_speed_m_s']:.2f} m/s, mean "
-        f"{r['mean_ground_speed_m_s']:.2f} m/s, V_max {r['v_max_m_s']:g} m/s",
-        f"time       {r['flight_time_s']:.1f} s of T = {r['flight_time_budget_s']:g} s"
-        + ("" if r["reached_end"] else " (never reached the end point)")
-        + _takeoff_note(r),
+        f"speed      max {r['max_ground_speed_m_s']:.2f} m/s, mean {_mean_speed(r)} m/s, "
+        f"V_max {r['v_max_m_s']:g} m/s",
+        "time       "
+        + (
+            f"{r['flight_time_s']:.1f} s of T = {r['flight_time_budget_s']:g} s"
+            + ("" if r["reached_end"] else " (never reached the end point)")
+            + _takeoff_note(r)
+            if r["departed"]
+            else _never_departed(r)
+        ),
         "MSE        " + ("inf" if r["mse"] is None else f"{r['mse']:.6g}"),
     ]
     if r["extra"]:
@@ -449,11 +299,13 @@ def _html(report: dict[str, Any], png: bytes) -> str:
         (
             "max / mean ground speed",
             f"{r['max_ground_speed_m_s']:.2f} / "
-            f"{r['mean_ground_speed_m_s']:.2f} m/s (V_max {r['v_max_m_s']:g} m/s)",
+            f"{_mean_speed(r)} m/s (V_max {r['v_max_m_s']:g} m/s)",
         ),
         (
             "flight time",
-            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)" + _takeoff_note(r),
+            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)" + _takeoff_note(r)
+            if r["departed"]
+            else _never_departed(r),
         ),
         (
             "path length",

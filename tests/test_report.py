@@ -1,11 +1,13 @@
 """The coverage report: pure analysis of flight logs against the plan they flew.
 
 Tracks here are sampled along known polylines at a known speed, so every number the report
-gives has an independent expected value. Flights of the built-in vehicle are in test_flight.py.
+gives has an independent expected value; one log is the built-in vehicle's, left on the ground.
+Flights of the built-in vehicle are in test_flight.py.
 """
 
 from __future__ import annotations
 
+import asyncio
 import json
 import re
 from dataclasses import replace
@@ -13,7 +15,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mavplan import cli, geometry, report
+from mavplan import cli, flightlog, geometry, report
 from mavplan.errors import InputError
 from mavplan.planning.result import finish_plan
 from mavplan.scenario import random_scenario
@@ -46,13 +48,13 @@ def fly_polyline(plan, polyline, speed=SPEED, dt=DT, ground_s=2.0):
     lat, lon = plan.scenario.frame().to_geodetic(x, y)
     moving = np.r_[np.zeros(len(t) - len(s)), np.full(len(s), speed)]
     return [
-        report.FlightSample(float(a), float(b), float(c), 50.0, float(v), i)
+        flightlog.FlightSample(float(a), float(b), float(c), 50.0, float(v), i)
         for i, (a, b, c, v) in enumerate(zip(t, lat, lon, moving, strict=True))
     ]
 
 
 def track(samples):
-    return report.Track.from_samples(samples, "test", "jsonl")
+    return flightlog.Track.from_samples(samples, "test", "jsonl")
 
 
 def departure_s(speed=SPEED, dt=DT):
@@ -143,28 +145,100 @@ def test_jsonl_round_trip_and_a_torn_last_line(plan, tmp_path):
     path = tmp_path / "flight.jsonl"
     text = "".join(s.to_json() + "\n" for s in samples)
     path.write_text(text + samples[0].to_json()[:17], encoding="utf-8")  # killed mid-write
-    t = report.read_flight(path)
+    t = flightlog.read_flight(path)
     assert len(t) == len(samples)
     assert t.t_s[0] == samples[0].t_s and t.lat_deg[-1] == samples[-1].lat_deg
     assert report.analyse(t, plan)["k_flown"] == plan.k
 
 
-def test_a_bad_line_inside_the_log_names_its_line(plan, tmp_path):
-    samples = fly_polyline(plan, plan.waypoints_m)[:5]
-    lines = [s.to_json() for s in samples]
-    lines[2] = json.dumps({"t_s": 1.0, "lat_deg": "north"})
+@pytest.mark.parametrize(
+    ("bad", "says"),
+    [
+        ('{"t_s": 1.0, "lat_deg": 47.4}', "missing lon_deg, rel_alt_m, ground_speed_m_s"),
+        ('{"t_s": 1.0, "lat_deg": "north"}', "missing lon_deg, rel_alt_m, ground_speed_m_s"),
+        (
+            '{"t_s":1,"lat_deg":"north","lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2}',
+            'lat_deg must be a finite number, got "north"',
+        ),
+        (
+            '{"t_s":1,"lat_deg":47,"lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2,"item":1.5}',
+            "item must be an integer or null, got 1.5",
+        ),
+        (
+            '{"t_s":1,"lat_deg":47,"lon_deg":8,"rel_alt_m":5,"ground_speed_m_s":2,"alt":3}',
+            "unknown field 'alt'",
+        ),
+        ("[1, 2, 3]", "expected a JSON object with t_s, lat_deg"),
+        ("t_s=1.0", "not JSON"),
+    ],
+)
+def test_a_bad_line_inside_the_log_is_one_line_naming_file_line_and_fault(
+    plan, tmp_path, capfd, bad, says
+):
+    lines = [s.to_json() for s in fly_polyline(plan, plan.waypoints_m)[:5]]
+    lines[2] = bad
     path = tmp_path / "flight.jsonl"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    with pytest.raises(InputError, match="line 3"):
-        report.read_flight(path)
+    with pytest.raises(InputError) as info:
+        flightlog.read_flight(path)
+    assert str(info.value).startswith(f"{path} line 3: not a flight sample: {says}")
+    plan.save(tmp_path / "plan.json")
+    argv = ["report", str(path), "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "r")]
+    assert cli.main(argv) == 2
+    err = capfd.readouterr().err
+    assert err.count("\n") == 1 and f"line 3: not a flight sample: {says}" in err
+    assert not (tmp_path / "r").exists()
 
 
 def test_missing_or_empty_logs_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
-        report.read_flight(tmp_path / "nope.jsonl")
+        flightlog.read_flight(tmp_path / "nope.jsonl")
     (tmp_path / "empty.jsonl").write_text("", encoding="utf-8")
     with pytest.raises(InputError, match="no position samples"):
-        report.read_flight(tmp_path / "empty.jsonl")
+        flightlog.read_flight(tmp_path / "empty.jsonl")
+
+
+def test_a_vehicle_that_never_departed_has_no_flight_time(plan, tmp_path, capsys):
+    """A real log of the built-in vehicle left on the ground (logged, never armed): the report
+    says it never departed, with the log's length, and claims no flight time."""
+    from mavplan.sim import SimVehicle, free_udp_port
+    from mavplan.vehicle.link import Link
+    from mavplan.vehicle.telemetry import record
+
+    sc = plan.scenario
+    lat, lon = sc.frame().to_geodetic(*sc.start)
+    port = free_udp_port()
+    home = (float(lat), float(lon), sc.origin.alt_m)
+    sim = SimVehicle(url=f"udpout://127.0.0.1:{port}", home=home, speedup=20.0).start()
+
+    async def log_a_while() -> None:
+        async with Link(f"udpin://127.0.0.1:{port}") as link:
+            stop = asyncio.Event()
+            asyncio.get_running_loop().call_later(1.5, stop.set)
+            await record(link, plan, tmp_path / "ground.jsonl", stop=stop)
+
+    try:
+        asyncio.run(log_a_while())
+    finally:
+        sim.stop()
+    t = flightlog.read_flight(tmp_path / "ground.jsonl").t_s
+    assert len(t) >= 20
+    plan.save(tmp_path / "plan.json")
+    argv = ["report", str(tmp_path / "ground.jsonl"), "--plan", str(tmp_path / "plan.json")]
+    assert cli.main([*argv, "-o", str(tmp_path / "r")]) == 0
+    length = t[-1] - t[0]
+    out = capsys.readouterr().out
+    assert (
+        f"time       never departed: the vehicle stayed within 3 m of where the {length:.1f} s "
+        f"log starts (T = {sc.uav.flight_time_s:g} s)\n"
+    ) in out
+    assert "mean - m/s" in out
+    doc = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert doc["flight_time_s"] is None and doc["mean_ground_speed_m_s"] is None
+    assert not doc["departed"] and not doc["reached_end"] and not doc["within_budget"]
+    assert doc["log_duration_s"] == pytest.approx(length, abs=1e-3)
+    assert doc["k_flown"] == 0 and doc["missed"] == list(plan.visited)
+    assert "never departed" in (tmp_path / "r" / "report.html").read_text()
 
 
 def test_live_coverage_matches_the_offline_report(plan):
@@ -197,7 +271,7 @@ def test_a_file_that_is_not_the_log_its_suffix_says_is_a_clear_error(
     path = tmp_path / name
     path.write_bytes(content)
     with pytest.raises(InputError, match=f"^{re.escape(str(path))}: {says}"):
-        report.read_flight(path)
+        flightlog.read_flight(path)
     plan.save(tmp_path / "plan.json")
     argv = ["report", str(path), "--plan", str(tmp_path / "plan.json"), "-o", str(tmp_path / "r")]
     assert cli.main(argv) == 2

@@ -25,8 +25,8 @@ from mavplan.vehicle.speed import (
     apply_speed_limit,
     set_param,
 )
-from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, record
-from mavplan.vehicle.upload import RawItem, dropped, upload_and_verify
+from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
+from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -98,8 +98,11 @@ def mission_length_m(mission: Mission) -> float:
 async def _prepare(
     link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
 ) -> UploadResult:
+    """Everything that can refuse the mission is checked before anything on the vehicle changes:
+    then its speed cap, the parameters for what it does not store, and the verified upload."""
     from mavplan.vehicle.flight import cruise_altitude_m
 
+    check_mission(mission, link.firmware, link.name)
     speed = await apply_speed_limit(link, v_max_m_s, mission.home_alt_m, cruise_altitude_m(mission))
     say(f"speed limit set: {speed.describe()}")
     warning = speed.warning(length_m, budget_s)
@@ -107,7 +110,6 @@ async def _prepare(
         say(f"warning: {warning}")
     notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
     items = await upload_and_verify(link, mission)
-    say(f"uploaded {items} mission items, downloaded and verified")
     return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
 
 
@@ -222,6 +224,7 @@ def fly(
     the log (``end`` is then "interrupted")."""
     from mavplan.vehicle.flight import operate
 
+    check_writable(out)
     result = FlightResult(LogResult(Path(out)))
     uav = plan.scenario.uav
 
@@ -231,6 +234,7 @@ def fly(
             result.upload = await _prepare(
                 link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s
             )
+            say(f"uploaded {result.upload.items} mission items, downloaded and verified")
             stop = asyncio.Event()
             logger = asyncio.create_task(
                 record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log)
@@ -267,7 +271,7 @@ def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> s
     V_max and what to plan for instead; None otherwise."""
     import numpy as np
 
-    from mavplan.report import read_flight
+    from mavplan.flightlog import read_flight
 
     speeds = read_flight(log_path).ground_speed_m_s
     flying = speeds[speeds > 0.5 * set_m_s]
@@ -292,6 +296,7 @@ def log(
 ) -> LogResult:
     """Log the vehicle on ``url`` to ``out`` against ``plan`` until Ctrl-C; returns what was
     logged (the log keeps every line written)."""
+    check_writable(out)
     result = LogResult(Path(out))
 
     async def main() -> None:
