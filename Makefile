@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test bench bench-search lint clean
 
 # setup.py compiles the kernels ahead of time: reinstall when they change
-$(STAMP): pyproject.toml setup.py mavplan/planning/kernels.py
+$(STAMP): pyproject.toml setup.py $(wildcard mavplan/planning/kernels/*.py)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[dev]'

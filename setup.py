@@ -1,6 +1,6 @@
-"""Build step of mavplan (metadata is in pyproject.toml): numba compiles the kernels of
-``mavplan/planning/kernels.py`` ahead of time into the extension ``mavplan.planning._kernels``,
-so no run pays for the compiler or imports numba."""
+"""Build step of mavplan (metadata is in pyproject.toml): numba compiles the kernels of the
+package ``mavplan/planning/kernels/`` (a module per domain) ahead of time into one extension,
+``mavplan.planning._kernels``, so no run pays for the compiler or imports numba."""
 
 import importlib.util
 import inspect
@@ -11,30 +11,38 @@ from numba import njit
 from numba.pycc import CC
 from setuptools import setup
 
-SOURCE = Path(__file__).resolve().parent / "mavplan" / "planning" / "kernels.py"
+SOURCE = Path(__file__).resolve().parent / "mavplan" / "planning" / "kernels"
 
 
 def kernels_extension():
     """The extension module of the kernels named in kernels.EXPORTS, plus ``source_digest()``,
-    the digest of the source it was built from (moves.py refuses a stale build)."""
-    # loaded by path (the package's own imports are not installed yet); numba's CC looks the
-    # module up by its name
-    spec = importlib.util.spec_from_file_location("mavplan.planning.kernels", SOURCE)
-    source = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(source)
-    functions = {
-        name: f
-        for name, f in vars(source).items()
-        if inspect.isfunction(f) and f.__module__ == source.__name__
+    the digest of the sources it was built from (moves.py refuses a stale build)."""
+    # the package is loaded by path (mavplan's own imports are not installed yet); its modules
+    # import each other by name, and numba's CC looks the package up by its name
+    name = "mavplan.planning.kernels"
+    spec = importlib.util.spec_from_file_location(
+        name, SOURCE / "__init__.py", submodule_search_locations=[str(SOURCE)]
+    )
+    package = sys.modules[name] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(package)
+    sources = {kernel: package.kernel(kernel) for kernel in package.EXPORTS}
+    compiled = {
+        f: njit(f)
+        for module in package.MODULES
+        for f in vars(module).values()
+        if inspect.isfunction(f) and f.__module__ == module.__name__
     }
-    digest = source.source_digest(SOURCE)
-    for name, f in functions.items():
-        setattr(source, name, njit(f))  # kernels call each other compiled
-    cc = CC("_kernels", source_module=spec.name)
-    for name, (returns, *args) in source.EXPORTS.items():
-        cc.export(name, f"{returns}({', '.join(args)})")(functions[name])
+    # kernels call each other compiled, within a module and across modules
+    for module in package.MODULES:
+        for key, value in list(vars(module).items()):
+            if inspect.isfunction(value) and value in compiled:
+                setattr(module, key, compiled[value])
+    digest = package.source_digest(SOURCE)
+    cc = CC("_kernels", source_module=name)
+    for kernel, (returns, *args) in package.EXPORTS.items():
+        cc.export(kernel, f"{returns}({', '.join(args)})")(sources[kernel])
     cc.export("source_digest", "i8()")(lambda: digest)
-    return cc.distutils_extension()
+    return cc.distutils_extension(depends=[str(p) for p in sorted(SOURCE.glob("*.py"))])
 
 
 setup(ext_modules=[kernels_extension()])

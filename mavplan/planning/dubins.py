@@ -13,19 +13,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from mavplan.geometry import Arc, Line, Segment
-from mavplan.planning import kernels
+from mavplan.planning.kernels.dubins import DUBINS_ZERO, PURE_ARC, TURN_EPS
 
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 
 Pose = tuple[float, float, float]
-DUBINS_ZERO = kernels.DUBINS_ZERO
 
 
 def _mod(angle: np.ndarray) -> np.ndarray:
     """Angles of turn in [0, 2π), a rounding below 2π taken as 0 (no turn, not a loop)."""
     t = np.mod(angle, TWO_PI)
-    return np.where(t > TWO_PI - kernels.TURN_EPS, 0.0, t)
+    return np.where(t > TWO_PI - TURN_EPS, 0.0, t)
 
 
 def _clamp(p2: np.ndarray) -> np.ndarray:
@@ -47,12 +46,12 @@ def _words(alpha: np.ndarray, beta: np.ndarray, d: np.ndarray) -> np.ndarray:
     out = np.full((6, 3, len(d)), np.nan)
     with np.errstate(invalid="ignore"):
         p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sa - sb)))  # LSL
-        th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(cb - ca, d + sa - sb))
-        p = np.where(p < kernels.PURE_ARC, 0.0, p)
+        th = np.where(p < PURE_ARC, alpha, np.arctan2(cb - ca, d + sa - sb))
+        p = np.where(p < PURE_ARC, 0.0, p)
         out[0] = _mod(th - alpha), p, _mod(beta - th)
         p = np.sqrt(_clamp(2 + d**2 - 2 * cab + 2 * d * (sb - sa)))  # RSR
-        th = np.where(p < kernels.PURE_ARC, alpha, np.arctan2(ca - cb, d - sa + sb))
-        p = np.where(p < kernels.PURE_ARC, 0.0, p)
+        th = np.where(p < PURE_ARC, alpha, np.arctan2(ca - cb, d - sa + sb))
+        p = np.where(p < PURE_ARC, 0.0, p)
         out[1] = _mod(alpha - th), p, _mod(th - beta)
         p2 = -2 + d**2 + 2 * cab + 2 * d * (sa + sb)  # LSR
         p = np.sqrt(_clamp(p2))

@@ -1,10 +1,12 @@
-"""The kernels of kernels.py, compiled ahead of time (setup.py builds ``_kernels`` when mavplan
-is installed), with their array arguments checked: the compiled code reads an array by the
-declared dtype and layout without looking, so a wrong one would be misread, not refused."""
+"""The kernels of the package ``kernels``, compiled ahead of time (setup.py builds ``_kernels``
+when mavplan is installed), with their array arguments checked: the compiled code reads an
+array by the declared dtype and layout without looking, so a wrong one would be misread, not
+refused."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -17,9 +19,9 @@ except ImportError as exc:
     raise ImportError(
         "mavplan's compiled kernels are missing: install mavplan (make, or pip install -e .)"
     ) from exc
-if _kernels.source_digest() != kernels.source_digest(kernels.__file__):
+if _kernels.source_digest() != kernels.source_digest():
     raise ImportError(
-        f"{kernels.__file__} changed since its kernels were compiled: rebuild them "
+        f"{Path(kernels.__file__).parent} changed since its kernels were compiled: rebuild them "
         "(make, or pip install -e .)"
     )
 
@@ -51,7 +53,7 @@ def _checked(name: str) -> Callable[..., Any]:
         return compiled(*args)
 
     call.__name__ = call.__qualname__ = name
-    call.__doc__ = getattr(kernels, name).__doc__
+    call.__doc__ = kernels.kernel(name).__doc__
     return call
 
 

@@ -8,8 +8,8 @@ search with both endpoints held fixed improves it until neither move helps:
 - *Or-opt*: move a run of 1 to 3 consecutive nodes, possibly reversed, to another edge, best
   improvement, O(M²) per pass.
 
-The moves are compiled kernels (``route_*`` in kernels.py). Everything is deterministic: ties go
-to the lowest index.
+The moves are compiled kernels (``route_*`` in kernels/routes.py). Everything is
+deterministic: ties go to the lowest index.
 
 The pieces work on a *route*: an int array of node indices into a distance matrix ``dist``
 (any metric), whose first and last entries are the fixed endpoints and never move. They are
