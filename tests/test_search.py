@@ -11,14 +11,8 @@ from mavplan import geometry
 from mavplan.cli import main
 from mavplan.errors import InputError
 from mavplan.planning import load_plan, moves, plan
-from mavplan.planning.search import (
-    SQUEEZE_OVER,
-    Problem,
-    Tour,
-    local_search,
-    plan_search,
-    search,
-)
+from mavplan.planning.problem import SQUEEZE_OVER, Problem, Tour
+from mavplan.planning.search import local_search, plan_search, search
 from mavplan.scenario import UAV, Scenario, Sensor, random_scenario, save
 
 BIG_S = 1e6  # a time limit that never stops the loop: iteration counts decide
@@ -252,7 +246,7 @@ def test_bad_search_options_are_input_errors():
         {"objective": "fastest"},
     ):
         with pytest.raises(InputError):
-            plan_search(sc, **kwargs)
+            plan(sc, "search", **kwargs)
 
 
 @pytest.fixture(scope="module")
@@ -298,8 +292,8 @@ def test_cli_search_end_to_end(scenario_file, tmp_path, capsys):
 
 def test_visit_all_enters_every_disk_and_its_T_is_the_flight_time():
     sc = random_scenario(15, 4000, 6, flight_time_s=150.0, radius_m=150.0)  # T is replaced
-    a = plan_search(sc, objective="min-time", iterations=20, time_limit_s=BIG_S)
-    b = plan_search(sc, objective="min-time", iterations=20, time_limit_s=BIG_S)
+    a = plan(sc, "search", objective="min-time", iterations=20, time_limit_s=BIG_S)
+    b = plan(sc, "search", objective="min-time", iterations=20, time_limit_s=BIG_S)
     assert a.k == sc.n
     assert a.scenario.uav.flight_time_s == pytest.approx(a.duration_s)
     np.testing.assert_array_equal(a.waypoints_m, b.waypoints_m)

@@ -58,11 +58,21 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
-def _plan_search(scenario: Scenario, **options: Any) -> Plan:
+def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options: Any) -> Plan:
+    """``max-weight``: the orienteering search (search.py); ``min-time``: the shortest flight
+    entering every disk (cetsp.py); for a turn radius ρ > 0 both by turning.py."""
+    from mavplan.planning.problem import OBJECTIVES
+
+    if objective not in OBJECTIVES:
+        raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
     if scenario.uav.turn_radius_m > 0:
         from mavplan.planning.turning import plan_turning_search
 
-        return plan_turning_search(scenario, **options)
+        return plan_turning_search(scenario, objective=objective, **options)
+    if objective == "min-time":
+        from mavplan.planning.cetsp import plan_min_time
+
+        return plan_min_time(scenario, **options)
     from mavplan.planning.search import plan_search
 
     return plan_search(scenario, **options)

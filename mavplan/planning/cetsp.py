@@ -31,8 +31,8 @@ import numpy as np
 
 from mavplan.planning import moves
 from mavplan.planning.order import open_path_order
+from mavplan.planning.problem import Problem, Tour, check_options
 from mavplan.planning.result import Plan, finish_plan
-from mavplan.planning.search import Problem, Tour, check_options
 from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]

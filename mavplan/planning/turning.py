@@ -9,7 +9,7 @@ outside crosses it) or, for a disk the curve crosses on the way, at the crossing
 centre: such a disk is taken into the sequence at no extra length (a piece of a shortest Dubins
 path is the shortest Dubins path between its ends), so re-optimising never loses it.
 
-The poses of a sequence are optimised by dynamic programming (kernels.py): the exact shortest
+The poses of a sequence are optimised by dynamic programming (kernels/dubins.py): the exact shortest
 tour over a grid of ``GRID_PHI`` boundary points × ``GRID_PSI`` headings per disk, then over a
 small window of candidates around the current poses (multi-resolution: the window's step halves
 whenever a round gains little). The current poses are candidates, so the length never grows.
@@ -56,6 +56,7 @@ import numpy as np
 
 from mavplan.errors import InfeasibleError, InputError
 from mavplan.planning import moves
+from mavplan.planning.problem import OBJECTIVES, check_options
 from mavplan.planning.result import Plan, finish_dubins_plan
 from mavplan.scenario import Scenario
 
@@ -312,7 +313,7 @@ def _better(a: Tour, b: Tour, prob: Problem) -> bool:
 
 
 class Sampled:
-    """The sampled DOPN of a problem (kernels.py): the first boundary points × headings of
+    """The sampled DOPN of a problem (kernels/sampled.py): the first boundary points × headings of
     ``SAMPLES`` whose table fits, per disk; the start and end points as two more nodes (n, n + 1)
     with their headings sampled (the start's fixed when the problem fixes it)."""
 
@@ -363,7 +364,7 @@ class Sampled:
     def grow(
         self, nodes: np.ndarray, noise_of: Callable[[int], np.ndarray], budget: float
     ) -> tuple[np.ndarray, float]:
-        """Insert disks into the node sequence while one fits (``kernels.sampled_grow``)."""
+        """Insert disks into the node sequence while one fits (``kernels.sampled.sampled_grow``)."""
         cand = _outside(self.prob, nodes[1:-1])
         nodes, length = moves.sampled_grow(
             self.table, self.done, self.samples, self.size, nodes, self.centers, self.radii,
@@ -528,8 +529,6 @@ def plan_turning_search(
 ) -> Plan:
     """``search`` for ρ > 0 (module docstring), from the greedy plan (never worse than it);
     ``min-time``: the shortest curve entering every disk, T then its duration at V_max."""
-    from mavplan.planning.search import OBJECTIVES, check_options
-
     if objective not in OBJECTIVES:
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
     check_options(time_limit_s, iterations, seed)
