@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +15,10 @@ from mavplan.planning import load_plan, moves, plan
 from mavplan.planning.problem import SQUEEZE_OVER, Problem, Tour
 from mavplan.planning.search import local_search, plan_search, search
 from mavplan.scenario import UAV, Scenario, Sensor, random_scenario, save
+from mavplan.scenario import load as load_scenario
 
 BIG_S = 1e6  # a time limit that never stops the loop: iteration counts decide
+PAPER = Path(__file__).resolve().parent.parent / "missions" / "paper-n40.yaml"
 
 
 def test_best_point_is_the_optimum_of_the_disk():
@@ -297,6 +300,20 @@ def test_visit_all_enters_every_disk_and_its_T_is_the_flight_time():
     assert a.k == sc.n
     assert a.scenario.uav.flight_time_s == pytest.approx(a.duration_s)
     np.testing.assert_array_equal(a.waypoints_m, b.waypoints_m)
+
+
+@pytest.mark.parametrize(("margin_m", "iterations"), [(0.0, 300), (10.0, 600)])
+def test_visit_all_is_no_longer_than_the_all_collecting_path_of_search(margin_m, iterations):
+    """The paper's 40 disks: ``--method search`` (maximising K) collects all 40 with a path the
+    close-enough TSP search alone never reached (15105 m against 15221 m at margin 0, 15280 m
+    against 15409 m at 10 m); min-time, polished by that search, is not longer."""
+    sc = load_scenario(PAPER)
+    options = dict(iterations=iterations, time_limit_s=BIG_S, margin_m=margin_m)
+    every = plan(sc, "search", **options)
+    assert every.k == sc.n
+    shortest = plan(sc, "search", objective="min-time", **options)
+    assert shortest.k == sc.n
+    assert shortest.length_m <= every.length_m * (1 + 1e-9)
 
 
 def test_closed_tour_of_disks_on_a_ray_reaches_the_far_disk_and_back():

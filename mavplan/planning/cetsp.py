@@ -16,7 +16,13 @@ method, in the spirit of the touring-based CETSP heuristics:
    at most ACCEPT longer than the run's best, else from that best;
 4. restarts: after as many iterations without a new best of the run as there are disks (at
    least MIN_RUN), a new run starts from a fresh randomised construction (recreate from the
-   empty path, local search) with its own record. The best over all runs is returned.
+   empty path, local search) with its own record;
+5. from iteration POLISH_RUNS × the patience of a run on, the rest go to the orienteering
+   search of search.py (``Walk``) on the same disks with no budget, from the best tour: its
+   moves (a growing run of the sequence taken out, best insertion, exchange; a walk that always
+   goes on) leave basins the ruin and recreate does not. Without it the paper's 40 disks ended
+   0.8 % longer than the all-collecting path ``--method search`` found for them (15221 m
+   against 15105 m).
 
 As in search.py, decisions depend only on the seed and the iteration count; the time limit
 only stops the loop.
@@ -33,6 +39,7 @@ from mavplan.planning import moves
 from mavplan.planning.order import open_path_order
 from mavplan.planning.problem import Problem, Tour, check_options
 from mavplan.planning.result import Plan, finish_plan
+from mavplan.planning.search import Walk
 from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]
@@ -41,6 +48,7 @@ DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3  # spread of the log-normal factor on recreate scores
 ACCEPT = 0.003  # record-to-record: go on from a tour at most 0.3 % longer than the run's best
 MIN_RUN = 50  # iterations without a new best before a fresh run, on the fewest disks
+POLISH_RUNS = 4  # runs' patience of ruin and recreate before the walk polishes
 
 
 def _improve(tour: Tour) -> None:
@@ -92,6 +100,42 @@ def _ruin(tour: Tour, rng: np.random.Generator) -> None:
         tour.remove_run(int(rng.integers(k)), size)
 
 
+class RuinAndRecreate:
+    """Steps 1–4 of the module docstring, one iteration per ``step``."""
+
+    def __init__(self, prob: Problem, seed: int) -> None:
+        self.prob = prob
+        tour = Tour.from_order(prob, open_path_order(prob.start, prob.end, prob.centers))
+        _improve(tour)
+        self.best, self.run_best, self.current = tour.copy(), tour.copy(), tour
+        self.rng = np.random.default_rng(seed)
+        self.it = self.last = 0
+        self.runs, self.patience = 1, max(MIN_RUN, prob.n)
+
+    def step(self) -> None:
+        """One iteration: ruin, recreate, local search, acceptance, restart."""
+        self.it += 1
+        cur = self.current.copy()
+        _ruin(cur, self.rng)
+        _recreate(cur, self.rng)
+        _improve(cur)
+        if cur.length < self.run_best.length * (1 - 1e-12):
+            cur.exact_p4()
+            _improve(cur)
+            self.run_best, self.last = cur.copy(), self.it
+            if cur.length < self.best.length * (1 - 1e-12):
+                self.best = cur.copy()
+        if self.it - self.last >= self.patience:
+            cur = Tour.from_order(self.prob, [])
+            _recreate(cur, self.rng)
+            _improve(cur)
+            self.run_best, self.last, self.runs = cur.copy(), self.it, self.runs + 1
+        if cur.length <= self.run_best.length * (1 + ACCEPT):
+            self.current = cur
+        else:
+            self.current = self.run_best.copy()
+
+
 def solve(
     start: np.ndarray,
     end: np.ndarray,
@@ -103,47 +147,45 @@ def solve(
     iterations: int | None = None,
     progress: Progress | None = None,
 ) -> tuple[Tour, dict]:
-    """Shortest path start → end entering every disk (metres). Returns the tour and stats."""
+    """Shortest path start → end entering every disk (metres). Returns the tour and stats;
+    history entries are (seconds from the call, iteration, length in m)."""
     t0 = time.perf_counter()
     centers = np.asarray(centers, float).reshape(-1, 2)
     prob = Problem(start, end, centers, radii, np.ones(len(centers)), np.inf)
-    tour = Tour.from_order(prob, open_path_order(prob.start, prob.end, centers))
-    _improve(tour)
-    best = run_best = tour.copy()
-    current = tour
+    recreate = RuinAndRecreate(prob, seed)
+    best = recreate.best
     history = [[round(time.perf_counter() - t0, 4), 0, best.length]]
-    rng = np.random.default_rng(seed)
-    it = last = 0
-    runs, patience = 1, max(MIN_RUN, len(centers))
+    walk = None
+    polish_from = POLISH_RUNS * recreate.patience
+    it = 0
     started = time.perf_counter()  # the time limit is on the iterations
     while iterations is None or it < iterations:
         elapsed = time.perf_counter() - started
         if elapsed >= time_limit_s:
             break
         it += 1
-        cur = current.copy()
-        _ruin(cur, rng)
-        _recreate(cur, rng)
-        _improve(cur)
-        if cur.length < run_best.length * (1 - 1e-12):
-            cur.exact_p4()
-            _improve(cur)
-            run_best, last = cur.copy(), it
-            if cur.length < best.length * (1 - 1e-12):
-                best = cur.copy()
-                history.append([round(time.perf_counter() - t0, 4), it, best.length])
-        if it - last >= patience:
-            cur = Tour.from_order(prob, [])
-            _recreate(cur, rng)
-            _improve(cur)
-            run_best, last, runs = cur.copy(), it, runs + 1
-        current = cur if cur.length <= run_best.length * (1 + ACCEPT) else run_best.copy()
+        if it <= polish_from:
+            recreate.step()
+            found = recreate.best
+        else:
+            if walk is None:
+                walk = Walk(prob, [best.order], seed, t0)
+            before = walk.best
+            walk.step()
+            found = best
+            if walk.best is not before:  # a new best of the walk, which keeps a waypoint in
+                found = walk.best.copy()  # every disk: drop the redundant ones
+                _improve(found)
+        if found.length < best.length * (1 - 1e-12):
+            best = found
+            history.append([round(time.perf_counter() - t0, 4), it, best.length])
         if progress is not None:
             frac = elapsed / time_limit_s
             if iterations is not None:
                 frac = max(frac, it / iterations)
             progress(frac, f"best {best.length:.6g} m ({len(best.order)} turns), iteration {it}")
-    return best, {"iterations": it, "runs": runs, "seed": seed, "history": history}
+    stats = {"iterations": it, "runs": recreate.runs, "seed": seed, "history": history}
+    return best, stats
 
 
 def plan_min_time(

@@ -57,6 +57,54 @@ def local_search(tour: Tour, rng: np.random.Generator | None = None, sigma: floa
             break
 
 
+class Walk:
+    """The iterated local search of the module docstring from the given feasible visiting
+    orders (disk index arrays), one iteration per ``step``. ``best`` is never worse than the
+    best seed; ``history`` entries are (seconds from ``t0``, iteration, weight)."""
+
+    def __init__(self, prob: Problem, seeds: list, seed: int, t0: float) -> None:
+        self.prob, self.t0 = prob, t0
+        self.rng = np.random.default_rng(seed)
+        starts = [Tour.from_order(prob, s) for s in seeds]
+        starts = [s for s in starts if s.length <= prob.budget]
+        grown = [s.copy() for s in starts]
+        grown.append(Tour.from_order(prob, []))
+        for s in grown:
+            local_search(s)
+        self.best = max(starts + grown, key=Tour.key).copy()
+        self.history = [[round(time.perf_counter() - t0, 4), 0, self.best.value]]
+        self.current = self.best.copy()
+        self.run, self.stall, self.it = 1, 0, 0
+
+    def step(self) -> None:
+        """One iteration: shake, local search, keep a new best or walk on (restarts)."""
+        self.it += 1
+        current, rng = self.current, self.rng
+        k = len(current.order)
+        if k:
+            current.remove_run(int(rng.integers(k)), self.run)
+        local_search(current, rng, SIGMA)
+        if current.key() > self.best.key():
+            current.exact_p4()
+            local_search(current)
+            if current.value > self.best.value:
+                self.history.append(
+                    [round(time.perf_counter() - self.t0, 4), self.it, current.value]
+                )
+            self.best = current.copy()
+            self.run, self.stall = 1, 0
+        else:
+            self.stall += 1
+            self.run = self.run + 1 if self.run < max(1, len(current.order) // 3) else 1
+            if self.stall % RESTART == 0:
+                # alternately intensify around the best and restart from a random construction
+                if (self.stall // RESTART) % 2:
+                    self.current = self.best.copy()
+                else:
+                    self.current = Tour.from_order(self.prob, [])
+                    local_search(self.current, rng, RESTART_SIGMA)
+
+
 def search(
     prob: Problem,
     seeds: list,
@@ -66,58 +114,26 @@ def search(
     iterations: int | None = None,
     progress: Progress | None = None,
 ) -> tuple[Tour, dict]:
-    """Iterated local search from the given feasible visiting orders (disk index arrays).
+    """Iterated local search (``Walk``) from the given feasible visiting orders.
 
     Stops after ``iterations`` iterations or ``time_limit_s`` seconds of them (counted from the
     first, after the seeds' local search), whichever comes first. Returns the best tour found
     (never worse than the best seed) and statistics; history times are from the call, seconds.
     """
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    starts = [Tour.from_order(prob, s) for s in seeds]
-    starts = [s for s in starts if s.length <= prob.budget]
-    grown = [s.copy() for s in starts]
-    grown.append(Tour.from_order(prob, []))
-    for s in grown:
-        local_search(s)
-    best = max(starts + grown, key=Tour.key).copy()
-    history = [[round(time.perf_counter() - t0, 4), 0, best.value]]
-    current = best.copy()
-    run, stall, it = 1, 0, 0
+    walk = Walk(prob, seeds, seed, time.perf_counter())
     started = time.perf_counter()
-    while iterations is None or it < iterations:
+    while iterations is None or walk.it < iterations:
         elapsed = time.perf_counter() - started
         if elapsed >= time_limit_s:
             break
-        it += 1
-        k = len(current.order)
-        if k:
-            current.remove_run(int(rng.integers(k)), run)
-        local_search(current, rng, SIGMA)
-        if current.key() > best.key():
-            current.exact_p4()
-            local_search(current)
-            if current.value > best.value:
-                history.append([round(time.perf_counter() - t0, 4), it, current.value])
-            best = current.copy()
-            run, stall = 1, 0
-        else:
-            stall += 1
-            run = run + 1 if run < max(1, len(current.order) // 3) else 1
-            if stall % RESTART == 0:
-                # alternately intensify around the best and restart from a random construction
-                if (stall // RESTART) % 2:
-                    current = best.copy()
-                else:
-                    current = Tour.from_order(prob, [])
-                    local_search(current, rng, RESTART_SIGMA)
+        walk.step()
         if progress is not None:
             frac = elapsed / time_limit_s
             if iterations is not None:
-                frac = max(frac, it / iterations)
-            progress(frac, f"best {best.value:.6g} ({len(best.order)} nodes), iteration {it}")
-    stats = {"iterations": it, "seed": seed, "history": history}
-    return best, stats
+                frac = max(frac, walk.it / iterations)
+            best = walk.best
+            progress(frac, f"best {best.value:.6g} ({len(best.order)} nodes), iteration {walk.it}")
+    return walk.best, {"iterations": walk.it, "seed": seed, "history": walk.history}
 
 
 def problem_of(scenario: Scenario) -> Problem:
