@@ -195,9 +195,13 @@ def test_larger_problems_get_fewer_samples_within_the_table_limit():
 def test_a_time_limited_search_is_reproduced_by_its_iteration_count():
     prob = diamond()
     start = turning.greedy_tour(prob, np.argsort(np.hypot(*(prob.centers - prob.start).T)))
-    timed, stats = turning.search(prob, start, seed=2, time_limit_s=2.0)
+    # long enough to find better tours on the way, on a busy machine too
+    for limit_s in (2.0, 8.0, 32.0):
+        timed, stats = turning.search(prob, start, seed=2, time_limit_s=limit_s)
+        if len(stats["history"]) > 3:
+            break
+    assert len(stats["history"]) > 3
     counted, again = turning.search(prob, start, seed=2, iterations=stats["iterations"])
-    assert len(stats["history"]) > 3  # the search found better tours on the way
     assert [h[1:] for h in again["history"]] == [h[1:] for h in stats["history"]]
     np.testing.assert_array_equal(counted.poses, timed.poses)
 
