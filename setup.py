@@ -5,6 +5,7 @@ package ``mavplan/planning/kernels/`` (a module per domain) ahead of time into o
 import importlib.util
 import inspect
 import sys
+import types
 from pathlib import Path
 
 from numba import njit
@@ -17,8 +18,13 @@ SOURCE = Path(__file__).resolve().parent / "mavplan" / "planning" / "kernels"
 def kernels_extension():
     """The extension module of the kernels named in kernels.EXPORTS, plus ``source_digest()``,
     the digest of the sources it was built from (moves.py refuses a stale build)."""
-    # the package is loaded by path (mavplan's own imports are not installed yet); its modules
-    # import each other by name, and numba's CC looks the package up by its name
+    # the package is loaded by path: mavplan is not importable in the build environment (its
+    # dependencies are not installed there), so its parents are empty stand-ins; the kernel
+    # modules import each other by name, and numba's CC looks the package up by its name
+    for parent in ("mavplan", "mavplan.planning"):
+        if parent not in sys.modules:
+            sys.modules[parent] = types.ModuleType(parent)
+            sys.modules[parent].__path__ = []
     name = "mavplan.planning.kernels"
     spec = importlib.util.spec_from_file_location(
         name, SOURCE / "__init__.py", submodule_search_locations=[str(SOURCE)]
