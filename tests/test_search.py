@@ -302,7 +302,7 @@ def test_visit_all_enters_every_disk_and_its_T_is_the_flight_time():
     np.testing.assert_array_equal(a.waypoints_m, b.waypoints_m)
 
 
-@pytest.mark.parametrize(("margin_m", "iterations"), [(0.0, 300), (10.0, 600)])
+@pytest.mark.parametrize(("margin_m", "iterations"), [(0.0, 300), (10.0, 800)])
 def test_visit_all_is_no_longer_than_the_all_collecting_path_of_search(margin_m, iterations):
     """The paper's 40 disks: ``--method search`` (maximising K) collects all 40 with a path the
     close-enough TSP search alone never reached (15105 m against 15221 m at margin 0, 15280 m

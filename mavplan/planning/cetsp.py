@@ -17,12 +17,13 @@ method, in the spirit of the touring-based CETSP heuristics:
 4. restarts: after as many iterations without a new best of the run as there are disks (at
    least MIN_RUN), a new run starts from a fresh randomised construction (recreate from the
    empty path, local search) with its own record;
-5. from iteration POLISH_RUNS × the patience of a run on, the rest go to the orienteering
-   search of search.py (``Walk``) on the same disks with no budget, from the best tour: its
-   moves (a growing run of the sequence taken out, best insertion, exchange; a walk that always
-   goes on) leave basins the ruin and recreate does not. Without it the paper's 40 disks ended
-   0.8 % longer than the all-collecting path ``--method search`` found for them (15221 m
-   against 15105 m).
+5. from iteration POLISH_RUNS × the patience of a run on, every other iteration goes to the
+   orienteering search of search.py (``Walk``) on the same disks with no budget, started from
+   the best tour: its moves (a growing run of the sequence taken out, best insertion,
+   exchange; a walk that always goes on) leave basins the ruin and recreate does not, which
+   goes on as before in the other iterations. Without it the paper's 40 disks ended 0.8 %
+   longer than the all-collecting path ``--method search`` found for them (15221 m against
+   15105 m).
 
 As in search.py, decisions depend only on the seed and the iteration count; the time limit
 only stops the loop.
@@ -48,7 +49,7 @@ DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3  # spread of the log-normal factor on recreate scores
 ACCEPT = 0.003  # record-to-record: go on from a tour at most 0.3 % longer than the run's best
 MIN_RUN = 50  # iterations without a new best before a fresh run, on the fewest disks
-POLISH_RUNS = 4  # runs' patience of ruin and recreate before the walk polishes
+POLISH_RUNS = 4  # runs' patience of ruin and recreate alone before the walk joins in
 
 
 def _improve(tour: Tour) -> None:
@@ -164,7 +165,7 @@ def solve(
         if elapsed >= time_limit_s:
             break
         it += 1
-        if it <= polish_from:
+        if it <= polish_from or (it - polish_from) % 2:
             recreate.step()
             found = recreate.best
         else:
