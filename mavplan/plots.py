@@ -1,7 +1,9 @@
-"""Every matplotlib figure of mavplan (Agg backend, imported only when a figure is drawn).
+"""Every matplotlib figure of mavplan, imported only when a figure is drawn.
 
-Small pieces (``draw_scenario``, ``draw_path``) compose into the figures; ``save_figure`` writes
-a PNG atomically. Positions are ENU metres.
+Figures are drawn with Matplotlib's object API (a ``Figure`` on the Agg canvas), never through
+pyplot: pyplot's import alone cost more than a plan, and it keeps a registry of open figures
+that a notebook's own figures share. Small pieces (``draw_scenario``, ``draw_path``) compose
+into the figures; ``save_figure`` writes a PNG atomically. Positions are ENU metres.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from numpy.typing import ArrayLike
 from mavplan.ioutil import write_atomic
 
 if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
     from mavplan.planning.result import Plan
     from mavplan.scenario import Scenario
 
@@ -27,14 +31,14 @@ METHOD_STYLE: dict[str, dict[str, Any]] = {
 }
 
 
-def pyplot():
-    """matplotlib.pyplot on the non-interactive Agg backend."""
-    import matplotlib
+def new_figure(width_in: float, height_in: float) -> Figure:
+    """An empty figure of ``width_in`` × ``height_in`` inches on its own Agg canvas."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def style(method: str) -> dict[str, Any]:
@@ -42,16 +46,13 @@ def style(method: str) -> dict[str, Any]:
     return dict(METHOD_STYLE.get(method, {"color": "tab:purple", "label": method}))
 
 
-def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Write ``fig`` as a PNG atomically and close it."""
+def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` as a PNG (``dpi`` dots per inch, cropped to its content) atomically."""
 
     def save(fh) -> None:
         fig.savefig(fh, format="png", dpi=dpi, bbox_inches="tight")
 
-    try:
-        return write_atomic(path, save, binary=True)
-    finally:
-        pyplot().close(fig)
+    return write_atomic(path, save, binary=True)
 
 
 def draw_scenario(ax, scenario: Scenario, visited: Sequence[str] = ()) -> None:
@@ -108,8 +109,8 @@ def plan_title(plan: Plan) -> str:
 
 def save_plan_figure(plan: Plan, path: str | Path) -> Path:
     """The plan over its scenario: area, disks, path, visited sensors, start and end."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    fig = new_figure(6.4, 6.4)
+    ax = fig.subplots()
     draw_scenario(ax, plan.scenario, plan.visited)
     label = f"path ({plan.method})"
     if plan.poses is None:
@@ -138,8 +139,8 @@ def save_plan_figure(plan: Plan, path: str | Path) -> Path:
 
 def save_trajectories_figure(plans: Sequence[Plan], path: str | Path, title: str) -> Path:
     """Several plans of one scenario side by side (the paper's Fig. 2)."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(plans), figsize=(4.6 * len(plans), 4.8), squeeze=False)
+    fig = new_figure(4.6 * len(plans), 4.8)
+    axes = fig.subplots(1, len(plans), squeeze=False)
     for ax, plan in zip(axes[0], plans, strict=True):
         draw_scenario(ax, plan.scenario, plan.visited)
         draw_path(ax, plan.waypoints_m, plan.method, waypoints=plan.method == "greedy")
@@ -175,8 +176,8 @@ def save_curves_figure(
     n: int,
 ) -> Path:
     """One panel of K-versus-x curves per (panel title, curves) pair (the paper's Fig. 3)."""
-    plt = pyplot()
-    fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 4.2), squeeze=False)
+    fig = new_figure(5.4 * len(panels), 4.2)
+    axes = fig.subplots(1, len(panels), squeeze=False)
     for ax, (panel_title, curves) in zip(axes[0], panels, strict=True):
         draw_curves(ax, x, curves, xlabel, panel_title, n)
     fig.suptitle(title)
@@ -190,9 +191,9 @@ def save_report_figure(
     path, the flown track, and the missed disks outlined in red."""
     from matplotlib.patches import Circle
 
-    plt = pyplot()
     sc = plan.scenario
-    fig, ax = plt.subplots(figsize=(6.4, 6.4))
+    fig = new_figure(6.4, 6.4)
+    ax = fig.subplots()
     draw_scenario(ax, sc, report["flown"])
     for sid in report["missed"]:
         i = sc.ids.index(sid)

@@ -187,3 +187,18 @@ def test_summary_warns_when_the_margin_swallows_small_disks(tmp_path, capsys):
     for margin in ("0.25", "0"):  # 0.25 shrinks by half, not more
         assert main(["plan", str(path), "--margin-m", margin, "-o", str(tmp_path / "c")]) == 0
         assert "warning" not in capsys.readouterr().out
+
+
+def test_plan_draws_its_figure_without_pyplot_or_the_libraries_it_does_not_use(
+    scenario_file, tmp_path
+):
+    # pyplot's import alone cost more than a plan; the other libraries serve other commands
+    unused = ["matplotlib.pyplot", "cvxpy", "mavsdk", "pymavlink", "pyulog", "numba"]
+    code = (
+        "import sys; from mavplan.cli import main; "
+        f"rc = main(['plan', {str(scenario_file)!r}, '-o', {str(tmp_path / 'out')!r}]); "
+        f"print(rc, [m for m in {unused!r} if m in sys.modules])"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.splitlines()[-1] == "0 []", done.stderr
+    assert (tmp_path / "out" / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
