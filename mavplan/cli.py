@@ -68,28 +68,31 @@ def _load_scenario(args: argparse.Namespace, fit: bool = False):
     )
 
 
+FLAGS = {
+    "objective": "--objective",
+    "solver": "--solver",
+    "seed": "--seed",
+    "time_limit_s": "--time-limit",
+    "iterations": "--iterations",
+}
+"""The flag of each planning option of ``mavplan.plan``."""
+
+
 def _plan_scenario(args: argparse.Namespace, sc=None):
-    """Plan ``sc`` (default: the scenario file of ``args`` with its overrides) as ``args`` say."""
+    """Plan ``sc`` (default: the scenario file of ``args`` with its overrides) as ``args`` say;
+    a flag the method does not take is refused, naming the method that takes it."""
     from mavplan import planning
+    from mavplan.api import method_options
     from mavplan.progress import ProgressLine
 
+    given = {name: getattr(args, flag[2:].replace("-", "_")) for name, flag in FLAGS.items()}
+    method, options, refused = method_options(args.method, **given)
+    if refused:
+        name, value, owner = refused[0]
+        shown = f"{value:g}" if isinstance(value, float) else value
+        raise InputError(f"{FLAGS[name]} {shown} needs --method {owner}, not {method!r}")
     if sc is None:
         sc = _load_scenario(args)
-    method = args.method or ("search" if args.objective == "min-time" else "greedy")
-    options = {}
-    if method == "search":
-        options = {
-            "objective": args.objective,
-            "seed": args.seed,
-            "time_limit_s": args.time_limit,
-            "iterations": args.iterations,
-        }
-    elif args.objective != "max-weight":
-        raise InputError(f"--objective {args.objective} needs --method search, not {method!r}")
-    if method == "greedy":
-        options["solver"] = args.solver
-    elif args.solver != "fast":
-        raise InputError(f"--solver {args.solver} needs --method greedy, not {method!r}")
     with ProgressLine(f"planning ({method})") as bar:
         margin = args.margin_m
         if margin is None:
@@ -189,14 +192,13 @@ def _profile(args: argparse.Namespace):
 def _write_outputs(plan, args: argparse.Namespace, out: Path) -> list[Path]:
     """plan.json, plan.png, and mission.plan, .waypoints, .geojson and .kml (returned) in
     ``out``. The mission is built first, so a plan that cannot become one writes nothing."""
-    from mavplan import formats, mission, plots
+    from mavplan import mission, plots
+    from mavplan.api import write_mission_files
 
     m = mission.build(plan, _profile(args))
     plan.save(out / "plan.json")
     plots.save_plan_figure(plan, out / "plan.png")
-    return [
-        formats.write(m, out / f"mission{ext}", plan=plan) for ext in formats.EXTENSIONS.values()
-    ]
+    return write_mission_files(m, out, plan)
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -482,11 +484,10 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         help="max-weight: collect the most weight within T (default); min-time: the shortest "
         "flight that collects every sensor (ignores T; implies --method search)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed of --method search")
+    p.add_argument("--seed", type=int, help="random seed of --method search (default 0)")
     p.add_argument(
         "--time-limit",
         type=float,
-        default=5.0,
         metavar="S",
         help="seconds --method search iterates after its greedy start (default 5)",
     )
@@ -494,7 +495,8 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         "--iterations",
         type=int,
         metavar="N",
-        help="stop --method search after N iterations: same seed and N give the same plan",
+        help="stop --method search after N iterations: same seed and N give the same plan "
+        "(default: stop at --time-limit)",
     )
     p.add_argument("--flight-time", type=float, help="override T, s")
     p.add_argument("--radius", type=float, help="override every sensor's radius, m")

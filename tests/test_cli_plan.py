@@ -113,6 +113,12 @@ BAD_ARGS = [
     (["--flight-time", "nan"], "flight_time_s must be a finite number"),
     (["--radius", "-5"], "radius_m must be > 0, got -5"),
     (["--method", "tsp"], "unknown method 'tsp'"),
+    # options of the search alone: greedy and the sweeps plan once, with no randomness
+    (["--seed", "3"], "--seed 3 needs --method search, not 'greedy'"),
+    (["--method", "greedy", "--time-limit", "2"], "--time-limit 2 needs --method search, not"),
+    (["--method", "strip", "--iterations", "9"], "--iterations 9 needs --method search, not 'st"),
+    (["--method", "zigzag", "--seed", "0"], "--seed 0 needs --method search, not 'zigzag'"),
+    (["--method", "search", "--solver", "cvxpy"], "--solver cvxpy needs --method greedy, not 's"),
 ]
 
 
