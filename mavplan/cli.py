@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 import time
@@ -20,18 +21,46 @@ _STARTED = time.perf_counter()  # start-up = time from here to a plan, less the 
 
 
 # --------------------------------------------------------------------------- scenario
-def cmd_scenario_random(args: argparse.Namespace) -> int:
-    from mavplan.scenario import random_scenario, save
+def _check_number(
+    flag: str, value: float | None, unit: str, *, zero: bool = False, at_most: float | None = None
+) -> None:
+    """InputError naming ``--flag`` unless ``value`` (None: not given) is a number of ``unit``
+    above 0 (at least 0 with ``zero``) and at most ``at_most``. The library checks each value
+    again, naming the scenario's field; here the user hears of the flag they typed."""
+    if value is None:
+        return
+    low = value >= 0 if zero else value > 0
+    if not (math.isfinite(value) and low and (at_most is None or value <= at_most)):
+        bound = ">= 0" if zero else "> 0"
+        if at_most is not None:
+            bound += f" and at most {at_most:g}"
+        raise InputError(f"--{flag} must be {unit} {bound}, got {value:g}")
 
-    sc = random_scenario(
-        args.sensors,
-        args.area_m,
-        args.seed,
-        v_max_m_s=args.v_max,
-        flight_time_s=args.flight_time,
-        radius_m=args.radius,
-        altitude_m=args.altitude,
-    )
+
+def cmd_scenario_random(args: argparse.Namespace) -> int:
+    from mavplan.errors import InfeasibleError
+    from mavplan.scenario import EXTENT_M, random_scenario, save
+
+    _check_number("v-max", args.v_max, "a speed in m/s")
+    _check_number("flight-time", args.flight_time, "a number of seconds")
+    _check_number("radius", args.radius, "a radius in metres", at_most=EXTENT_M)
+    _check_number("altitude", args.altitude, "a height in metres")
+    try:
+        sc = random_scenario(
+            args.sensors,
+            args.area_m,
+            args.seed,
+            v_max_m_s=args.v_max,
+            flight_time_s=args.flight_time,
+            radius_m=args.radius,
+            altitude_m=args.altitude,
+        )
+    except InfeasibleError:
+        t_min = math.sqrt(2) * args.area_m / args.v_max
+        raise InfeasibleError(
+            f"--flight-time {args.flight_time:g} s is below T_min = {t_min:.6g} s, the straight "
+            f"flight from corner to corner of --area-m {args.area_m:g} at --v-max {args.v_max:g}"
+        ) from None
     save(sc, args.output)
     print(f"wrote {args.output}: {sc.n} sensors in {args.area_m:g} m square, seed {args.seed}")
     return 0
@@ -51,7 +80,17 @@ def _load_scenario(args: argparse.Namespace, fit: bool = False):
     whose scenario gives no turn radius plans at ``scenario.DEFAULT_BANK_DEG`` at that speed;
     ``--turn-radius-m`` overrides both."""
     from mavplan import scenario
+    from mavplan.errors import InfeasibleError
 
+    _check_number("flight-time", args.flight_time, "a number of seconds")
+    _check_number("radius", args.radius, "a radius in metres", at_most=scenario.EXTENT_M)
+    _check_number(
+        "turn-radius-m",
+        args.turn_radius_m,
+        "a radius in metres",
+        zero=True,
+        at_most=scenario.EXTENT_M,
+    )
     sc = scenario.load(args.scenario)
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle
@@ -63,9 +102,17 @@ def _load_scenario(args: argparse.Namespace, fit: bool = False):
     rho = args.turn_radius_m
     if rho is None and args.vehicle == "fixedwing" and sc.uav.turn_radius_m == 0:
         rho = scenario.turn_radius_for_bank(sc.uav.v_max_m_s, scenario.DEFAULT_BANK_DEG)
-    return sc.with_overrides(
-        flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
-    )
+    try:
+        return sc.with_overrides(
+            flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
+        )
+    except InfeasibleError:
+        if args.flight_time is None:
+            raise
+        raise InfeasibleError(
+            f"--flight-time {args.flight_time:g} s is below T_min = |end − start| / v_max = "
+            f"{sc.uav.t_min_s:.6g} s ({args.scenario})"
+        ) from None
 
 
 FLAGS = {
@@ -91,6 +138,7 @@ def _plan_scenario(args: argparse.Namespace, sc=None):
         name, value, owner = refused[0]
         shown = f"{value:g}" if isinstance(value, float) else value
         raise InputError(f"{FLAGS[name]} {shown} needs --method {owner}, not {method!r}")
+    _check_number("margin-m", args.margin_m, "a number of metres", zero=True)
     if sc is None:
         sc = _load_scenario(args)
     with ProgressLine(f"planning ({method})") as bar:

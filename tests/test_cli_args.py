@@ -1,5 +1,5 @@
-"""Option values that start with a minus: southern and western coordinates, negative numbers in
-any notation. Through the real command line, as a user types them."""
+"""The command line as a user meets it: option values that start with a minus (southern and
+western coordinates, negative numbers in any notation), and errors that name the flag typed."""
 
 from __future__ import annotations
 
@@ -42,10 +42,30 @@ def test_sim_takes_a_southern_home_as_a_separate_word(home):
     ("argv", "message"),
     [
         (["scenario", "random", "--area-m", "-4e3"], "--area-m must be > 0"),
-        (["plan", PAPER, "--margin-m", "-1e-3"], "margin_m must be"),
-        (["plan", PAPER, "--flight-time", "-5e1"], "flight_time_s must be"),
+        (["plan", PAPER, "--margin-m", "-1e-3"], "--margin-m must be a number of metres >= 0"),
+        (["plan", PAPER, "--flight-time", "-5e1"], "--flight-time must be a number of seconds"),
     ],
 )
 def test_negative_numbers_reach_the_validation(argv, message, tmp_path, capsys):
     assert main([*argv, "-o", str(tmp_path / "out")]) == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--v-max", "-1"], "--v-max must be a speed in m/s > 0, got -1"),
+        (["--flight-time", "nan"], "--flight-time must be a number of seconds > 0, got nan"),
+        (["--radius", "0"], "--radius must be a radius in metres > 0 and at most 2e+07, got 0"),
+        (["--altitude", "-100"], "--altitude must be a height in metres > 0, got -100"),
+        (
+            ["--flight-time", "100"],
+            "--flight-time 100 s is below T_min = 113.137 s, the straight flight from corner "
+            "to corner of --area-m 4000 at --v-max 50",
+        ),
+    ],
+)
+def test_scenario_random_errors_name_the_flag(argv, message, tmp_path, capsys):
+    out = tmp_path / "s.yaml"
+    assert main(["scenario", "random", *argv, "-o", str(out)]) == 2
+    assert capsys.readouterr().err == f"mavplan: error: {message}\n" and not out.exists()

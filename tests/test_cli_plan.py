@@ -109,9 +109,12 @@ def test_bad_input_exit_code_2_one_line_no_output(tmp_path):
 
 
 BAD_ARGS = [
-    (["--flight-time", "50"], "T_min"),
-    (["--flight-time", "nan"], "flight_time_s must be a finite number"),
-    (["--radius", "-5"], "radius_m must be > 0, got -5"),
+    (["--flight-time", "50"], "--flight-time 50 s is below T_min = |end − start| / v_max = "),
+    (["--flight-time", "nan"], "--flight-time must be a number of seconds > 0, got nan"),
+    (["--radius", "-5"], "--radius must be a radius in metres > 0 and at most 2e+07, got -5"),
+    (["--radius", "3e7"], "--radius must be a radius in metres > 0 and at most 2e+07, got 3e+07"),
+    (["--turn-radius-m", "-1"], "--turn-radius-m must be a radius in metres >= 0 and at most"),
+    (["--margin-m", "inf"], "--margin-m must be a number of metres >= 0, got inf"),
     (["--method", "tsp"], "unknown method 'tsp'"),
     # options of the search alone: greedy and the sweeps plan once, with no randomness
     (["--seed", "3"], "--seed 3 needs --method search, not 'greedy'"),
