@@ -546,8 +546,15 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         help="stop --method search after N iterations: same seed and N give the same plan "
         "(default: stop at --time-limit)",
     )
-    p.add_argument("--flight-time", type=float, help="override T, s")
-    p.add_argument("--radius", type=float, help="override every sensor's radius, m")
+    p.add_argument(
+        "--flight-time", type=float, metavar="S", help="override T, s (default: the scenario's)"
+    )
+    p.add_argument(
+        "--radius",
+        type=float,
+        metavar="M",
+        help="override every sensor's radius, m (default: the scenario's)",
+    )
     p.add_argument(
         "--turn-radius-m",
         type=float,
@@ -568,13 +575,29 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- parser
+class _HelpFormatter(argparse.HelpFormatter):
+    """Says every option's default: a help text that names none gets ``(default X)``; one whose
+    default is None or False (nothing given, a flag not set) gets nothing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text, default = action.help or "", action.default
+        if not action.option_strings or "default" in text:
+            return text
+        if default is None or default is False or default is argparse.SUPPRESS:
+            return text
+        shown = f"{default:g}" if isinstance(default, float) else default
+        return f"{text} (default {shown})"
+
+
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser that takes any word starting with a minus and a digit as a value, not
     an option: ``--home -35.36,149.17,584`` and ``--flight-time -1e3`` (Python 3.11's argparse
     knows only plain negative numbers; newer ones use this same pattern). No option of mavplan
-    starts with a digit; subcommand parsers inherit the class."""
+    starts with a digit; subcommand parsers inherit the class, and its help formatter, which
+    says each option's default."""
 
     def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"-\.?\d")
 
@@ -591,12 +614,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sc = sub.add_parser("scenario", help="create scenario files")
+    sc = sub.add_parser(
+        "scenario",
+        help="create scenario files",
+        description="Create scenario files (YAML or JSON) that 'mavplan plan' reads.",
+    )
     scs = sc.add_subparsers(dest="scenario_command", required=True, metavar="KIND")
-    r = scs.add_parser("random", help="the paper's random setup for any seed")
+    r = scs.add_parser(
+        "random",
+        help="the paper's random setup for any seed",
+        description="The paper's random setup: sensors uniform in a square centred on the "
+        "origin, start and end at opposite corners (-a/2, -a/2) and (a/2, a/2).",
+    )
     r.add_argument("--sensors", type=int, default=40, help="number of sensors (default 40)")
-    r.add_argument("--area-m", type=float, default=4000.0, help="side of the square, m")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--area-m", type=float, default=4000.0, help="side a of the square, m")
+    r.add_argument("--seed", type=int, default=0, help="seed of the sensor layout")
     r.add_argument("--v-max", type=float, default=50.0, help="top speed, m/s (default 50)")
     r.add_argument("--flight-time", type=float, default=400.0, help="T, s (default 400)")
     r.add_argument("--radius", type=float, default=200.0, help="disk radius, m (default 200)")
@@ -604,15 +636,25 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", required=True, help="scenario file to write (.yaml/.json)")
     r.set_defaults(func=cmd_scenario_random)
 
-    pl = sub.add_parser("plan", help="plan a trajectory for a scenario")
+    pl = sub.add_parser(
+        "plan",
+        help="plan a trajectory for a scenario",
+        description="Plan a trajectory for a scenario: print its summary and write plan.json, "
+        "plan.png and the mission files (.plan, .waypoints, .geojson, .kml) into the output "
+        "directory.",
+    )
     pl.add_argument("scenario", help="scenario file (.yaml or .json)")
     _plan_options(pl)
-    pl.add_argument("-o", "--output", default="out", help="output directory (default out)")
+    pl.add_argument("-o", "--output", default="out", help="output directory")
     pl.add_argument("--json", action="store_true", help="print plan.json to stdout")
     _mission_options(pl)
     pl.set_defaults(func=cmd_plan)
 
-    ex = sub.add_parser("export", help="write a mission file from a plan.json")
+    ex = sub.add_parser(
+        "export",
+        help="write a mission file from a plan.json",
+        description="Write one mission file, for a firmware and airframe, from a plan.json.",
+    )
     ex.add_argument("plan", help="plan.json written by 'mavplan plan'")
     ex.add_argument(
         "--format",
@@ -624,7 +666,12 @@ def build_parser() -> argparse.ArgumentParser:
     _mission_options(ex)
     ex.set_defaults(func=cmd_export)
 
-    rp = sub.add_parser("reproduce", help="the paper's Fig. 2, 3(a) and 3(b) as PNG and CSV")
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's Fig. 2, 3(a) and 3(b) as PNG and CSV",
+        description="Redo the paper's numerical section: Fig. 2, 3(a) and 3(b) as PNG and CSV, "
+        "and summary.json, over the bundled layout and random ones.",
+    )
     rp.add_argument("-o", "--output", default="out/reproduce", help="output directory")
     rp.add_argument(
         "--layouts", type=int, default=20, help="random layouts to average over (default 20)"
@@ -634,7 +681,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rp.set_defaults(func=cmd_reproduce)
 
-    sm = sub.add_parser("sim", help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)")
+    sm = sub.add_parser(
+        "sim",
+        help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)",
+        description="Run the built-in MAVLink vehicle, a PX4 or ArduPilot multirotor or fixed "
+        "wing that takes missions, arms, flies them and sends its position, until Ctrl-C; "
+        "'mavplan upload', 'fly' and 'log' talk to it as to a real autopilot.",
+    )
     sm.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
     sm.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
     sm.add_argument("--speedup", type=float, default=1.0, help="clock speed factor (default 1)")
@@ -654,27 +707,47 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--seed", type=int, default=0, help="seed of the packet-loss generator")
     sm.set_defaults(func=cmd_sim)
 
-    up = sub.add_parser("upload", help="cap the speed, upload a mission and verify it by download")
+    up = sub.add_parser(
+        "upload",
+        help="cap the speed, upload a mission and verify it by download",
+        description="Cap the vehicle's speed, upload a mission file and verify it by "
+        "downloading it again.",
+    )
     up.add_argument("mission", help="mission file (.plan or .waypoints)")
     up.add_argument("--v-max", type=float, help="speed cap, m/s (default: the mission's speed)")
     _link_options(up)
     up.set_defaults(func=cmd_upload)
 
-    fl = sub.add_parser("fly", help="upload, arm, take off, fly the mission and log it")
+    fl = sub.add_parser(
+        "fly",
+        help="upload, arm, take off, fly the mission and log it",
+        description="Upload a mission, arm, take off, fly it and log the flight (JSONL), "
+        "optionally writing the coverage report.",
+    )
     fl.add_argument("mission", help="mission file (.plan or .waypoints)")
     fl.add_argument("--plan", required=True, help="plan.json the mission was written from")
-    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write (JSONL)")
+    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
     fl.add_argument("--report", metavar="DIR", help="also write the coverage report into DIR")
     _link_options(fl)
     fl.set_defaults(func=cmd_fly)
 
-    lg = sub.add_parser("log", help="log a flight (JSONL) and show disk entries live; Ctrl-C stops")
+    lg = sub.add_parser(
+        "log",
+        help="log a flight (JSONL) and show disk entries live; Ctrl-C stops",
+        description="Log a flight someone else flies (JSONL) and show each disk entered as it "
+        "happens; Ctrl-C stops.",
+    )
     lg.add_argument("--plan", required=True, help="plan.json of the mission being flown")
-    lg.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write (JSONL)")
+    lg.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
     _link_options(lg)
     lg.set_defaults(func=cmd_log)
 
-    rep = sub.add_parser("report", help="coverage report of a flight log")
+    rep = sub.add_parser(
+        "report",
+        help="coverage report of a flight log",
+        description="The coverage report of a flight log against its plan: report.json, "
+        "report.png and report.html.",
+    )
     rep.add_argument(
         "flight",
         help="flight log: our .jsonl, a MAVLink .tlog (QGC, MAVProxy), or the autopilot's own "
@@ -685,7 +758,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=cmd_report)
 
     dm = sub.add_parser(
-        "demo", help="plan a scenario, write its missions, fly them in the built-in vehicle, report"
+        "demo",
+        help="plan a scenario, write its missions, fly them in the built-in vehicle, report",
+        description="The whole chain in one command: plan a scenario, write its missions, fly "
+        "the .plan in the built-in vehicle and write the coverage report.",
     )
     dm.add_argument("scenario", help="scenario file (.yaml or .json)")
     dm.add_argument("-o", "--output", default="out/demo", help="output directory")

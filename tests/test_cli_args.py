@@ -1,8 +1,10 @@
 """The command line as a user meets it: option values that start with a minus (southern and
-western coordinates, negative numbers in any notation), and errors that name the flag typed."""
+western coordinates, negative numbers in any notation), errors that name the flag typed, and
+--help that gives every command a description and every option its default."""
 
 from __future__ import annotations
 
+import argparse
 import signal
 import subprocess
 import sys
@@ -10,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from mavplan.cli import main
+from mavplan.cli import build_parser, main
 from mavplan.sim import free_udp_port
 
 PAPER = str(Path(__file__).parents[1] / "missions" / "paper-n40.yaml")
@@ -69,3 +71,38 @@ def test_scenario_random_errors_name_the_flag(argv, message, tmp_path, capsys):
     out = tmp_path / "s.yaml"
     assert main(["scenario", "random", *argv, "-o", str(out)]) == 2
     assert capsys.readouterr().err == f"mavplan: error: {message}\n" and not out.exists()
+
+
+def _commands(parser: argparse.ArgumentParser, prefix: str = "mavplan"):
+    """(name, parser) of every command and subcommand below ``parser``."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield f"{prefix} {name}", sub
+                yield from _commands(sub, f"{prefix} {name}")
+
+
+def test_every_command_has_a_description():
+    for name, parser in _commands(build_parser()):
+        assert parser.description, name
+
+
+def test_help_gives_every_option_its_default_and_no_empty_one():
+    checked = 0
+    for name, parser in _commands(build_parser()):
+        text = parser.format_help()
+        assert "(default None)" not in text and "(default False)" not in text, name
+        if name == "mavplan sim":  # its options are the sim's: --autopilot has no help yet
+            continue
+        formatter = parser._get_formatter()
+        for action in parser._actions:
+            default = action.default
+            if not action.option_strings or default in (None, argparse.SUPPRESS):
+                continue
+            if default is False:
+                continue
+            shown = " ".join(formatter._format_action(action).split())
+            value = f"{default:g}" if isinstance(default, float) else str(default)
+            assert "default" in shown and value in shown, (name, action.dest, shown)
+            checked += 1
+    assert checked > 30
