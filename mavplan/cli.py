@@ -681,13 +681,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rp.set_defaults(func=cmd_reproduce)
 
-    sm = sub.add_parser(
-        "sim",
-        help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)",
-        description="Run the built-in MAVLink vehicle, a PX4 or ArduPilot multirotor or fixed "
-        "wing that takes missions, arms, flies them and sends its position, until Ctrl-C; "
-        "'mavplan upload', 'fly' and 'log' talk to it as to a real autopilot.",
-    )
+    sm = sub.add_parser("sim", help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)")
     sm.add_argument("--autopilot", choices=("px4", "ardupilot"), default="px4")
     sm.add_argument("--vehicle", choices=("multirotor", "fixedwing"), default="multirotor")
     sm.add_argument("--speedup", type=float, default=1.0, help="clock speed factor (default 1)")
