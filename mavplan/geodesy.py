@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -54,18 +55,28 @@ class Origin:
             )
 
 
+@lru_cache(maxsize=16)
+def _transformers(lat_deg: float, lon_deg: float) -> tuple[Transformer, Transformer]:
+    """(ENU -> WGS84, WGS84 -> ENU) about (lat_deg, lon_deg), built once per origin: each pair
+    costs tens of ms, and one plan's mission files need the frame three times. pyproj's
+    Transformer is thread-safe (since 3.1), so the frames of one origin share it."""
+    local = CRS.from_proj4(
+        f"+proj=aeqd +lat_0={lat_deg!r} +lon_0={lon_deg!r} "
+        "+x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
+    )
+    wgs84 = CRS.from_epsg(4326)
+    return (
+        Transformer.from_crs(local, wgs84, always_xy=True),
+        Transformer.from_crs(wgs84, local, always_xy=True),
+    )
+
+
 class LocalFrame:
     """ENU metres about ``origin`` <-> WGS84 lat/lon degrees, vectorised over numpy arrays."""
 
     def __init__(self, origin: Origin) -> None:
         self.origin = origin
-        local = CRS.from_proj4(
-            f"+proj=aeqd +lat_0={origin.lat_deg!r} +lon_0={origin.lon_deg!r} "
-            "+x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
-        )
-        wgs84 = CRS.from_epsg(4326)
-        self._to_geo = Transformer.from_crs(local, wgs84, always_xy=True)
-        self._to_enu = Transformer.from_crs(wgs84, local, always_xy=True)
+        self._to_geo, self._to_enu = _transformers(origin.lat_deg, origin.lon_deg)
 
     def to_geodetic(self, x_m: ArrayLike, y_m: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """East/north metres -> (lat_deg, lon_deg); longitudes wrapped to [-180, 180)."""
