@@ -17,9 +17,12 @@ library: the command line starts through this module too.
 from __future__ import annotations
 
 from importlib import import_module
-from typing import Any
 
 __version__ = "0.1.0"
+
+TYPE_CHECKING = False  # typing's own constant, without importing typing: the CLI starts here
+if TYPE_CHECKING:
+    from typing import Any
 
 _FACE = {
     "load_scenario": ("mavplan.scenario", "load"),
