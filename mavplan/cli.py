@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 import time
@@ -20,18 +21,46 @@ _STARTED = time.perf_counter()  # start-up = time from here to a plan, less the 
 
 
 # --------------------------------------------------------------------------- scenario
-def cmd_scenario_random(args: argparse.Namespace) -> int:
-    from mavplan.scenario import random_scenario, save
+def _check_number(
+    flag: str, value: float | None, unit: str, *, zero: bool = False, at_most: float | None = None
+) -> None:
+    """InputError naming ``--flag`` unless ``value`` (None: not given) is a number of ``unit``
+    above 0 (at least 0 with ``zero``) and at most ``at_most``. The library checks each value
+    again, naming the scenario's field; here the user hears of the flag they typed."""
+    if value is None:
+        return
+    low = value >= 0 if zero else value > 0
+    if not (math.isfinite(value) and low and (at_most is None or value <= at_most)):
+        bound = ">= 0" if zero else "> 0"
+        if at_most is not None:
+            bound += f" and at most {at_most:g}"
+        raise InputError(f"--{flag} must be {unit} {bound}, got {value:g}")
 
-    sc = random_scenario(
-        args.sensors,
-        args.area_m,
-        args.seed,
-        v_max_m_s=args.v_max,
-        flight_time_s=args.flight_time,
-        radius_m=args.radius,
-        altitude_m=args.altitude,
-    )
+
+def cmd_scenario_random(args: argparse.Namespace) -> int:
+    from mavplan.errors import InfeasibleError
+    from mavplan.scenario import EXTENT_M, random_scenario, save
+
+    _check_number("v-max", args.v_max, "a speed in m/s")
+    _check_number("flight-time", args.flight_time, "a number of seconds")
+    _check_number("radius", args.radius, "a radius in metres", at_most=EXTENT_M)
+    _check_number("altitude", args.altitude, "a height in metres")
+    try:
+        sc = random_scenario(
+            args.sensors,
+            args.area_m,
+            args.seed,
+            v_max_m_s=args.v_max,
+            flight_time_s=args.flight_time,
+            radius_m=args.radius,
+            altitude_m=args.altitude,
+        )
+    except InfeasibleError:
+        t_min = math.sqrt(2) * args.area_m / args.v_max
+        raise InfeasibleError(
+            f"--flight-time {args.flight_time:g} s is below T_min = {t_min:.6g} s, the straight "
+            f"flight from corner to corner of --area-m {args.area_m:g} at --v-max {args.v_max:g}"
+        ) from None
     save(sc, args.output)
     print(f"wrote {args.output}: {sc.n} sensors in {args.area_m:g} m square, seed {args.seed}")
     return 0
@@ -51,7 +80,17 @@ def _load_scenario(args: argparse.Namespace, fit: bool = False):
     whose scenario gives no turn radius plans at ``scenario.DEFAULT_BANK_DEG`` at that speed;
     ``--turn-radius-m`` overrides both."""
     from mavplan import scenario
+    from mavplan.errors import InfeasibleError
 
+    _check_number("flight-time", args.flight_time, "a number of seconds")
+    _check_number("radius", args.radius, "a radius in metres", at_most=scenario.EXTENT_M)
+    _check_number(
+        "turn-radius-m",
+        args.turn_radius_m,
+        "a radius in metres",
+        zero=True,
+        at_most=scenario.EXTENT_M,
+    )
     sc = scenario.load(args.scenario)
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle
@@ -63,33 +102,45 @@ def _load_scenario(args: argparse.Namespace, fit: bool = False):
     rho = args.turn_radius_m
     if rho is None and args.vehicle == "fixedwing" and sc.uav.turn_radius_m == 0:
         rho = scenario.turn_radius_for_bank(sc.uav.v_max_m_s, scenario.DEFAULT_BANK_DEG)
-    return sc.with_overrides(
-        flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
-    )
+    try:
+        return sc.with_overrides(
+            flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
+        )
+    except InfeasibleError:
+        if args.flight_time is None:
+            raise
+        raise InfeasibleError(
+            f"--flight-time {args.flight_time:g} s is below T_min = |end − start| / v_max = "
+            f"{sc.uav.t_min_s:.6g} s ({args.scenario})"
+        ) from None
+
+
+FLAGS = {
+    "objective": "--objective",
+    "solver": "--solver",
+    "seed": "--seed",
+    "time_limit_s": "--time-limit",
+    "iterations": "--iterations",
+}
+"""The flag of each planning option of ``mavplan.plan``."""
 
 
 def _plan_scenario(args: argparse.Namespace, sc=None):
-    """Plan ``sc`` (default: the scenario file of ``args`` with its overrides) as ``args`` say."""
+    """Plan ``sc`` (default: the scenario file of ``args`` with its overrides) as ``args`` say;
+    a flag the method does not take is refused, naming the method that takes it."""
     from mavplan import planning
+    from mavplan.api import method_options
     from mavplan.progress import ProgressLine
 
+    given = {name: getattr(args, flag[2:].replace("-", "_")) for name, flag in FLAGS.items()}
+    method, options, refused = method_options(args.method, **given)
+    if refused:
+        name, value, owner = refused[0]
+        shown = f"{value:g}" if isinstance(value, float) else value
+        raise InputError(f"{FLAGS[name]} {shown} needs --method {owner}, not {method!r}")
+    _check_number("margin-m", args.margin_m, "a number of metres", zero=True)
     if sc is None:
         sc = _load_scenario(args)
-    method = args.method or ("search" if args.objective == "min-time" else "greedy")
-    options = {}
-    if method == "search":
-        options = {
-            "objective": args.objective,
-            "seed": args.seed,
-            "time_limit_s": args.time_limit,
-            "iterations": args.iterations,
-        }
-    elif args.objective != "max-weight":
-        raise InputError(f"--objective {args.objective} needs --method search, not {method!r}")
-    if method == "greedy":
-        options["solver"] = args.solver
-    elif args.solver != "fast":
-        raise InputError(f"--solver {args.solver} needs --method greedy, not {method!r}")
     with ProgressLine(f"planning ({method})") as bar:
         margin = args.margin_m
         if margin is None:
@@ -189,14 +240,13 @@ def _profile(args: argparse.Namespace):
 def _write_outputs(plan, args: argparse.Namespace, out: Path) -> list[Path]:
     """plan.json, plan.png, and mission.plan, .waypoints, .geojson and .kml (returned) in
     ``out``. The mission is built first, so a plan that cannot become one writes nothing."""
-    from mavplan import formats, mission, plots
+    from mavplan import mission, plots
+    from mavplan.api import write_mission_files
 
     m = mission.build(plan, _profile(args))
     plan.save(out / "plan.json")
     plots.save_plan_figure(plan, out / "plan.png")
-    return [
-        formats.write(m, out / f"mission{ext}", plan=plan) for ext in formats.EXTENSIONS.values()
-    ]
+    return write_mission_files(m, out, plan)
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -500,11 +550,10 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         help="max-weight: collect the most weight within T (default); min-time: the shortest "
         "flight that collects every sensor (ignores T; implies --method search)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed of --method search")
+    p.add_argument("--seed", type=int, help="random seed of --method search (default 0)")
     p.add_argument(
         "--time-limit",
         type=float,
-        default=5.0,
         metavar="S",
         help="seconds --method search iterates after its greedy start (default 5)",
     )
@@ -512,10 +561,18 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
         "--iterations",
         type=int,
         metavar="N",
-        help="stop --method search after N iterations: same seed and N give the same plan",
+        help="stop --method search after N iterations: same seed and N give the same plan "
+        "(default: stop at --time-limit)",
     )
-    p.add_argument("--flight-time", type=float, help="override T, s")
-    p.add_argument("--radius", type=float, help="override every sensor's radius, m")
+    p.add_argument(
+        "--flight-time", type=float, metavar="S", help="override T, s (default: the scenario's)"
+    )
+    p.add_argument(
+        "--radius",
+        type=float,
+        metavar="M",
+        help="override every sensor's radius, m (default: the scenario's)",
+    )
     p.add_argument(
         "--turn-radius-m",
         type=float,
@@ -536,13 +593,29 @@ def _plan_options(p: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- parser
+class _HelpFormatter(argparse.HelpFormatter):
+    """Says every option's default: a help text that names none gets ``(default X)``; one whose
+    default is None or False (nothing given, a flag not set) gets nothing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text, default = action.help or "", action.default
+        if not action.option_strings or "default" in text:
+            return text
+        if default is None or default is False or default is argparse.SUPPRESS:
+            return text
+        shown = f"{default:g}" if isinstance(default, float) else default
+        return f"{text} (default {shown})"
+
+
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser that takes any word starting with a minus and a digit as a value, not
     an option: ``--home -35.36,149.17,584`` and ``--flight-time -1e3`` (Python 3.11's argparse
     knows only plain negative numbers; newer ones use this same pattern). No option of mavplan
-    starts with a digit; subcommand parsers inherit the class."""
+    starts with a digit; subcommand parsers inherit the class, and its help formatter, which
+    says each option's default."""
 
     def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"-\.?\d")
 
@@ -559,12 +632,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sc = sub.add_parser("scenario", help="create scenario files")
+    sc = sub.add_parser(
+        "scenario",
+        help="create scenario files",
+        description="Create scenario files (YAML or JSON) that 'mavplan plan' reads.",
+    )
     scs = sc.add_subparsers(dest="scenario_command", required=True, metavar="KIND")
-    r = scs.add_parser("random", help="the paper's random setup for any seed")
+    r = scs.add_parser(
+        "random",
+        help="the paper's random setup for any seed",
+        description="The paper's random setup: sensors uniform in a square centred on the "
+        "origin, start and end at opposite corners (-a/2, -a/2) and (a/2, a/2).",
+    )
     r.add_argument("--sensors", type=int, default=40, help="number of sensors (default 40)")
-    r.add_argument("--area-m", type=float, default=4000.0, help="side of the square, m")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--area-m", type=float, default=4000.0, help="side a of the square, m")
+    r.add_argument("--seed", type=int, default=0, help="seed of the sensor layout")
     r.add_argument("--v-max", type=float, default=50.0, help="top speed, m/s (default 50)")
     r.add_argument("--flight-time", type=float, default=400.0, help="T, s (default 400)")
     r.add_argument("--radius", type=float, default=200.0, help="disk radius, m (default 200)")
@@ -572,15 +654,25 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", required=True, help="scenario file to write (.yaml/.json)")
     r.set_defaults(func=cmd_scenario_random)
 
-    pl = sub.add_parser("plan", help="plan a trajectory for a scenario")
+    pl = sub.add_parser(
+        "plan",
+        help="plan a trajectory for a scenario",
+        description="Plan a trajectory for a scenario: print its summary and write plan.json, "
+        "plan.png and the mission files (.plan, .waypoints, .geojson, .kml) into the output "
+        "directory.",
+    )
     pl.add_argument("scenario", help="scenario file (.yaml or .json)")
     _plan_options(pl)
-    pl.add_argument("-o", "--output", default="out", help="output directory (default out)")
+    pl.add_argument("-o", "--output", default="out", help="output directory")
     pl.add_argument("--json", action="store_true", help="print plan.json to stdout")
     _mission_options(pl)
     pl.set_defaults(func=cmd_plan)
 
-    ex = sub.add_parser("export", help="write a mission file from a plan.json")
+    ex = sub.add_parser(
+        "export",
+        help="write a mission file from a plan.json",
+        description="Write one mission file, for a firmware and airframe, from a plan.json.",
+    )
     ex.add_argument("plan", help="plan.json written by 'mavplan plan'")
     ex.add_argument(
         "--format",
@@ -592,7 +684,12 @@ def build_parser() -> argparse.ArgumentParser:
     _mission_options(ex)
     ex.set_defaults(func=cmd_export)
 
-    rp = sub.add_parser("reproduce", help="the paper's Fig. 2, 3(a) and 3(b) as PNG and CSV")
+    rp = sub.add_parser(
+        "reproduce",
+        help="the paper's Fig. 2, 3(a) and 3(b) as PNG and CSV",
+        description="Redo the paper's numerical section: Fig. 2, 3(a) and 3(b) as PNG and CSV, "
+        "and summary.json, over the bundled layout and random ones.",
+    )
     rp.add_argument("-o", "--output", default="out/reproduce", help="output directory")
     rp.add_argument(
         "--layouts", type=int, default=20, help="random layouts to average over (default 20)"
@@ -650,27 +747,47 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sm.set_defaults(func=cmd_sim)
 
-    up = sub.add_parser("upload", help="cap the speed, upload a mission and verify it by download")
+    up = sub.add_parser(
+        "upload",
+        help="cap the speed, upload a mission and verify it by download",
+        description="Cap the vehicle's speed, upload a mission file and verify it by "
+        "downloading it again.",
+    )
     up.add_argument("mission", help="mission file (.plan or .waypoints)")
     up.add_argument("--v-max", type=float, help="speed cap, m/s (default: the mission's speed)")
     _link_options(up)
     up.set_defaults(func=cmd_upload)
 
-    fl = sub.add_parser("fly", help="upload, arm, take off, fly the mission and log it")
+    fl = sub.add_parser(
+        "fly",
+        help="upload, arm, take off, fly the mission and log it",
+        description="Upload a mission, arm, take off, fly it and log the flight (JSONL), "
+        "optionally writing the coverage report.",
+    )
     fl.add_argument("mission", help="mission file (.plan or .waypoints)")
     fl.add_argument("--plan", required=True, help="plan.json the mission was written from")
-    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write (JSONL)")
+    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
     fl.add_argument("--report", metavar="DIR", help="also write the coverage report into DIR")
     _link_options(fl)
     fl.set_defaults(func=cmd_fly)
 
-    lg = sub.add_parser("log", help="log a flight (JSONL) and show disk entries live; Ctrl-C stops")
+    lg = sub.add_parser(
+        "log",
+        help="log a flight (JSONL) and show disk entries live; Ctrl-C stops",
+        description="Log a flight someone else flies (JSONL) and show each disk entered as it "
+        "happens; Ctrl-C stops.",
+    )
     lg.add_argument("--plan", required=True, help="plan.json of the mission being flown")
-    lg.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write (JSONL)")
+    lg.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
     _link_options(lg)
     lg.set_defaults(func=cmd_log)
 
-    rep = sub.add_parser("report", help="coverage report of a flight log")
+    rep = sub.add_parser(
+        "report",
+        help="coverage report of a flight log",
+        description="The coverage report of a flight log against its plan: report.json, "
+        "report.png and report.html.",
+    )
     rep.add_argument(
         "flight",
         help="flight log: our .jsonl, a MAVLink .tlog (QGC, MAVProxy), or the autopilot's own "
@@ -681,7 +798,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=cmd_report)
 
     dm = sub.add_parser(
-        "demo", help="plan a scenario, write its missions, fly them in the built-in vehicle, report"
+        "demo",
+        help="plan a scenario, write its missions, fly them in the built-in vehicle, report",
+        description="The whole chain in one command: plan a scenario, write its missions, fly "
+        "the .plan in the built-in vehicle and write the coverage report.",
     )
     dm.add_argument("scenario", help="scenario file (.yaml or .json)")
     dm.add_argument("-o", "--output", default="out/demo", help="output directory")

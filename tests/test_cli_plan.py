@@ -109,10 +109,19 @@ def test_bad_input_exit_code_2_one_line_no_output(tmp_path):
 
 
 BAD_ARGS = [
-    (["--flight-time", "50"], "T_min"),
-    (["--flight-time", "nan"], "flight_time_s must be a finite number"),
-    (["--radius", "-5"], "radius_m must be > 0, got -5"),
+    (["--flight-time", "50"], "--flight-time 50 s is below T_min = |end − start| / v_max = "),
+    (["--flight-time", "nan"], "--flight-time must be a number of seconds > 0, got nan"),
+    (["--radius", "-5"], "--radius must be a radius in metres > 0 and at most 2e+07, got -5"),
+    (["--radius", "3e7"], "--radius must be a radius in metres > 0 and at most 2e+07, got 3e+07"),
+    (["--turn-radius-m", "-1"], "--turn-radius-m must be a radius in metres >= 0 and at most"),
+    (["--margin-m", "inf"], "--margin-m must be a number of metres >= 0, got inf"),
     (["--method", "tsp"], "unknown method 'tsp'"),
+    # options of the search alone: greedy and the sweeps plan once, with no randomness
+    (["--seed", "3"], "--seed 3 needs --method search, not 'greedy'"),
+    (["--method", "greedy", "--time-limit", "2"], "--time-limit 2 needs --method search, not"),
+    (["--method", "strip", "--iterations", "9"], "--iterations 9 needs --method search, not 'st"),
+    (["--method", "zigzag", "--seed", "0"], "--seed 0 needs --method search, not 'zigzag'"),
+    (["--method", "search", "--solver", "cvxpy"], "--solver cvxpy needs --method greedy, not 's"),
 ]
 
 
@@ -187,3 +196,18 @@ def test_summary_warns_when_the_margin_swallows_small_disks(tmp_path, capsys):
     for margin in ("0.25", "0"):  # 0.25 shrinks by half, not more
         assert main(["plan", str(path), "--margin-m", margin, "-o", str(tmp_path / "c")]) == 0
         assert "warning" not in capsys.readouterr().out
+
+
+def test_plan_draws_its_figure_without_pyplot_or_the_libraries_it_does_not_use(
+    scenario_file, tmp_path
+):
+    # pyplot's import alone cost more than a plan; the other libraries serve other commands
+    unused = ["matplotlib.pyplot", "cvxpy", "mavsdk", "pymavlink", "pyulog", "numba"]
+    code = (
+        "import sys; from mavplan.cli import main; "
+        f"rc = main(['plan', {str(scenario_file)!r}, '-o', {str(tmp_path / 'out')!r}]); "
+        f"print(rc, [m for m in {unused!r} if m in sys.modules])"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.splitlines()[-1] == "0 []", done.stderr
+    assert (tmp_path / "out" / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
