@@ -84,8 +84,7 @@ def _commands(parser: argparse.ArgumentParser, prefix: str = "mavplan"):
 
 def test_every_command_has_a_description():
     for name, parser in _commands(build_parser()):
-        # 'sim' is the sim's parser, given its description and option help on its own branch
-        assert parser.description or name == "mavplan sim", name
+        assert parser.description, name
 
 
 def test_help_gives_every_option_its_default_and_no_empty_one():
@@ -93,8 +92,6 @@ def test_help_gives_every_option_its_default_and_no_empty_one():
     for name, parser in _commands(build_parser()):
         text = parser.format_help()
         assert "(default None)" not in text and "(default False)" not in text, name
-        if name == "mavplan sim":
-            continue
         formatter = parser._get_formatter()
         for action in parser._actions:
             default = action.default
