@@ -16,7 +16,7 @@ from pymavlink import mavutil
 
 import sitl
 from mavplan import mission
-from mavplan.cli import _mission_home
+from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
 
 HOME = (-35.363261, 149.165230, 584.0)

@@ -1,0 +1,5 @@
+"""``python -m mavplan.cli``."""
+
+from mavplan.cli import _entry
+
+_entry()

@@ -1,0 +1,317 @@
+"""The commands that meet a vehicle: ``sim``, ``upload``, ``fly``, ``log``, ``report`` and
+``demo``."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from mavplan.cli.common import STARTED, link_options, mission_options
+from mavplan.cli.plan import load_scenario, plan_options, plan_scenario, summary, write_outputs
+from mavplan.errors import InputError
+
+
+# --------------------------------------------------------------------------- sim
+def cmd_sim(args: argparse.Namespace) -> int:
+    from mavplan.sim import SimVehicle, parse_home
+
+    def show(t_s: float, severity: int, text: str) -> None:
+        print(f"[{t_s:9.1f} s] {text}", flush=True)
+
+    if args.mission and args.home:
+        raise InputError("give --mission or --home, not both")
+    home, heading, source = None, 0.0, ""
+    if args.home:
+        home, heading = parse_home(args.home)
+    elif args.mission:
+        home, heading, source = _mission_home(Path(args.mission))
+    gcs_url = None if args.gcs_url == "none" else args.gcs_url
+    sim = SimVehicle(
+        autopilot=args.autopilot,
+        vehicle=args.vehicle,
+        url=args.url,
+        speedup=args.speedup,
+        loss=args.loss,
+        home=home,
+        heading_deg=heading,
+        seed=args.seed,
+        on_text=show,
+        gcs_url=gcs_url,
+    )
+    o = sim.origin
+    links = args.url if gcs_url is None else f"{args.url} and {gcs_url}"
+    with sim:
+        try:  # a Ctrl-C as soon as the line below is out stops as cleanly as a later one
+            print(
+                f"mavplan sim: {args.autopilot} {args.vehicle} at {o.lat_deg:.6f},"
+                f"{o.lon_deg:.6f},{o.alt_m:g} heading {heading:g}{source} on {links}, "
+                f"speedup {args.speedup:g}, loss {args.loss:g} (Ctrl-C stops)",
+                flush=True,
+            )
+            sim.join()
+        except KeyboardInterrupt:
+            print("mavplan sim: stopped", flush=True)
+    return 0
+
+
+def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
+    """Home (lat_deg, lon_deg, alt_amsl_m) and start heading (compass degrees) of mission
+    ``path``, and where the heading came from (a .plan or .waypoints keeps none: then from the
+    .geojson written beside it, if there is one)."""
+    from mavplan import formats
+
+    m = formats.read(path)
+    heading, source = m.start_heading_deg, f" (from {path})"
+    beside = path.with_suffix(".geojson")
+    if heading is None and path.suffix.lower() in (".plan", ".waypoints") and beside.exists():
+        heading, source = formats.read(beside).start_heading_deg, f" (from {beside})"
+    if heading is None:
+        heading, source = 0.0, ""
+    return (m.home_lat_deg, m.home_lon_deg, m.home_alt_m), heading, source
+
+
+# --------------------------------------------------------------------------- fly
+def cmd_upload(args: argparse.Namespace) -> int:
+    from mavplan import vehicle
+
+    up = vehicle.upload(
+        vehicle.mission_file(args.mission),
+        args.connect,
+        v_max_m_s=args.v_max,
+        timeout_s=args.timeout,
+    )
+    # the speed cap and its warning were said as they were set, in fly's words
+    print(f"uploaded   {up.items} items to {up.firmware} {up.vehicle}, verified by download")
+    return 0
+
+
+def _fly_and_report(
+    source,
+    plan,
+    url: str,
+    log_path: Path,
+    timeout_s: float,
+    rate_hz: float,
+    report_dir: Path | None,
+) -> int:
+    """Fly ``source`` with ``plan`` on ``url`` (shared by 'fly' and 'demo'), then report."""
+    from mavplan import flightlog, report, vehicle
+
+    result = vehicle.fly(source, plan, url, log_path, timeout_s=timeout_s, rate_hz=rate_hz)
+    log = result.log
+    if result.end == "interrupted":
+        print(f"stopped    by Ctrl-C; the log keeps {log.samples} samples: {log_path}")
+        return 130
+    print(
+        f"flight     {result.end}; {len(log.entries)} SNs entered, {log.samples} samples "
+        f"logged to {log_path}"
+    )
+    if report_dir is not None:
+        doc = report.write_report(flightlog.read_flight(log_path), plan, report_dir)
+        print(report.summary(doc))
+        print(f"wrote      {report_dir / 'report.json'}, report.png, report.html")
+    return 0
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    from mavplan import vehicle
+    from mavplan.planning import load_plan
+
+    plan = load_plan(args.plan)
+    out = Path(args.output)
+    return _fly_and_report(
+        vehicle.mission_file(args.mission),
+        plan,
+        args.connect,
+        out,
+        args.timeout,
+        args.rate,
+        Path(args.report) if args.report else None,
+    )
+
+
+def cmd_log(args: argparse.Namespace) -> int:
+    from mavplan import vehicle
+    from mavplan.planning import load_plan
+
+    plan = load_plan(args.plan)
+    result = vehicle.log(plan, args.connect, args.output, timeout_s=args.timeout, rate_hz=args.rate)
+    print(
+        f"logged     {result.samples} samples to {result.path}; {len(result.entries)} of "
+        f"{plan.k} planned SNs entered"
+    )
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from mavplan import flightlog, report
+    from mavplan.planning import load_plan
+
+    plan = load_plan(args.plan)
+    doc = report.write_report(flightlog.read_flight(args.flight), plan, args.output)
+    print(report.summary(doc))
+    out = Path(args.output)
+    print(f"wrote      {out / 'report.json'}, {out / 'report.png'}, {out / 'report.html'}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from mavplan import formats
+    from mavplan.sim import SimVehicle, free_udp_port
+
+    out = Path(args.output)
+    sc = load_scenario(args, fit=not args.keep_v_max)
+    plan = plan_scenario(args, sc)
+    startup_s = time.perf_counter() - STARTED - plan.runtime_s
+    files = write_outputs(plan, args, out)
+    print(summary(plan, startup_s))
+    print(f"missions   {', '.join(str(m) for m in files)}")
+    flown = formats.read(out / "mission.plan")  # fly what a user would load, as written
+    # a .plan has no start heading: a plane stands in the one its GeoJSON gives, as it would
+    heading = formats.read(out / "mission.geojson").start_heading_deg
+    port = free_udp_port()
+    with SimVehicle(
+        autopilot=args.firmware,
+        vehicle=args.vehicle,
+        url=f"udpout://127.0.0.1:{port}",
+        speedup=args.speedup,
+        home=(flown.home_lat_deg, flown.home_lon_deg, flown.home_alt_m),
+        heading_deg=heading or 0.0,
+    ):
+        print(f"vehicle    built-in {args.firmware} {args.vehicle}, speedup {args.speedup:g}")
+        return _fly_and_report(
+            flown,
+            plan,
+            f"udpin://127.0.0.1:{port}",
+            out / "flight.jsonl",
+            args.timeout,
+            args.rate,
+            out,
+        )
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add this module's commands to the subcommands ``sub`` of the top parser."""
+    sm = sub.add_parser(
+        "sim",
+        help="run the built-in MAVLink vehicle (PX4 or ArduPilot flavour)",
+        description="Run the built-in MAVLink vehicle until Ctrl-C: a PX4- or ArduPilot-like "
+        "multirotor or fixed wing that sends to --url (PX4 SITL's API port) and, as PX4 SITL, "
+        "to a ground station on --gcs-url, serving both.",
+    )
+    sm.add_argument(
+        "--autopilot", choices=("px4", "ardupilot"), default="px4", help="(default px4)"
+    )
+    sm.add_argument(
+        "--vehicle",
+        choices=("multirotor", "fixedwing"),
+        default="multirotor",
+        help="(default multirotor)",
+    )
+    sm.add_argument("--speedup", type=float, default=1.0, help="clock speed factor (default 1)")
+    sm.add_argument(
+        "--loss", type=float, default=0.0, help="fraction of packets dropped each way (default 0)"
+    )
+    sm.add_argument(
+        "--home",
+        metavar="LAT,LON,ALT[,HEADING]",
+        help="home, degrees and metres AMSL, and the compass heading it stands in (default 0)",
+    )
+    sm.add_argument(
+        "--mission",
+        metavar="FILE",
+        help="stand at this mission's home, in its start heading (.geojson and .kml keep it; "
+        "for a .plan or .waypoints, the .geojson beside it)",
+    )
+    sm.add_argument(
+        "--url",
+        default="udpout://127.0.0.1:14540",
+        help="udpout://HOST:PORT (default udpout://127.0.0.1:14540, PX4 SITL's API port), "
+        "udpin://HOST:PORT or tcpin://HOST:PORT",
+    )
+    sm.add_argument(
+        "--gcs-url",
+        default="udpout://127.0.0.1:14550",
+        help="second link, for a ground station or a logger, as PX4 SITL's "
+        "(default udpout://127.0.0.1:14550; none: no second link)",
+    )
+    sm.add_argument(
+        "--seed", type=int, default=0, help="seed of the packet-loss generator (default 0)"
+    )
+    sm.set_defaults(func=cmd_sim)
+
+    up = sub.add_parser(
+        "upload",
+        help="cap the speed, upload a mission and verify it by download",
+        description="Cap the vehicle's speed, upload a mission file and verify it by "
+        "downloading it again.",
+    )
+    up.add_argument("mission", help="mission file (.plan or .waypoints)")
+    up.add_argument("--v-max", type=float, help="speed cap, m/s (default: the mission's speed)")
+    link_options(up)
+    up.set_defaults(func=cmd_upload)
+
+    fl = sub.add_parser(
+        "fly",
+        help="upload, arm, take off, fly the mission and log it",
+        description="Upload a mission, arm, take off, fly it and log the flight (JSONL), "
+        "optionally writing the coverage report.",
+    )
+    fl.add_argument("mission", help="mission file (.plan or .waypoints)")
+    fl.add_argument("--plan", required=True, help="plan.json the mission was written from")
+    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
+    fl.add_argument("--report", metavar="DIR", help="also write the coverage report into DIR")
+    link_options(fl)
+    fl.set_defaults(func=cmd_fly)
+
+    lg = sub.add_parser(
+        "log",
+        help="log a flight (JSONL) and show disk entries live; Ctrl-C stops",
+        description="Log a flight someone else flies (JSONL) and show each disk entered as it "
+        "happens; Ctrl-C stops.",
+    )
+    lg.add_argument("--plan", required=True, help="plan.json of the mission being flown")
+    lg.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
+    link_options(lg)
+    lg.set_defaults(func=cmd_log)
+
+    rep = sub.add_parser(
+        "report",
+        help="coverage report of a flight log",
+        description="The coverage report of a flight log against its plan: report.json, "
+        "report.png and report.html.",
+    )
+    rep.add_argument(
+        "flight",
+        help="flight log: our .jsonl, a MAVLink .tlog (QGC, MAVProxy), or the autopilot's own "
+        "log (ArduPilot .BIN, PX4 .ulg)",
+    )
+    rep.add_argument("--plan", required=True, help="plan.json of the mission flown")
+    rep.add_argument("-o", "--output", default="out/report", help="output directory")
+    rep.set_defaults(func=cmd_report)
+
+    dm = sub.add_parser(
+        "demo",
+        help="plan a scenario, write its missions, fly them in the built-in vehicle, report",
+        description="The whole chain in one command: plan a scenario, write its missions, fly "
+        "the .plan in the built-in vehicle and write the coverage report.",
+    )
+    dm.add_argument("scenario", help="scenario file (.yaml or .json)")
+    dm.add_argument("-o", "--output", default="out/demo", help="output directory")
+    plan_options(dm)
+    dm.add_argument(
+        "--speedup",
+        type=float,
+        default=50.0,
+        help="built-in vehicle's clock speed factor (default 50)",
+    )
+    dm.add_argument(
+        "--keep-v-max",
+        action="store_true",
+        help="plan and judge the flight with the scenario's V_max and T even when the vehicle "
+        "cannot fly that fast (default: the same path budget at the vehicle's top speed)",
+    )
+    mission_options(dm)
+    link_options(dm, connect=False)
+    dm.set_defaults(func=cmd_demo)
