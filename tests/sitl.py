@@ -91,6 +91,19 @@ def _instance(name: str) -> Iterator[int]:
     raise RuntimeError(f"no free SITL instance for {name}")
 
 
+GCS_LOCK = Path(tempfile.gettempdir()) / "mavplan-udp-14550.lock"
+"""Every PX4 SITL instance sends its ground-station link to udp 14550, QGroundControl's port:
+each holds this lock shared while it runs, and a test that listens there takes it exclusive."""
+
+
+@contextlib.contextmanager
+def gcs_port(exclusive: bool) -> Iterator[None]:
+    """Hold GCS_LOCK, shared (a PX4 SITL sending to udp 14550) or ``exclusive`` (listening)."""
+    with GCS_LOCK.open("a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+
+
 @dataclass
 class Autopilot:
     """A running real autopilot: its MAVLink URL for MAVSDK, working directory and process."""
@@ -216,7 +229,12 @@ def autopilot(
     then only until its MAVLink port is open), yield it, and stop it."""
     launcher, first_args, _, env_name = BUILDS[name]
     build = build_dir(name)
-    with _instance(name) as instance, tempfile.TemporaryDirectory(prefix=f"{name}-") as tmp:
+    sends_to_gcs = gcs_port(exclusive=False) if name.startswith("px4") else contextlib.nullcontext()
+    with (
+        _instance(name) as instance,
+        sends_to_gcs,
+        tempfile.TemporaryDirectory(prefix=f"{name}-") as tmp,
+    ):
         work = Path(tmp)
         lat, lon, alt = home
         where = f"{lat:.7f},{lon:.7f},{alt:.2f}"
