@@ -33,10 +33,10 @@ def _flat(doc: dict, prefix: str = "") -> list[list[object]]:
 
 
 def figures(out: Path) -> str:
-    """The summary's figures of Fig. 2 and of the means over the layouts, and the mean Fig. 3(a)
-    where the zig-zag is above the strip."""
+    """The summary's setup and figures (Fig. 2, and the means over the layouts), and the mean
+    Fig. 3(a) where the zig-zag is above the strip."""
     summary = json.loads((out / "summary.json").read_text())
-    for key in ("setup", "fig3a_bundled", "fig3b_bundled"):
+    for key in ("fig3a_bundled", "fig3b_bundled"):
         summary.pop(key)
     ahead = [
         [r["T_s"], r["strip_mean"], r["zigzag_mean"]]
