@@ -38,6 +38,10 @@ HEARD_S = 2.5
 """Wall seconds udp 14540 is listened to for another vehicle (a heartbeat a second) before."""
 
 COMMANDS = commands()
+BUILTIN_GCS = "--gcs-url" in (ROOT / "sitl" / "builtin.sh").read_text()
+"""Whether sitl/builtin.sh gives the built-in vehicle a ground station's port, udp 14550, beside
+fly's (issue 21 item 9, branch sim). Until it does, the README's second ground station fails as
+expected; once merged, this and its xfail can go."""
 
 
 def _sitl_build(command: Command) -> str | None:
@@ -69,9 +73,7 @@ def _param(command: Command):
     reason = _skip_reason(command)
     if reason:
         marks.append(pytest.mark.skip(reason=reason))
-    elif GCS_URL in command.text:
-        # Delete this branch once the built-in vehicle sends to a ground station on udp 14550
-        # as PX4 does (issue 21 item 9, branch sim): then strict makes the pass fail here.
+    elif GCS_URL in command.text and not BUILTIN_GCS:
         marks.append(
             pytest.mark.xfail(
                 strict=True, reason="the built-in vehicle serves one ground station (14540)"
