@@ -5,8 +5,8 @@ Every ```sh block of README.md is run, command by command and in order, by ``rea
 against the built-in vehicle, in a temporary copy of the repository's root (outputs such as
 ``out/paper`` land there). The commands are read from README.md at collection, so an edited
 README is what is run. Ports are the README's own (udp 14540 and 14550, tcp 5760): one README
-run at a time holds them (a lock file), and a run whose ports another program holds fails
-saying so.
+run at a time holds them (a lock file), and a run whose udp ports another program holds, or to
+which another vehicle already sends, fails saying so.
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ SITL_RUN_ENV = "MAVPLAN_README_SITL"
 SITL_BUILDS = {"PX4_AUTOPILOT_DIR": "px4", "ARDUPILOT_DIR": "arducopter"}
 """The environment variable a README command sets to a SITL tree -> the build (tests/sitl.py)."""
 GCS_URL = "udpin://0.0.0.0:14550"
-PORTS = [(socket.SOCK_DGRAM, 14540), (socket.SOCK_DGRAM, 14550), (socket.SOCK_STREAM, 5760)]
-"""What the README's commands listen on: fly's default, a second ground station, ArduPilot's."""
+PORTS = (14540, 14550)
+"""The udp ports the README's commands listen on: fly's default and a second ground station's
+(ArduPilot SITL's tcp 5760, a server's, is its launcher's to bind, and says so when it cannot)."""
 HEARD_S = 2.5
 """Wall seconds udp 14540 is listened to for another vehicle (a heartbeat a second) before."""
 
@@ -88,9 +89,8 @@ def shell() -> Iterator[Shell]:
     lock = Path(tempfile.gettempdir()) / "mavplan-readme.lock"
     with lock.open("w") as held, tempfile.TemporaryDirectory(prefix="readme-") as tmp:
         fcntl.flock(held, fcntl.LOCK_EX)  # another README run on this machine: wait for it
-        busy = [f"{'udp' if k == socket.SOCK_DGRAM else 'tcp'} {p}" for k, p in PORTS]
-        busy = [b for b, (k, p) in zip(busy, PORTS, strict=True) if not sitl._free(k, p)]
-        assert not busy, f"the README's ports are in use on this machine: {', '.join(busy)}"
+        busy = [str(p) for p in PORTS if not sitl._free(socket.SOCK_DGRAM, p)]
+        assert not busy, f"the README's udp ports are in use on this machine: {', '.join(busy)}"
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             s.bind(("0.0.0.0", 14540))
             s.settimeout(HEARD_S)
