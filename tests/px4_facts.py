@@ -46,6 +46,8 @@ PX4_HANDS_BACK = [
 
 
 TRIES = 3
+TRANSIENT = ("TIMEOUT", "PROTOCOL_ERROR", "BUSY")
+"""MAVSDK results of a transfer that broke on the way, not of the vehicle's answer."""
 RETRY_PAUSE_S = 2.0
 """Wall seconds before trying again: PX4 keeps a broken transfer open, answering "Busy", until
 5 s of its own time have passed (1 s of ours at speed-up 5)."""
@@ -61,7 +63,7 @@ def _run(main, tries: int = TRIES):
         try:
             return asyncio.run(main())
         except (MissionRawError, ParamError) as exc:
-            if exc.result.name not in ("TIMEOUT", "PROTOCOL_ERROR", "BUSY") or attempt == tries:
+            if exc.result.name not in TRANSIENT or attempt == tries:
                 raise
             time.sleep(RETRY_PAUSE_S)
     raise AssertionError("unreachable")
@@ -184,11 +186,16 @@ def upload_results(url: str, missions: dict[str, list[RawItem]] = PX4_REFUSES) -
         async with Link(url) as link:
             for name, items in missions.items():
                 wire = [it.to_mavsdk(current=(i == 0)) for i, it in enumerate(items)]
-                try:
-                    await link.mission_raw.upload_mission(wire)
-                    out[name] = "SUCCESS"
-                except MissionRawError as exc:
-                    out[name] = exc.result.name
+                for attempt in range(1, TRIES + 1):
+                    try:
+                        await link.mission_raw.upload_mission(wire)
+                        out[name] = "SUCCESS"
+                    except MissionRawError as exc:
+                        out[name] = exc.result.name
+                    # a refusal is PX4's answer; a broken transfer (a loaded machine) is tried again
+                    if out[name] not in TRANSIENT or attempt == TRIES:
+                        break
+                    await asyncio.sleep(RETRY_PAUSE_S)
         return out
 
     return _run(main)
