@@ -303,18 +303,39 @@ def test_visit_all_enters_every_disk_and_its_T_is_the_flight_time():
     np.testing.assert_array_equal(a.waypoints_m, b.waypoints_m)
 
 
-@pytest.mark.parametrize(("margin_m", "iterations"), [(0.0, 300), (10.0, 800)])
+@pytest.mark.parametrize(("margin_m", "iterations"), [(0.0, 300), (10.0, 300)])
 def test_visit_all_is_no_longer_than_the_all_collecting_path_of_search(margin_m, iterations):
-    """The paper's 40 disks: ``--method search`` (maximising K) collects all 40 with a path the
-    close-enough TSP search alone never reached (15105 m against 15221 m at margin 0, 15280 m
-    against 15409 m at 10 m); min-time, polished by that search, is not longer."""
+    """The paper's 40 disks: ``--method search`` (maximising K) collects all 40 with paths the
+    close-enough TSP search alone never reaches (15195 m at 300 iterations against its 15221 m
+    at margin 0, 15280 m against 15409 m at 10 m); min-time walks the same walk beside it."""
     sc = load_scenario(PAPER)
     options = dict(iterations=iterations, time_limit_s=BIG_S, margin_m=margin_m)
     every = plan(sc, "search", **options)
     assert every.k == sc.n
     shortest = plan(sc, "search", objective="min-time", **options)
-    assert shortest.k == sc.n
+    assert shortest.k == sc.n and shortest.stats["walk_from_greedy"]
     assert shortest.length_m <= every.length_m * (1 + 1e-9)
+
+
+def test_visit_all_is_no_longer_than_its_ruin_and_recreate_alone():
+    from mavplan.planning.cetsp import RuinAndRecreate, solve
+
+    rng = np.random.default_rng(7)
+    c, r = rng.uniform(0, 100, (15, 2)), rng.uniform(2, 8, 15)
+    alone = RuinAndRecreate(Problem((0, 0), (0, 0), c, r, np.ones(15), np.inf), 3)
+    for _ in range(60):
+        alone.step()
+    tour, stats = solve((0, 0), (0, 0), c, r, seed=3, iterations=60, time_limit_s=BIG_S)
+    assert stats["iterations"] == 60 and stats["runs"] == alone.runs
+    assert tour.length <= alone.best.length * (1 + 1e-12)
+    assert len(geometry.disks_entered(tour.path, c, r)) == 15
+
+
+def test_visit_all_with_a_T_too_short_for_greedy_walks_without_a_budget():
+    sc = random_scenario(12, 3000, 2, flight_time_s=100.0, radius_m=100.0)
+    assert plan(sc, "greedy").k < sc.n
+    p = plan(sc, "search", objective="min-time", iterations=10, time_limit_s=BIG_S)
+    assert p.k == sc.n and not p.stats["walk_from_greedy"]
 
 
 def test_closed_tour_of_disks_on_a_ray_reaches_the_far_disk_and_back():

@@ -17,13 +17,14 @@ method, in the spirit of the touring-based CETSP heuristics:
 4. restarts: after as many iterations without a new best of the run as there are disks (at
    least MIN_RUN), a new run starts from a fresh randomised construction (recreate from the
    empty path, local search) with its own record;
-5. from iteration POLISH_RUNS × the patience of a run on, every other iteration goes to the
-   orienteering search of search.py (``Walk``) on the same disks with no budget, started from
-   the best tour: its moves (a growing run of the sequence taken out, best insertion,
-   exchange; a walk that always goes on) leave basins the ruin and recreate does not, which
-   goes on as before in the other iterations. Without it the paper's 40 disks ended 0.8 %
-   longer than the all-collecting path ``--method search`` found for them (15221 m against
-   15105 m).
+5. beside it, step for step, the orienteering search of search.py (``Walk``): with a
+   scenario whose T lets greedy collect every sensor, the very walk ``--method search`` makes
+   (the budget V_max·T, greedy's tour as its start, the same seed), else the same moves with no
+   budget from an insertion tour. Each iteration is one step of each; the answer is the shorter
+   of the two bests that enter every disk. So at the same iteration count and seed it is never
+   longer than the ruin and recreate alone, nor, when greedy collects every sensor, than the
+   path with which ``--method search`` does. The walk's moves leave basins the ruin and
+   recreate does not: on the paper's 40 disks, 15105 m against its 15221 m.
 
 As in search.py, decisions depend only on the seed and the iteration count; the time limit
 only stops the loop.
@@ -32,15 +33,16 @@ only stops the loop.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from mavplan.planning import moves
+from mavplan.planning.fastgreedy import plan_fast_greedy
 from mavplan.planning.order import open_path_order
 from mavplan.planning.problem import Problem, Tour, check_options
 from mavplan.planning.result import Plan, finish_plan
-from mavplan.planning.search import Walk
+from mavplan.planning.search import Walk, problem_of
 from mavplan.scenario import Scenario
 
 Progress = Callable[[float, str], None]
@@ -49,7 +51,6 @@ DEFAULT_TIME_LIMIT_S = 5.0
 SIGMA = 0.3  # spread of the log-normal factor on recreate scores
 ACCEPT = 0.003  # record-to-record: go on from a tour at most 0.3 % longer than the run's best
 MIN_RUN = 50  # iterations without a new best before a fresh run, on the fewest disks
-POLISH_RUNS = 4  # runs' patience of ruin and recreate alone before the walk joins in
 
 
 def _improve(tour: Tour) -> None:
@@ -143,43 +144,51 @@ def solve(
     centers: np.ndarray,
     radii: np.ndarray,
     *,
+    walk: Problem | None = None,
+    walk_seeds: Sequence = (),
     seed: int = 0,
     time_limit_s: float = DEFAULT_TIME_LIMIT_S,
     iterations: int | None = None,
     progress: Progress | None = None,
 ) -> tuple[Tour, dict]:
-    """Shortest path start → end entering every disk (metres). Returns the tour and stats;
-    history entries are (seconds from the call, iteration, length in m)."""
+    """Shortest path start → end entering every disk (metres). ``walk`` is the problem of the
+    orienteering walk beside the ruin and recreate (the same disks; default: no budget) and
+    ``walk_seeds`` its start orders (step 5). Returns the tour and stats; history entries are
+    (seconds from the call, iteration, length in m)."""
     t0 = time.perf_counter()
     centers = np.asarray(centers, float).reshape(-1, 2)
     prob = Problem(start, end, centers, radii, np.ones(len(centers)), np.inf)
+    if walk is None:
+        walk = Problem(start, end, centers, radii, prob.weights, np.inf)
     recreate = RuinAndRecreate(prob, seed)
+    walker = Walk(walk, list(walk_seeds), seed, t0)
+    walked = None  # the walk's best that walk_tour last made a tour of
+
+    def walk_tour() -> Tour | None:
+        """The walk's best, if new and in every disk, without its redundant waypoints."""
+        nonlocal walked
+        if walker.best is walked or len(walker.best.order) < prob.n:
+            return None
+        walked = walker.best
+        found = Tour(prob, walked.path.copy(), walked.seq.copy())
+        _improve(found)
+        return found
+
     best = recreate.best
     history = [[round(time.perf_counter() - t0, 4), 0, best.length]]
-    walk = None
-    polish_from = POLISH_RUNS * recreate.patience
     it = 0
     started = time.perf_counter()  # the time limit is on the iterations
-    while iterations is None or it < iterations:
+    while True:
+        for found in (recreate.best, walk_tour()):
+            if found is not None and found.length < best.length * (1 - 1e-12):
+                best = found
+                history.append([round(time.perf_counter() - t0, 4), it, best.length])
         elapsed = time.perf_counter() - started
-        if elapsed >= time_limit_s:
+        if (iterations is not None and it >= iterations) or elapsed >= time_limit_s:
             break
         it += 1
-        if it <= polish_from or (it - polish_from) % 2:
-            recreate.step()
-            found = recreate.best
-        else:
-            if walk is None:
-                walk = Walk(prob, [best.order], seed, t0)
-            before = walk.best
-            walk.step()
-            found = best
-            if walk.best is not before:  # a new best of the walk, which keeps a waypoint in
-                found = walk.best.copy()  # every disk: drop the redundant ones
-                _improve(found)
-        if found.length < best.length * (1 - 1e-12):
-            best = found
-            history.append([round(time.perf_counter() - t0, 4), it, best.length])
+        recreate.step()
+        walker.step()
         if progress is not None:
             frac = elapsed / time_limit_s
             if iterations is not None:
@@ -202,11 +211,19 @@ def plan_min_time(
     V_max (the scenario's flight time is ignored)."""
     check_options(time_limit_s, iterations, seed)
     t0 = time.perf_counter()
+    greedy = plan_fast_greedy(scenario)
+    walk, seeds = None, []
+    if greedy.k == scenario.n:  # --method search's own walk (step 5)
+        index = {sid: i for i, sid in enumerate(scenario.ids)}
+        walk = problem_of(scenario)
+        seeds = [np.array([index[s] for s in greedy.waypoint_sensors if s is not None], int)]
     tour, stats = solve(
         scenario.start,
         scenario.end,
         scenario.centers,
         scenario.radii,
+        walk=walk,
+        walk_seeds=seeds,
         seed=seed,
         time_limit_s=time_limit_s,
         iterations=iterations,
@@ -216,6 +233,11 @@ def plan_min_time(
     t_min_s = tour.length / uav.v_max_m_s
     # a zero-length flight (start = end inside every disk) keeps the scenario's own T
     sc = scenario.with_overrides(flight_time_s=t_min_s if t_min_s > 0 else uav.flight_time_s)
-    stats.update(objective="min-time", time_limit_s=time_limit_s, min_flight_time_s=t_min_s)
+    stats.update(
+        objective="min-time",
+        time_limit_s=time_limit_s,
+        min_flight_time_s=t_min_s,
+        walk_from_greedy=walk is not None,
+    )
     labels = [None, *(int(i) for i in tour.order), None]
     return finish_plan(sc, "search", tour.path, labels, time.perf_counter() - t0, stats)
