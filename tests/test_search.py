@@ -178,10 +178,12 @@ def test_search_is_deterministic_for_a_seed_and_an_iteration_count():
     assert a.visited == b.visited
 
 
-def test_a_time_limited_run_is_reproduced_by_its_iteration_count():
+@pytest.mark.parametrize("objective", ["max-weight", "min-time"])
+def test_a_time_limited_run_is_reproduced_by_its_iteration_count(objective):
     sc = random_scenario(25, 4000, 8, flight_time_s=180.0)
-    a = plan_search(sc, seed=1, time_limit_s=1.5)
-    b = plan_search(sc, seed=1, iterations=a.stats["iterations"], time_limit_s=BIG_S)
+    a = plan(sc, "search", objective=objective, seed=1, time_limit_s=1.5)
+    n = a.stats["iterations"]
+    b = plan(sc, "search", objective=objective, seed=1, iterations=n, time_limit_s=BIG_S)
     np.testing.assert_array_equal(a.waypoints_m, b.waypoints_m)
     assert [h[2] for h in a.stats["history"]] == [h[2] for h in b.stats["history"]]
 
