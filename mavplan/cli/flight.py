@@ -57,18 +57,26 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
     """Home (lat_deg, lon_deg, alt_amsl_m) and start heading (compass degrees) of mission
-    ``path``, and where the heading came from (a .plan or .waypoints keeps none: then from the
-    .geojson written beside it, if there is one)."""
+    ``path``, and where the heading came from (``_start_heading``)."""
     from mavplan import formats
 
     m = formats.read(path)
-    heading, source = m.start_heading_deg, f" (from {path})"
+    return (m.home_lat_deg, m.home_lon_deg, m.home_alt_m), *_start_heading(path, m)
+
+
+def _start_heading(path: Path, mission) -> tuple[float, str]:
+    """The start heading (compass degrees, 0 when none is known) of ``mission`` read from
+    ``path``, and where it came from: a .plan or .waypoints keeps none, so then the .geojson
+    written beside it, if there is one."""
+    from mavplan import formats
+
+    heading, source = mission.start_heading_deg, f" (from {path})"
     beside = path.with_suffix(".geojson")
     if heading is None and path.suffix.lower() in (".plan", ".waypoints") and beside.exists():
         heading, source = formats.read(beside).start_heading_deg, f" (from {beside})"
     if heading is None:
         heading, source = 0.0, ""
-    return (m.home_lat_deg, m.home_lon_deg, m.home_alt_m), heading, source
+    return heading, source
 
 
 # --------------------------------------------------------------------------- fly
@@ -168,8 +176,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(summary(plan, startup_s))
     print(f"missions   {', '.join(str(m) for m in files)}")
     flown = formats.read(out / "mission.plan")  # fly what a user would load, as written
-    # a .plan has no start heading: a plane stands in the one its GeoJSON gives, as it would
-    heading = formats.read(out / "mission.geojson").start_heading_deg
+    heading, _ = _start_heading(out / "mission.plan", flown)
     port = free_udp_port()
     with SimVehicle(
         autopilot=args.firmware,
@@ -177,7 +184,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         url=f"udpout://127.0.0.1:{port}",
         speedup=args.speedup,
         home=(flown.home_lat_deg, flown.home_lon_deg, flown.home_alt_m),
-        heading_deg=heading or 0.0,
+        heading_deg=heading,
     ):
         print(f"vehicle    built-in {args.firmware} {args.vehicle}, speedup {args.speedup:g}")
         return _fly_and_report(
