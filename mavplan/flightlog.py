@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InputError
+from mavplan.ioutil import is_number
 
 GAP_FACTOR = 5.0
 """A pause between position samples longer than this many times their median interval is a hole
@@ -48,10 +49,6 @@ MAV_CMD_NAV_LAST = 95
 
 PX4_ARMING_STATE_ARMED = 2
 """vehicle_status.arming_state when armed."""
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 @dataclass(frozen=True)
@@ -90,7 +87,7 @@ class FlightSample:
         if unknown:
             raise ValueError(f"unknown field {unknown[0]!r} (a sample has {', '.join(names)})")
         for k in names[:-1]:
-            if not (_is_number(doc[k]) and math.isfinite(doc[k])):
+            if not (is_number(doc[k]) and math.isfinite(doc[k])):
                 raise ValueError(f"{k} must be a finite number, got {json.dumps(doc[k])}")
         item = doc.get("item")
         if item is not None and not (isinstance(item, int) and not isinstance(item, bool)):

@@ -1,4 +1,5 @@
-"""Atomic file writing: an interrupted run never leaves a truncated file behind."""
+"""Files in and out: atomic writing (an interrupted run never leaves a truncated file behind),
+reading text, and the type check of a number read from one."""
 
 from __future__ import annotations
 
@@ -61,3 +62,8 @@ def read_text(path: str | os.PathLike) -> str:
         ) from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def is_number(v: Any) -> bool:
+    """Whether ``v``, a value parsed from JSON or YAML, is a number (int or float, not bool)."""
+    return isinstance(v, int | float) and not isinstance(v, bool)

@@ -23,7 +23,7 @@ from mavplan import sensorfiles
 from mavplan.errors import InfeasibleError, InputError
 from mavplan.estimation import mse_collected, sensor_weight
 from mavplan.geodesy import LocalFrame, Origin
-from mavplan.ioutil import read_text
+from mavplan.ioutil import is_number, read_text
 
 TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation"}
 UAV_KEYS = {
@@ -114,7 +114,7 @@ class Estimation:
     def validate(self) -> None:
         """Raise InputError naming the first bad field."""
         v = self.noise_var
-        if not _is_number(v) or not math.isfinite(v) or v < 0:
+        if not is_number(v) or not math.isfinite(v) or v < 0:
             raise InputError(f"estimation.noise_var must be a number >= 0, got {v!r}")
         _finite_positive("estimation.signal_range", self.signal_range)
         b = self.bits
@@ -285,12 +285,8 @@ def _sensor_dict(s: Sensor) -> dict[str, Any]:
 # --------------------------------------------------------------------------- validation helpers
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
 def _finite(name: str, v: Any) -> float:
-    if not _is_number(v) or not math.isfinite(v):
+    if not is_number(v) or not math.isfinite(v):
         raise InputError(f"{name} must be a finite number, got {v!r}")
     return float(v)
 
@@ -310,7 +306,7 @@ def _coordinate(name: str, v: Any) -> float:
 
 
 def _turn_radius(v: Any, name: str = "turn_radius_m") -> float:
-    if not _is_number(v) or not math.isfinite(v) or not 0 <= v <= EXTENT_M:
+    if not is_number(v) or not math.isfinite(v) or not 0 <= v <= EXTENT_M:
         raise InputError(f"{name} must be a number of metres from 0 to {EXTENT_M:g}, got {v!r}")
     return float(v)
 
@@ -321,7 +317,7 @@ def _uav_turn_radius(u: dict) -> float:
         raise InputError("uav: give turn_radius_m or max_bank_deg, not both")
     if "max_bank_deg" in u:
         bank = u["max_bank_deg"]
-        if not _is_number(bank) or not 0 < bank < 90:
+        if not is_number(bank) or not 0 < bank < 90:
             raise InputError(
                 f"uav.max_bank_deg must be a number of degrees in (0, 90), got {bank!r}"
             )
@@ -438,7 +434,7 @@ def _sensor(
         raise InputError(f"{where}: no radius_m and no defaults.radius_m")
     noise_var = s.get("noise_var")
     if noise_var is not None and (
-        not _is_number(noise_var) or not math.isfinite(noise_var) or noise_var < 0
+        not is_number(noise_var) or not math.isfinite(noise_var) or noise_var < 0
     ):
         raise InputError(f"{where}.noise_var must be a finite number >= 0, got {noise_var!r}")
     if "weight" in s:

@@ -14,7 +14,7 @@ from typing import Any
 
 from mavplan.errors import InputError
 from mavplan.geodesy import LocalFrame, Origin
-from mavplan.ioutil import read_text
+from mavplan.ioutil import is_number, read_text
 
 CSV_OPTIONAL = ("radius_m", "weight", "noise_var")
 CSV_COLUMNS = "id and either x_m,y_m (metres) or lat_deg,lon_deg (degrees), optional " + ",".join(
@@ -50,9 +50,9 @@ def _geodetic_frame(origin: Origin | None, path: Path) -> LocalFrame:
 
 def _enu(frame: LocalFrame, lat_deg: Any, lon_deg: Any, where: str) -> tuple[float, float]:
     """East/north metres about the frame's origin (to ENU_DECIMALS) of a WGS84 point."""
-    if not (_is_number(lat_deg) and abs(lat_deg) <= 90.0):
+    if not (is_number(lat_deg) and abs(lat_deg) <= 90.0):
         raise InputError(f"{where}: lat_deg must be a number within ±90°, got {lat_deg!r}")
-    if not (_is_number(lon_deg) and abs(lon_deg) <= 180.0):
+    if not (is_number(lon_deg) and abs(lon_deg) <= 180.0):
         raise InputError(f"{where}: lon_deg must be a number within ±180°, got {lon_deg!r}")
     x, y = frame.to_enu(lat_deg, lon_deg)
     return round(float(x), ENU_DECIMALS), round(float(y), ENU_DECIMALS)
@@ -128,7 +128,3 @@ def _read_geojson(path: Path, origin: Origin | None) -> list[dict]:
                 rec[key] = props[key]
         out.append(rec)
     return out
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
