@@ -226,11 +226,27 @@ class Mission:
     geofence: tuple[tuple[float, float], ...] = ()
     """Inclusion polygon around the area, (lat_deg, lon_deg) vertices."""
     name: str = "mission"
-    start_heading_deg: float | None = None
-    """Compass degrees (0 north, clockwise) to take off along: the plan's start heading, None for
-    a polyline plan. A fixed wing climbs out in the heading it stands in (ArduPlane holds its
-    ground course; so does the built-in vehicle), so place it so (SITL and ``mavplan sim``: the
-    fourth field of ``--home``)."""
+
+    @property
+    def start_heading_deg(self) -> float | None:
+        """The mission's heading, compass degrees (0 north, clockwise) in [0, 360): the
+        direction from home to its first waypoint (None without one away from home), which every
+        mission file holds. Stand the vehicle in it (SITL and ``mavplan sim``: the fourth field
+        of ``--home``): a fixed wing climbs out in the heading it stands in (ArduPlane holds its
+        ground course; so does the built-in vehicle), and a turn-aware one's home is behind q0
+        along the start heading (``build``), so that it climbs out through q0."""
+        from mavplan.geodesy import WGS84
+
+        for it in self.items:
+            if it.command != MAV_CMD_NAV_WAYPOINT or it.frame == MAV_FRAME_GLOBAL:
+                continue
+            azimuth, _, dist = WGS84.inv(
+                self.home_lon_deg, self.home_lat_deg, it.lon_deg, it.lat_deg
+            )
+            if dist >= MIN_SPACING_M:
+                heading = azimuth % 360.0
+                return 0.0 if heading >= 360.0 else heading
+        return None
 
     @property
     def path_items(self) -> tuple[MissionItem, ...]:
@@ -271,7 +287,7 @@ def build(
     A fixed wing flying a plan with poses takes off behind q0: home is ``climb_out_m`` back
     from q0 against the start heading (its climb, then room to level off), so that the
     climb-out along that heading arrives at q0 on the start pose, level at H and V_max, where
-    the plan begins, and flies on to the next point; place the vehicle in that heading
+    the plan begins, and flies on to the next point; stand the vehicle in the mission's heading
     (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it stands in. Its
     waypoints' param2 is where each turn starts (``turn_start_m``).
     Otherwise home is q0 and param2 the profile's acceptance radius."""
@@ -371,7 +387,6 @@ def build(
         cruise_speed_m_s=sc.uav.v_max_m_s,
         geofence=_fence(np.vstack([pts, touchdown]), plan, profile, frame),
         name=sc.name,
-        start_heading_deg=None if heading is None else compass_deg(heading),
     )
 
 

@@ -11,8 +11,9 @@
 # or a folder of binaries laid out as bin/, default_params/, models/. The SITL defaults of the
 # vehicle are loaded, then sitl/ardupilot/VEHICLE.parm where there is one; --sim-vehicle goes
 # through Tools/autotest/sim_vehicle.py --no-mavproxy (checkouts only). --instance N is SITL's
-# -I N: MAVLink on tcp 127.0.0.1:5760+10N (mavplan --connect tcpout://127.0.0.1:5760). --home
-# takes an optional fourth value, the heading in degrees (a plane takes off along it).
+# -I N: MAVLink on tcp 127.0.0.1:5760+10N (mavplan --connect tcpout://127.0.0.1:5760). The
+# vehicle stands in a heading (a plane takes off along it): --mission's own, from home to its
+# first waypoint; --home takes it as an optional fourth value, in compass degrees (default 0).
 # --workdir DIR keeps eeprom.bin and logs/*.BIN there; the default is a new temporary folder.
 # Ctrl-C stops it.
 set -euo pipefail
@@ -34,10 +35,10 @@ plane-jet) program=arduplane model=plane-jet frame=plane-jet
     defaults="models/plane.parm default_params/plane-jet.parm" ;;
 *) usage ;;
 esac
-home="" speedup=1 instance=0 work="" via_sim_vehicle=0
+home="" mission="" speedup=1 instance=0 work="" via_sim_vehicle=0
 while [ $# -gt 0 ]; do
     case "$1" in
-    --mission) [ $# -ge 2 ] || usage; home="$(mission_home "$2")" || exit 2; shift 2 ;;
+    --mission) [ $# -ge 2 ] || usage; mission="$2"; shift 2 ;;
     --home) [ $# -ge 2 ] || usage; home="${2//,/ }"; shift 2 ;;
     --speedup) [ $# -ge 2 ] || usage; speedup="$2"; shift 2 ;;
     --instance) [ $# -ge 2 ] || usage; instance="$2"; shift 2 ;;
@@ -46,6 +47,10 @@ while [ $# -gt 0 ]; do
     *) usage ;;
     esac
 done
+if [ -n "$mission" ]; then
+    [ -z "$home" ] || { echo "error: give --mission or --home, not both" >&2; exit 2; }
+    home="$(mission_home "$mission")" || exit 2
+fi
 [ -n "$home" ] || usage
 [[ "$instance" =~ ^[0-9]+$ ]] || { echo "error: --instance must be a number >= 0" >&2; exit 2; }
 

@@ -7,9 +7,9 @@
 # Like PX4 SITL it sends MAVLink to two ports at once and serves both: the API port udp
 # 127.0.0.1:14540+N (mavplan --connect udpin://0.0.0.0:14540+N) and a ground station's, udp
 # 14550 (QGroundControl, or mavplan log --connect udpin://0.0.0.0:14550). --instance N (default
-# 0) is PX4's -i N. --vehicle multirotor (default) or fixedwing. --home takes an optional fourth
-# value, the heading in compass degrees; --mission stands the vehicle in the mission's start
-# heading (a .geojson or .kml keeps it; for a .plan or .waypoints, the .geojson beside it).
+# 0) is PX4's -i N. --vehicle multirotor (default) or fixedwing. --mission stands the vehicle in
+# the mission's heading, from home to its first waypoint (as sitl/ardupilot.sh does); --home
+# takes the heading as an optional fourth value, in compass degrees (default 0).
 # Ctrl-C stops it.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -22,7 +22,7 @@ usage() {
 where=() autopilot=px4 vehicle=multirotor speedup=1 instance=0
 while [ $# -gt 0 ]; do
     case "$1" in
-    --mission | --home) [ $# -ge 2 ] || usage; where=("$1" "$2"); shift 2 ;;
+    --mission | --home) [ $# -ge 2 ] || usage; where+=("$1" "$2"); shift 2 ;;
     --autopilot) [ $# -ge 2 ] || usage; autopilot="$2"; shift 2 ;;
     --vehicle) [ $# -ge 2 ] || usage; vehicle="$2"; shift 2 ;;
     --speedup) [ $# -ge 2 ] || usage; speedup="$2"; shift 2 ;;
@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
     *) usage ;;
     esac
 done
-[ ${#where[@]} -eq 2 ] || usage
+[ ${#where[@]} -ge 2 ] || usage  # both: mavplan sim refuses them
 case "$vehicle" in
 multirotor | fixedwing) ;;
 *) echo "error: --vehicle must be multirotor or fixedwing, got '$vehicle'" >&2; exit 2 ;;

@@ -7,6 +7,10 @@
 # PX4_AUTOPILOT_DIR is a built PX4-Autopilot tree (make px4_sitl_default, or set
 # PX4_BUILD=px4_sitl_sih) or a folder of binaries laid out like its build folder (bin/px4,
 # etc/). --vehicle multirotor (default) is the SIH quadrotor, fixedwing the SIH airplane.
+# It stands in the heading of --mission (from home to its first waypoint) or the optional fourth
+# value of --home (compass degrees), as SIH_LOC_YAW0 through PX4_HOME_YAW where the build takes
+# one (its px4-rc.sihsim reads PX4_HOME_YAW: newer than 1.17-dev 752ecd3d); an older build
+# stands north, and refuses an explicit heading.
 # --instance N runs PX4 instance N: MAVLink for the API goes to udp 127.0.0.1:14540+N
 # (mavplan --connect udpin://0.0.0.0:14540+N), for QGroundControl to 14550. --workdir DIR keeps
 # PX4's files (parameters, dataman, log/*/*.ulg) there; the default is a new temporary folder.
@@ -16,14 +20,14 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 . "$here/_home.sh"
 
 usage() {
-    echo "usage: $0 (--mission FILE|--home LAT,LON,ALT) [--speedup N] [--instance N]" \
+    echo "usage: $0 (--mission FILE|--home LAT,LON,ALT[,HDG]) [--speedup N] [--instance N]" \
         "[--vehicle multirotor|fixedwing] [--workdir DIR]" >&2
     exit 2
 }
-home="" speedup=1 instance=0 vehicle=multirotor work=""
+home="" mission="" speedup=1 instance=0 vehicle=multirotor work=""
 while [ $# -gt 0 ]; do
     case "$1" in
-    --mission) [ $# -ge 2 ] || usage; home="$(mission_home "$2")" || exit 2; shift 2 ;;
+    --mission) [ $# -ge 2 ] || usage; mission="$2"; shift 2 ;;
     --home) [ $# -ge 2 ] || usage; home="${2//,/ }"; shift 2 ;;
     --speedup) [ $# -ge 2 ] || usage; speedup="$2"; shift 2 ;;
     --instance) [ $# -ge 2 ] || usage; instance="$2"; shift 2 ;;
@@ -32,6 +36,10 @@ while [ $# -gt 0 ]; do
     *) usage ;;
     esac
 done
+if [ -n "$mission" ]; then
+    [ -z "$home" ] || { echo "error: give --mission or --home, not both" >&2; exit 2; }
+    home="$(mission_home "$mission")" || exit 2
+fi
 [ -n "$home" ] || usage
 case "$vehicle" in
 multirotor) autostart=10040 model=sihsim_quadx ;;
@@ -40,10 +48,6 @@ fixedwing) autostart=10041 model=sihsim_airplane ;;
 esac
 [[ "$instance" =~ ^[0-9]+$ ]] || { echo "error: --instance must be a number >= 0" >&2; exit 2; }
 read -r lat lon alt heading <<<"$home"
-if [ -n "${heading:-}" ]; then
-    echo "error: --home $lat,$lon,$alt,$heading: PX4 SIH takes no start heading (LAT,LON,ALT)" >&2
-    exit 2
-fi
 
 if [ -z "${PX4_AUTOPILOT_DIR:-}" ]; then
     echo "error: set PX4_AUTOPILOT_DIR to your PX4-Autopilot checkout (with a SITL build)" \
@@ -58,6 +62,20 @@ fi
 if [ ! -x "$build/bin/px4" ] || [ ! -d "$build/etc" ]; then
     echo "error: no PX4 SITL binary at $build/bin/px4 (with $build/etc): build it with" \
         "'make ${PX4_BUILD:-px4_sitl_default}' in $PX4_AUTOPILOT_DIR (or set PX4_BUILD)" >&2
+    exit 2
+fi
+
+yaw=()
+if grep -qs PX4_HOME_YAW "$build/etc/init.d-posix/px4-rc.sihsim"; then
+    # SIH_LOC_YAW0: radians in [-pi, pi]
+    yaw=(PX4_HOME_YAW="$(awk -v h="${heading:-0}" 'BEGIN { pi = atan2(0, -1)
+        r = h * pi / 180; while (r > pi) r -= 2 * pi; while (r < -pi) r += 2 * pi; print r }')")
+elif [ -n "$mission" ] && [ "$vehicle" = fixedwing ] && [ -n "${heading:-}" ]; then
+    echo "warning: this PX4 SIH takes no start heading (no PX4_HOME_YAW in its px4-rc.sihsim):" \
+        "the plane stands north, not in the mission's heading $heading" >&2
+elif [ -z "$mission" ] && [ -n "${heading:-}" ]; then
+    echo "error: --home $lat,$lon,$alt,$heading: this PX4 SIH takes no start heading (no" \
+        "PX4_HOME_YAW in its px4-rc.sihsim): give LAT,LON,ALT" >&2
     exit 2
 fi
 
@@ -77,11 +95,12 @@ for client in "$build"/bin/px4-*; do
     fi
 done
 port=$((14540 + instance))
-echo "PX4 SIH $vehicle (instance $instance) at $lat, $lon, $alt m, speed factor $speedup" \
+echo "PX4 SIH $vehicle (instance $instance) at $lat, $lon, $alt m${yaw:+, heading $heading}," \
+    "speed factor $speedup" \
     "(working dir $work)"
-PX4_SYS_AUTOSTART=$autostart PX4_SIMULATOR=sihsim PX4_SIM_MODEL=$model \
+env PX4_SYS_AUTOSTART=$autostart PX4_SIMULATOR=sihsim PX4_SIM_MODEL=$model \
     PX4_SIM_SPEED_FACTOR="$speedup" PX4_HOME_LAT="$lat" PX4_HOME_LON="$lon" PX4_HOME_ALT="$alt" \
-    bin/px4 -i "$instance" -d "$build/etc" >px4.log 2>&1 &
+    "${yaw[@]}" bin/px4 -i "$instance" -d "$build/etc" >px4.log 2>&1 &
 px4_pid=$!
 trap 'kill "$px4_pid" 2>/dev/null; wait "$px4_pid" 2>/dev/null' INT TERM EXIT
 

@@ -15,6 +15,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
@@ -90,6 +91,9 @@ def _instance(name: str) -> Iterator[int]:
             fh.close()
     raise RuntimeError(f"no free SITL instance for {name}")
 
+
+PATH = f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"
+"""The launchers' PATH: this Python first (the mission reader of sitl/_home.sh runs it)."""
 
 GCS_LOCK = Path(tempfile.gettempdir()) / "mavplan-udp-14550.lock"
 """Every PX4 SITL instance sends its ground-station link to udp 14550, QGroundControl's port:
@@ -218,15 +222,18 @@ def _wait_launcher(ap: Autopilot, deadline: float) -> None:
 @contextlib.contextmanager
 def autopilot(
     name: str,
-    home: tuple[float, float, float],
+    home: tuple[float, float, float] | None = None,
     *,
+    mission: Path | None = None,
     speedup: float = 5.0,
     heading_deg: float = 0.0,
     ready: bool = True,
 ) -> Iterator[Autopilot]:
     """Start the real autopilot ``name`` (a key of BUILDS) at ``home`` (lat, lon in degrees, alt
-    m AMSL) through its ``sitl/`` launcher, wait until it is ready (unless ``ready`` is False:
-    then only until its MAVLink port is open), yield it, and stop it."""
+    m AMSL; ArduPilot in ``heading_deg``) or at the home and heading of the mission file
+    ``mission`` (the launcher's --mission) through its ``sitl/`` launcher, wait until it is
+    ready (unless ``ready`` is False: then only until its MAVLink port is open), yield it, and
+    stop it."""
     launcher, first_args, _, env_name = BUILDS[name]
     build = build_dir(name)
     sends_to_gcs = gcs_port(exclusive=False) if name.startswith("px4") else contextlib.nullcontext()
@@ -236,10 +243,14 @@ def autopilot(
         tempfile.TemporaryDirectory(prefix=f"{name}-") as tmp,
     ):
         work = Path(tmp)
-        lat, lon, alt = home
-        where = f"{lat:.7f},{lon:.7f},{alt:.2f}"
+        if mission is not None:
+            where = ["--mission", str(mission)]
+        else:
+            lat, lon, alt = home
+            where = ["--home", f"{lat:.7f},{lon:.7f},{alt:.2f}"]
+            if launcher == "ardupilot.sh":
+                where[1] += f",{heading_deg:g}"
         if launcher == "ardupilot.sh":
-            where += f",{heading_deg:g}"
             url = f"tcpout://127.0.0.1:{5760 + 10 * instance}"
         else:
             url = f"udpin://0.0.0.0:{14540 + instance}"
@@ -248,7 +259,7 @@ def autopilot(
             "bash",
             str(LAUNCHERS / launcher),
             *first_args,
-            *("--home", where),
+            *where,
             *("--speedup", f"{speedup:g}"),
             *("--instance", str(instance)),
             *("--workdir", str(work)),
@@ -256,7 +267,8 @@ def autopilot(
         with output.open("w") as out:
             process = subprocess.Popen(
                 cmd,
-                env={**os.environ, env_name: str(build)},
+                # the launcher reads a mission with this Python's mavplan
+                env={**os.environ, "PATH": PATH, env_name: str(build)},
                 stdin=subprocess.DEVNULL,
                 stdout=out,
                 stderr=subprocess.STDOUT,

@@ -752,8 +752,10 @@ def test_each_format_carries_the_curve_of_a_turn_aware_plan(tmp_path, curved, pr
     else:
         back = formats.read(path)
     assert_same_mission(m, back, fence=fmt != "waypoints")
-    if fmt in ("geojson", "kml"):  # these say which way to stand for the climb-out
-        assert back.start_heading_deg == pytest.approx(M.compass_deg(curved.poses[0, 2]))
+    # every file holds the mission's heading, from home to the first waypoint: the start
+    # pose's, up to the first chord's tenths of a degree
+    assert back.start_heading_deg == pytest.approx(m.start_heading_deg, abs=1e-3)
+    assert back.start_heading_deg == pytest.approx(M.compass_deg(curved.poses[0, 2]), abs=0.5)
     frame = curved.scenario.frame()
     x, y = frame.to_enu(*back.path_deg.T)
     xy = np.column_stack([x, y])
@@ -785,15 +787,6 @@ def test_a_polyline_plan_builds_the_mission_it_always_did(plan):
     m = M.build(plan, M.VehicleProfile("ardupilot", "fixedwing", "loiter"))
     x, y = plan.scenario.frame().to_enu(*m.path_deg.T)
     assert np.allclose(np.column_stack([x, y]), plan.waypoints_m, atol=1e-6)
-    assert m.start_heading_deg is None
     assert [m.home_lat_deg, m.home_lon_deg] == m.path_deg[0].tolist()
-
-
-@pytest.mark.parametrize("fmt", ["geojson", "kml"])
-@pytest.mark.parametrize("bad", [360.0, -1.0, "north", True])
-def test_a_bad_start_heading_is_refused_naming_the_file(tmp_path, curved, fmt, bad) -> None:
-    m = replace(M.build(curved, M.VehicleProfile("px4", "fixedwing")), start_heading_deg=bad)
-    path = formats.write(m, tmp_path / f"m{formats.EXTENSIONS[fmt]}")
-    with pytest.raises(InputError, match=r"start_heading_deg must be degrees in \[0, 360\)") as e:
-        formats.read(path)
-    assert str(path) in str(e.value)
+    dx, dy = plan.waypoints_m[1] - plan.waypoints_m[0]  # the heading: along the first leg
+    assert m.start_heading_deg == pytest.approx(M.compass_deg(math.atan2(dy, dx)), abs=0.05)

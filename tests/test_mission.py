@@ -282,7 +282,7 @@ def test_a_fixed_wing_takes_off_behind_q0_and_switches_where_turns_start(curved)
     back = sc.uav.altitude_m / math.tan(math.radians(20.0)) + M.LEVEL_OFF_S * sc.uav.v_max_m_s
     assert back == M.climb_out_m(profile, sc.uav.altitude_m, sc.uav.v_max_m_s)
     assert np.allclose([x, y], sc.start - back * np.array([math.cos(h0), math.sin(h0)]), atol=1e-3)
-    assert m.start_heading_deg == pytest.approx(M.compass_deg(h0))
+    assert m.start_heading_deg == pytest.approx(M.compass_deg(h0), abs=0.5)  # to wp 1
     takeoff = next(it for it in m.items if it.name == "NAV_TAKEOFF")
     assert (takeoff.lat_deg, takeoff.lon_deg, takeoff.param1) == (
         m.home_lat_deg,
@@ -300,7 +300,7 @@ def test_a_fixed_wing_takes_off_behind_q0_and_switches_where_turns_start(curved)
     assert {w.sensor_id for w in wps if w.sensor_id} == {s for s in curved.pose_sensors if s}
     # a multirotor flies the same points from q0 itself, with the profile's radius
     mr = M.build(curved, M.VehicleProfile("px4", "multirotor", "land"))
-    assert mr.start_heading_deg == m.start_heading_deg
+    assert mr.start_heading_deg == pytest.approx(m.start_heading_deg, abs=0.5)
     assert (mr.home_lat_deg, mr.home_lon_deg) == tuple(frame.to_geodetic(*sc.start))
     assert {it.param2 for it in mr.items if it.name == "NAV_WAYPOINT"} == {5.0}
 

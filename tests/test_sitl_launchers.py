@@ -3,6 +3,8 @@ MAVPLAN_SITL_DIR starts through its launcher at the home asked for (flights: tes
 
 from __future__ import annotations
 
+import asyncio
+import dataclasses
 import math
 import os
 import signal
@@ -15,9 +17,12 @@ import pytest
 from pymavlink import mavutil
 
 import sitl
-from mavplan import mission
+from mavplan import formats, mission, planning, scenario
 from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
+from mavplan.sim import SimVehicle, free_udp_port
+from mavplan.vehicle.flight import standing_note
+from mavplan.vehicle.link import Link
 
 HOME = (-35.363261, 149.165230, 584.0)
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,8 +72,11 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
             "no PX4 SITL binary at /nonexistent/build/px4_sitl_default/bin/px4",
         ),
         ("px4_sih.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
-        ("px4_sih.sh", ["--mission", "x.txt"], {}, "neither a .plan nor a .waypoints"),
-        ("px4_sih.sh", ["--home", "47.38,8.52,488,45"], {}, "PX4 SIH takes no start heading"),
+        ("px4_sih.sh", ["--mission", "x.txt"], {}, "unknown mission file extension '.txt'"),
+        ("ardupilot.sh", ["plane", "--mission", "x.txt"], {}, "unknown mission file extension"),
+        ("px4_sih.sh", ["--mission", "m.plan", "--home", "1,2,3"], {}, "not both"),
+        ("ardupilot.sh", ["plane", "--home", "1,2,3", "--mission", "m.plan"], {}, "not both"),
+        ("builtin.sh", ["--mission", "m.plan", "--home", "1,2,3"], {}, "not both"),
         ("builtin.sh", ["--speedup", "2"], {}, "usage"),
         ("builtin.sh", ["--home", "1,2,3", "--vehicle", "boat"], {}, "--vehicle must be"),
         ("builtin.sh", ["--home", "1,2,3", "--instance", "-1"], {}, "--instance must be a number"),
@@ -133,19 +141,118 @@ def test_builtin_launcher_stands_a_plane_at_a_home_with_heading_on_its_instance_
     assert f"on udpout://127.0.0.1:{14540 + n} and udpout://127.0.0.1:14550" in out
 
 
-def test_sim_stands_at_a_missions_home_in_the_heading_its_geojson_gives(tmp_path):
-    """A .plan keeps no start heading: ``mavplan sim --mission`` takes the one of the .geojson
-    written beside it, as ``mavplan plan`` writes them; a .geojson gives its own."""
-    m = mission.Mission(
-        items=(),
-        home_lat_deg=47.38,
-        home_lon_deg=8.52,
-        home_alt_m=488.0,
-        start_heading_deg=45.0,
+def test_an_old_px4_sih_refuses_a_start_heading_it_cannot_take():
+    """The PX4 SIH of MAVPLAN_SITL_DIR (1.17-dev) has no SIH_LOC_YAW0: its px4-rc.sihsim reads
+    no PX4_HOME_YAW, so an explicit heading is refused before PX4 starts."""
+    build = sitl.build_dir("px4")
+    done = run_launcher("px4_sih.sh", "--home", "47.38,8.52,488,45", PX4_AUTOPILOT_DIR=str(build))
+    assert done.returncode == 2, done
+    assert "this PX4 SIH takes no start heading" in done.stderr
+
+
+@pytest.fixture(scope="module")
+def plane_mission(tmp_path_factory) -> tuple[mission.Mission, dict[str, Path]]:
+    """A turn-aware ArduPlane mission (8 sensors, 20 m/s, turn radius 100 m) and its files in
+    every format, as ``mavplan plan`` writes them."""
+    sc = scenario.random_scenario(
+        8, 1500.0, 3, v_max_m_s=20.0, flight_time_s=200.0, radius_m=120.0, altitude_m=60.0
     )
-    alone = write(m, tmp_path / "alone" / "mission.plan")
-    plan = write(m, tmp_path / "mission.plan")
-    geojson = write(m, tmp_path / "mission.geojson")
-    assert _mission_home(geojson) == ((47.38, 8.52, 488.0), 45.0, f" (from {geojson})")
-    assert _mission_home(plan) == ((47.38, 8.52, 488.0), 45.0, f" (from {geojson})")
-    assert _mission_home(alone)[1:] == (0.0, "")
+    sc = dataclasses.replace(sc, uav=dataclasses.replace(sc.uav, turn_radius_m=100.0))
+    plan = planning.plan(sc, "greedy", margin_m=20.0)
+    m = mission.build(plan, mission.VehicleProfile("ardupilot", "fixedwing", "loiter"))
+    out = tmp_path_factory.mktemp("plane")
+    files = {ext: write(m, out / f"mission{ext}", plan) for ext in formats.EXTENSIONS.values()}
+    return m, files
+
+
+def test_every_mission_file_holds_the_heading_the_launchers_stand_a_plane_in(plane_mission):
+    """From home to the first waypoint: the start pose's heading, up to tenths of a degree;
+    ``mavplan sim --mission`` (builtin.sh) and sitl/_home.sh (ardupilot.sh, px4_sih.sh) read it
+    from each file."""
+    m, files = plane_mission
+    heading = m.start_heading_deg
+    assert 10.0 < heading < 350.0  # not the north a launcher stood it in before
+    for path in files.values():
+        home, got, source = _mission_home(path)
+        assert got == pytest.approx(heading, abs=1e-3) and source == f" (from {path})"
+        assert home == pytest.approx((m.home_lat_deg, m.home_lon_deg, m.home_alt_m), abs=1e-6)
+        script = f'here={sitl.LAUNCHERS}; . "$here/_home.sh"; mission_home "$1"'
+        done = subprocess.run(
+            ["bash", "-c", script, "-", str(path)],
+            env=launcher_env(),
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert done.returncode == 0, done.stderr
+        lat, lon, alt, hdg = map(float, done.stdout.split())
+        assert (lat, lon, alt) == pytest.approx(home, abs=1e-6)
+        assert hdg == pytest.approx(heading, abs=0.006)
+
+
+def test_sim_stands_a_missions_plane_in_its_heading(plane_mission):
+    """``sitl/builtin.sh --mission FILE.plan``, as the README runs it: the built-in plane stands
+    at the home and in the heading of the file, and ``fly`` finds nothing to warn about; stood
+    40° off, ``fly`` says so with both headings (vehicle.flight.standing_note)."""
+    m, files = plane_mission
+    n = _free_instance()
+    args = ["--mission", str(files[".plan"]), "--vehicle", "fixedwing", "--instance", str(n)]
+    proc = subprocess.Popen(
+        ["bash", str(sitl.LAUNCHERS / "builtin.sh"), *args, "--autopilot", "ardupilot"],
+        env=launcher_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        note = standing(f"udpin://127.0.0.1:{14540 + n}", m)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    assert note is None, err
+    assert f"heading {m.start_heading_deg:g} (from {files['.plan']})" in out
+    off = (m.start_heading_deg + 40.0) % 360.0
+    port = free_udp_port()
+    home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
+    url = f"udpout://127.0.0.1:{port}"
+    with SimVehicle("ardupilot", "fixedwing", url=url, home=home, heading_deg=off):
+        note = standing(f"udpin://127.0.0.1:{port}", m)
+    assert note.startswith(
+        f"the plane stands at heading {off:.1f}°, 40.0° off the mission's "
+        f"{m.start_heading_deg:.1f}° (from home to its first waypoint)"
+    )
+
+
+def standing(url: str, m: mission.Mission) -> str | None:
+    """What ``fly`` says, before arming, of how the vehicle on ``url`` stands for ``m``."""
+
+    async def main() -> str | None:
+        async with Link(url, 30.0) as link:
+            return await standing_note(link, m)
+
+    return asyncio.run(main())
+
+
+@pytest.mark.sitl
+@pytest.mark.parametrize(("name", "ext"), [("arduplane-jet", ".plan"), ("arduplane", ".waypoints")])
+def test_ardupilot_launcher_stands_a_real_plane_in_its_missions_heading(plane_mission, name, ext):
+    """``sitl/ardupilot.sh plane-jet --mission FILE`` (the README's command): real ArduPlane
+    stands in the mission's heading, and ``fly`` finds nothing to warn about."""
+    m, files = plane_mission
+    with sitl.autopilot(name, mission=files[ext], speedup=5) as ap:
+        assert ap.home == pytest.approx((m.home_lat_deg, m.home_lon_deg, m.home_alt_m), abs=1e-5)
+        assert standing(ap.url, m) is None
+
+
+@pytest.mark.sitl
+def test_fly_says_when_a_real_plane_stands_off_its_missions_heading(plane_mission):
+    """Real ArduPlane stood 40° off the mission's heading (``--home LAT,LON,ALT,HDG``)."""
+    m, _ = plane_mission
+    home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
+    off = (m.start_heading_deg - 40.0) % 360.0
+    with sitl.autopilot("arduplane-jet", home, heading_deg=off, speedup=5) as ap:
+        note = standing(ap.url, m)
+    assert note is not None
+    stands = float(note.split("heading ")[1].split("°")[0])
+    assert abs(math.remainder(stands - off, 360.0)) < 2.0
+    assert f"off the mission's {m.start_heading_deg:.1f}° (from home to its first waypoint)" in note

@@ -56,27 +56,16 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 
 def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
-    """Home (lat_deg, lon_deg, alt_amsl_m) and start heading (compass degrees) of mission
-    ``path``, and where the heading came from (``_start_heading``)."""
+    """Home (lat_deg, lon_deg, alt_amsl_m) and heading (compass degrees: the mission's, from
+    home to its first waypoint, 0 without one) of the mission ``path``, and where the heading
+    came from."""
     from mavplan import formats
 
     m = formats.read(path)
-    return (m.home_lat_deg, m.home_lon_deg, m.home_alt_m), *_start_heading(path, m)
-
-
-def _start_heading(path: Path, mission) -> tuple[float, str]:
-    """The start heading (compass degrees, 0 when none is known) of ``mission`` read from
-    ``path``, and where it came from: a .plan or .waypoints keeps none, so then the .geojson
-    written beside it, if there is one."""
-    from mavplan import formats
-
-    heading, source = mission.start_heading_deg, f" (from {path})"
-    beside = path.with_suffix(".geojson")
-    if heading is None and path.suffix.lower() in (".plan", ".waypoints") and beside.exists():
-        heading, source = formats.read(beside).start_heading_deg, f" (from {beside})"
-    if heading is None:
-        heading, source = 0.0, ""
-    return heading, source
+    home = (m.home_lat_deg, m.home_lon_deg, m.home_alt_m)
+    if m.start_heading_deg is None:
+        return home, 0.0, ""
+    return home, m.start_heading_deg, f" (from {path})"
 
 
 # --------------------------------------------------------------------------- fly
@@ -176,7 +165,6 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(summary(plan, startup_s))
     print(f"missions   {', '.join(str(m) for m in files)}")
     flown = formats.read(out / "mission.plan")  # fly what a user would load, as written
-    heading, _ = _start_heading(out / "mission.plan", flown)
     port = free_udp_port()
     with SimVehicle(
         autopilot=args.firmware,
@@ -184,7 +172,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         url=f"udpout://127.0.0.1:{port}",
         speedup=args.speedup,
         home=(flown.home_lat_deg, flown.home_lon_deg, flown.home_alt_m),
-        heading_deg=heading,
+        heading_deg=flown.start_heading_deg or 0.0,
     ):
         print(f"vehicle    built-in {args.firmware} {args.vehicle}, speedup {args.speedup:g}")
         return _fly_and_report(
@@ -228,8 +216,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     sm.add_argument(
         "--mission",
         metavar="FILE",
-        help="stand at this mission's home, in its start heading (.geojson and .kml keep it; "
-        "for a .plan or .waypoints, the .geojson beside it)",
+        help="stand at this mission's home, in its heading (from home to its first waypoint)",
     )
     sm.add_argument(
         "--url",

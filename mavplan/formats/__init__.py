@@ -124,18 +124,6 @@ def infer_profile(
     )
 
 
-def start_heading(path: Path, meta: dict) -> float | None:
-    """``start_heading_deg`` of a file's mavplan metadata: compass degrees in [0, 360) or
-    null; InputError naming the file otherwise."""
-    v = meta.get("start_heading_deg")
-    ok = v is None or (isinstance(v, int | float) and not isinstance(v, bool) and 0 <= v < 360)
-    if not ok:
-        raise InputError(
-            f"{path}: mavplan start_heading_deg must be degrees in [0, 360), got {v!r}"
-        )
-    return None if v is None else float(v)
-
-
 def speed_of(items: list[MissionItem] | tuple[MissionItem, ...]) -> float:
     """The first DO_CHANGE_SPEED's speed (m/s), 0 when the mission sets none."""
     return next(

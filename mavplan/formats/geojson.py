@@ -7,8 +7,8 @@ A FeatureCollection; each feature's ``kind`` property says what it is:
 - ``disk``: Polygon, the sensor's communication disk as a geodesic circle, with ``visited``;
 - ``planned_path``: LineString through every positioned mission item (takeoff to end);
 - ``geofence``: Polygon, the inclusion fence;
-- ``home``: Point at home, altitude above mean sea level, with ``heading_deg``: the compass
-  heading to stand in there (a turn-aware fixed wing's climb-out; null otherwise);
+- ``home``: Point at home, altitude above mean sea level, with ``heading_deg``: the mission's
+  heading to stand in there, from home to the first waypoint (``Mission.start_heading_deg``);
 - ``mission_item``: one per MAVLink item (Point, or no geometry for items without a position),
   with every MAVLink field, so that ``read`` rebuilds the Mission.
 
@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError
-from mavplan.formats import nan_to_none, start_heading
+from mavplan.formats import nan_to_none
 from mavplan.geodesy import WGS84
 from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import Mission, MissionItem, VehicleProfile
@@ -214,7 +214,6 @@ def read(path: str | Path) -> Mission:
         cruise_speed_m_s=float(meta.get("cruise_speed_m_s", 0.0)),
         geofence=fence,
         name=str(meta.get("name", path.stem)),
-        start_heading_deg=start_heading(path, meta),
     )
 
 

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError
-from mavplan.formats import start_heading
 from mavplan.formats.geojson import ITEM_FIELDS, path_length_m, sensor_layers
 from mavplan.ioutil import write_text_atomic
 from mavplan.mission import MAV_FRAME_GLOBAL, Mission, MissionItem, VehicleProfile
@@ -198,7 +197,6 @@ def read(path: str | Path) -> Mission:
         cruise_speed_m_s=float(meta.get("cruise_speed_m_s", 0.0)),
         geofence=fence,
         name=(doc.findtext(f"{_Q}name") or path.stem),
-        start_heading_deg=start_heading(path, meta),
     )
 
 

@@ -222,7 +222,7 @@ def fly(
     """Upload ``mission`` (speed capped at the plan's V_max), arm, take off, fly it and log the
     flight to ``out`` until it has landed or is loitering at the end. Ctrl-C stops and keeps
     the log (``end`` is then "interrupted")."""
-    from mavplan.vehicle.flight import operate
+    from mavplan.vehicle.flight import operate, standing_note
 
     check_writable(out)
     result = FlightResult(LogResult(Path(out)))
@@ -235,6 +235,10 @@ def fly(
                 link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s
             )
             say(f"uploaded {result.upload.items} mission items, downloaded and verified")
+            note = await standing_note(link, mission)
+            if note:
+                say(f"warning: {note}")
+                result.notes.append(note)
             stop = asyncio.Event()
             logger = asyncio.create_task(
                 record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log)

@@ -279,6 +279,43 @@ async def wait_for_end(link: Link, mission: mv.Mission) -> str:
     return "loitering"
 
 
+HEADING_TOLERANCE_DEG = 5.0
+"""A fixed wing standing further than this off its mission's heading is said to: it climbs out
+in the heading it stands in, beside the line through q0 that the mission's home was placed on."""
+
+
+HEADING_RATE_HZ = 2.0
+
+
+async def standing_note(link: Link, mission: mv.Mission) -> str | None:
+    """A fixed wing standing more than HEADING_TOLERANCE_DEG off the mission's heading (from
+    home to its first waypoint, ``Mission.start_heading_deg``): a sentence with both headings;
+    None otherwise (a multirotor, or a mission without a heading). Read before arming."""
+    want = mission.start_heading_deg
+    if link.vehicle != "fixedwing" or want is None:
+        return None
+    # the heading is GLOBAL_POSITION_INT's, which ArduPilot sends only once asked (the logger
+    # asks again at its own rate)
+    await link.telemetry.set_rate_position(HEADING_RATE_HZ)
+    stands = (
+        await first(
+            link.telemetry.subscribe_heading(),
+            lambda h: math.isfinite(h.heading_deg),
+            HOME_TIMEOUT_S,
+            f"{link.name} to report its heading",
+        )
+    ).heading_deg % 360.0
+    off = (stands - want + 180.0) % 360.0 - 180.0
+    if abs(off) <= HEADING_TOLERANCE_DEG:
+        return None
+    return (
+        f"the plane stands at heading {stands:.1f}°, {abs(off):.1f}° off the mission's "
+        f"{want:.1f}° (from home to its first waypoint): it climbs out in the heading it stands "
+        f"in, off the line through q0; stand it in {want:.1f}° (SITL: the launchers' --mission, "
+        f"or --home LAT,LON,ALT,{want:.1f})"
+    )
+
+
 async def operate(link: Link, mission: mv.Mission) -> str:
     """Arm, take off (ArduCopter), start the uploaded ``mission`` and wait for its end."""
     from mavsdk.plugins.mission_raw import MissionRawError
