@@ -45,6 +45,8 @@ class BuiltinFlight:
     within 3 m, may not see the arrival)."""
     end_miss_m: float
     """How far from qF that pass was, metres."""
+    notes: tuple[str, ...] = ()
+    """What ``fly`` warned about (``FlightResult.notes``)."""
 
     @property
     def flight_s(self) -> float:
@@ -69,9 +71,11 @@ def fly_builtin(
     *,
     speedup: float = 100.0,
     timeout_s: float = 120.0,
+    params: dict[str, float] | None = None,
 ) -> BuiltinFlight:
     """Fly mission ``m`` of ``plan`` in the built-in vehicle at ``speedup``, logging to
-    ``out_dir``/flight.jsonl; the vehicle falls silent after ``timeout_s`` wall seconds."""
+    ``out_dir``/flight.jsonl; the vehicle falls silent after ``timeout_s`` wall seconds.
+    ``params`` are the vehicle's own settings it starts with (a user's tuning)."""
     from mavplan import flightlog, report, vehicle
 
     port = free_udp_port()
@@ -82,6 +86,7 @@ def fly_builtin(
         speedup=speedup,
         home=(m.home_lat_deg, m.home_lon_deg, m.home_alt_m),
         heading_deg=m.start_heading_deg or 0.0,
+        params=params,
     ).start()
     watchdog = threading.Timer(timeout_s, sim.stop)
     watchdog.daemon = True
@@ -114,4 +119,5 @@ def fly_builtin(
         airborne_s=max(airborne, past_q0 or airborne),
         arrival_s=float(track[closest, 0]),
         end_miss_m=float(to_end[closest]),
+        notes=tuple(result.notes),
     )

@@ -24,6 +24,7 @@ from mavplan import flightlog, geometry, mission, planning, report, scenario, ve
 from mavplan.planning.result import Plan
 from mavplan.vehicle import flight
 from mavplan.vehicle.link import Link
+from mavplan.vehicle.speed import set_param
 from mavplan.vehicle.upload import upload_and_verify
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -73,8 +74,9 @@ def paper_plan(v_max_m_s: float, margin_m: float) -> Plan:
 
 JET_V_MAX_M_S = 50.0
 JET_MARGIN_M = 30.0
-"""Planned this far inside the disks: plane-jet flies 19-22 m outside the arcs of a 441 m turn
-(NAVL1_PERIOD 12 from sitl/ardupilot/plane-jet.parm; 36-40 m at the airframe's own 17)."""
+"""Planned this far inside the disks: plane-jet strays at most 16 m from the curve of 441 m turns
+(NAVL1_PERIOD 12 from sitl/ardupilot/plane-jet.parm; 22 m at the airframe's own 17, beyond the
+margin from 19 s: benchmarks/tracking_period.py)."""
 PX4_V_M_S = 13.0
 """What PX4's SIH airplane holds: at full throttle it levels off at 13.8-14.3 m/s true airspeed
 (measured at 100 m, FW_AIRSPD_TRIM asking for 20), below its FW_AIRSPD_MAX of 20 m/s."""
@@ -158,14 +160,30 @@ def _home(airframe: Airframe, plan: Plan, m: mission.Mission) -> tuple[float, fl
     return float(lat[0]), float(lon[0]), m.home_alt_m
 
 
-def fly(airframe: Airframe, plan: Plan, out: Path) -> Flight:
+def set_params(url: str, params: dict[str, float]) -> None:
+    """Set each of ``params`` on the vehicle on ``url`` (a user's own tuning), as a ground
+    station would before the flight."""
+
+    async def main() -> None:
+        async with Link(url, 30.0) as link:
+            for name, value in params.items():
+                await set_param(link, name, value)
+
+    asyncio.run(main())
+
+
+def fly(
+    airframe: Airframe, plan: Plan, out: Path, params: dict[str, float] | None = None
+) -> Flight:
     """Fly ``plan`` in the real ``airframe`` (SITL from MAVPLAN_SITL_DIR) with vehicle.fly and
-    measure it."""
+    measure it; ``params`` are set on the vehicle first."""
     m = mission.build(plan, airframe.profile)
     plan.save(out / "plan.json")
     home = _home(airframe, plan, m)
     heading = m.start_heading_deg
     with sitl.autopilot(airframe.name, home, speedup=airframe.speedup, heading_deg=heading) as ap:
+        if params:
+            set_params(ap.url, params)
         t0 = time.monotonic()
         result = vehicle.fly(m, plan, ap.url, out / "flight.jsonl")
         wall = time.monotonic() - t0

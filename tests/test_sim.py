@@ -483,7 +483,7 @@ def test_fixedwing_converges_onto_its_leg_within_the_bank_limit(autopilot):
     bank = math.radians(p.get("FW_R_LIM" if autopilot == "px4" else "ROLL_LIMIT_DEG"))
     dt, ys, courses = 0.02, [], []
     for _ in range(int(120 / dt)):
-        accel = dyn.l1_lateral_accel(s, (0.0, 0.0), (10_000.0, 0.0), *f.guidance())
+        accel = dyn.l1_lateral_accel(s, (0.0, 0.0), (10_000.0, 0.0), *f.guidance(p))
         dyn.step_fixedwing_lateral(s, accel, 40.0, 0.0, 2.0, bank, dt)
         ys.append(s.y)
         courses.append(s.course)

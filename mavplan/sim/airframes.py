@@ -153,7 +153,7 @@ class FixedWingPilot(Pilot):
         tx, ty, tz = t.target
         vz = dyn.vertical_speed(s.z, tz, lim.climb_m_s, lim.sink_m_s)
         cruise = self._goto_speed()
-        accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.fc.f.guidance())
+        accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.fc.f.guidance(self.fc.p))
         dyn.step_fixedwing_lateral(s, accel, cruise, vz, lim.accel_m_s2, self.bank_limit, dt)
         return self._goto_done(t)
 
@@ -178,7 +178,7 @@ class FixedWingPilot(Pilot):
         if d < 2 * lim.turn_radius_m and (error > math.pi / 2 or d < 1.0):
             accel, vz = 0.0, -lim.sink_m_s  # over or past the point: put it down
         else:
-            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.fc.f.guidance())
+            accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.fc.f.guidance(self.fc.p))
             if error < math.radians(30):
                 glide = (s.z - tz) * s.ground_speed / max(d, 1.0)
                 vz = -min(lim.sink_m_s, max(lim.land_m_s, glide))

@@ -274,11 +274,12 @@ class Flavour:
             return p.get("WPNAV_RADIUS") / 100.0  # ArduCopter ignores the item's param2
         return item_param2 if item_param2 > 0 else p.get("WP_RADIUS")
 
-    def guidance(self) -> tuple[float, float]:
-        """Fixed wing lateral guidance (period s, damping): ArduPlane's L1 controller
-        (NAVL1_PERIOD 17, NAVL1_DAMPING 0.75) or PX4's NPFG (NPFG_PERIOD 10, NPFG_DAMPING 0.7),
-        both flown as the L1 law (dynamics.l1_lateral_accel)."""
-        return (10.0, 0.7) if self.autopilot == "px4" else (17.0, 0.75)
+    def guidance(self, p) -> tuple[float, float]:
+        """Fixed wing lateral guidance (period s, damping), as the vehicle's parameters set it:
+        ArduPlane's L1 controller (NAVL1_PERIOD, NAVL1_DAMPING) or PX4's NPFG (NPFG_PERIOD,
+        NPFG_DAMPING), both flown as the L1 law (dynamics.l1_lateral_accel)."""
+        prefix = "NPFG" if self.autopilot == "px4" else "NAVL1"
+        return p.get(f"{prefix}_PERIOD"), p.get(f"{prefix}_DAMPING")
 
     def fixedwing_switch_m(self, p, item_param2: float, turn_rad: float, speed: float) -> float:
         """Fixed wing: distance to a waypoint at which it counts as reached and the turn onto
@@ -290,7 +291,7 @@ class Flavour:
         PX4 (Navigator::get_acceptance_radius): the item's radius (else NAV_ACC_RAD), at least
         NPFG's switch distance, NPFG_SW_DST_MLT (0.32) of its track-error bound V·period·damping.
         """
-        period, damping = self.guidance()
+        period, damping = self.guidance(p)
         if self.autopilot == "px4":
             return max(self.acceptance_radius_m(p, item_param2), 0.32 * speed * period * damping)
         if item_param2 > 0:

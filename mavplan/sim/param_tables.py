@@ -57,6 +57,8 @@ PX4_FIXEDWING_PARAMS = (
     ParamSpec("FW_T_SINK_MAX", 5.0, min=2.0, max=15.0),
     ParamSpec("NAV_ACC_RAD", 10.0, min=0.05, max=200.0),
     ParamSpec("NAV_LOITER_RAD", 80.0, min=25.0, max=1000.0),
+    ParamSpec("NPFG_PERIOD", 10.0, min=1.0, max=100.0),
+    ParamSpec("NPFG_DAMPING", 0.7, min=0.1, max=1.0),
     _int("MIS_TKO_LAND_REQ", 2, 0, 5),
     ParamSpec("FW_LND_ANG", 5.0, min=1.0, max=15.0),
     *_PX4_COMMON,
@@ -86,6 +88,9 @@ ARDUPLANE_PARAMS = (
     ParamSpec("ROLL_LIMIT_DEG", 65.0, min=0.0, max=90.0),
     ParamSpec("TECS_CLMB_MAX", 5.0, min=0.1, max=20.0),
     ParamSpec("TECS_SINK_MAX", 5.0, min=0.0, max=20.0),
+    # ArduPlane's own L1 tuning (AP_L1_Control's defaults; plane.parm sets 15 s, plane-jet 17 s)
+    ParamSpec("NAVL1_PERIOD", 17.0, min=1.0, max=60.0),
+    ParamSpec("NAVL1_DAMPING", 0.75, min=0.6, max=1.0),
     _int("WP_RADIUS", 50, 1, 32767, MAV_PARAM_TYPE_INT16),
     _int("WP_LOITER_RAD", 80, -32767, 32767, MAV_PARAM_TYPE_INT16),
     ParamSpec("RTL_ALTITUDE", 100.0, min=-1.0, max=1000.0),

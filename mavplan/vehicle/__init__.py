@@ -26,6 +26,7 @@ from mavplan.vehicle.speed import (
     set_param,
 )
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
+from mavplan.vehicle.tracking import tracking_note
 from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
 
 if TYPE_CHECKING:
@@ -71,6 +72,9 @@ class UploadResult:
     speed: SpeedSetting
     warning: str | None
     notes: tuple[str, ...] = ()
+    tracking: str | None = None
+    """What the plane's own tracking tuning makes of the plan's turns and time, when they will
+    not hold (``tracking.note``; ``fly`` only, which has the plan)."""
 
 
 @dataclass
@@ -96,10 +100,16 @@ def mission_length_m(mission: Mission) -> float:
 
 
 async def _prepare(
-    link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
+    link: Link,
+    mission: Mission,
+    v_max_m_s: float,
+    length_m: float,
+    budget_s: float | None,
+    plan: Plan | None = None,
 ) -> UploadResult:
     """Everything that can refuse the mission is checked before anything on the vehicle changes:
-    then its speed cap, the parameters for what it does not store, and the verified upload."""
+    then its speed cap, what its own tracking tuning makes of ``plan`` (read, never changed),
+    the parameters for what it does not store, and the verified upload."""
     from mavplan.vehicle.flight import cruise_altitude_m
 
     check_mission(mission, link.firmware, link.name)
@@ -108,9 +118,12 @@ async def _prepare(
     warning = speed.warning(length_m, budget_s)
     if warning:
         say(f"warning: {warning}")
+    tracking = None if plan is None else await tracking_note(link, plan, speed.effective_m_s)
+    if tracking:
+        say(f"warning: {tracking}")
     notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
     items = await upload_and_verify(link, mission)
-    return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes))
+    return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes), tracking)
 
 
 async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
@@ -232,8 +245,10 @@ def fly(
         async with _connect(url, timeout_s) as link:
             mission = _resolve(source, link)
             result.upload = await _prepare(
-                link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s
+                link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s, plan
             )
+            if result.upload.tracking:
+                result.notes.append(result.upload.tracking)
             say(f"uploaded {result.upload.items} mission items, downloaded and verified")
             note = await standing_note(link, mission)
             if note:
