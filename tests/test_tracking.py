@@ -58,6 +58,8 @@ def test_fly_speaks_only_where_the_plan_will_not_hold():
     assert f"its legs take about {late.legs_s:.0f} s against the plan's 400 s" in tracking.note(
         plan, late
     )
+    beyond = tracking.note(plan, tracking.predict(plan, 40.0, 0.75, JET_SPEED_M_S))
+    assert "extrapolated beyond the L1/ρ of 0.32-0.73 it was measured at)" in beyond
 
 
 def read_note(url: str, plan) -> tuple[str | None, float]:

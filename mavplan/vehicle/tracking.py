@@ -42,6 +42,8 @@ WIDE_B = 4.024
 EXTRA = (-0.0209618, -0.0228096, 0.18756508)
 """Flown length beyond the plan's per radian of turn, as a fraction of ρ: a polynomial in x
 (constant, x, x²)."""
+FIT_X = (0.32, 0.73)
+"""The range of x = L1/ρ the fit was measured over; beyond it the note says it extrapolates."""
 HOLD_RTOL = 0.01
 """The legs may take this fraction longer than the plan's time before ``note`` speaks."""
 
@@ -119,8 +121,12 @@ def note(plan: Plan, t: Tracking) -> str | None:
         )
     said += (
         f"and its legs take about {t.legs_s:.0f} s against the plan's {plan.duration_s:.0f} s "
-        f"(T = {uav.flight_time_s:g} s; a model fit to ArduPlane SITL, mavplan.vehicle.tracking)"
+        f"(T = {uav.flight_time_s:g} s; a model fit to ArduPlane SITL, mavplan.vehicle.tracking"
     )
+    x = t.l1_m / plan.turn_radius_m
+    if not FIT_X[0] <= x <= FIT_X[1]:
+        said += f", extrapolated beyond the L1/ρ of {FIT_X[0]:g}-{FIT_X[1]:g} it was measured at"
+    said += ")"
     fixes = []
     if t.longest_period_s >= PERIOD_MIN_S:
         fixes.append(f"set {t.param} to at most {math.floor(t.longest_period_s * 10) / 10:g} s")
