@@ -388,11 +388,9 @@ def _session(name: str, side: str, plan, profile: mission.VehicleProfile, d: Pat
     plan.save(d / "plan.json")
     formats.write(m, d / "mission.plan", plan)
     formats.write(m, d / "mission.waypoints", plan)
-    (x0, y0), (x1, y1) = plan.waypoints_m[0], plan.waypoints_m[1]
-    heading = math.degrees(math.atan2(x1 - x0, y1 - y0)) % 360  # take off towards the first leg
     out: dict = {"plan": plan, "mission": m, "dir": d}
     t0 = time.monotonic()
-    with started(name, side, m, heading) as url:
+    with started(name, side, m, m.start_heading_deg) as url:  # take off towards the first leg
         if name == "arducopter":
             out["early"] = asyncio.run(_early(url))
         out |= asyncio.run(_probe(url, name))

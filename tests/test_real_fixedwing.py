@@ -83,8 +83,12 @@ def test_px4_plane_accepts_the_landing_and_enters_every_disk_at_the_speed_it_hol
     assert px4.result.end == "landed"
     assert px4.mission.items[-1].command == mission.MAV_CMD_NAV_LAND
     check_flown(px4, PX4_HOLD)
-    (note,) = px4.result.notes  # and says it cannot hold what it was set to
-    assert note.startswith("the aircraft held ") and "cannot hold V_max = 13 m/s" in note
+    # it stands north (this SIH takes no heading) and says so; then that it cannot hold its speed
+    standing, held = px4.result.notes
+    heading = px4.mission.start_heading_deg
+    assert standing.startswith("the plane stands at heading ")
+    assert f"off the mission's {heading:.1f}° (from home to its first waypoint)" in standing
+    assert held.startswith("the aircraft held ") and "cannot hold V_max = 13 m/s" in held
 
 
 def test_px4_plane_trim_airspeed_is_its_true_airspeed(px4):

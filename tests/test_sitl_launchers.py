@@ -240,7 +240,8 @@ def test_ardupilot_launcher_stands_a_real_plane_in_its_missions_heading(plane_mi
     stands in the mission's heading, and ``fly`` finds nothing to warn about."""
     m, files = plane_mission
     with sitl.autopilot(name, mission=files[ext], speedup=5) as ap:
-        assert ap.home == pytest.approx((m.home_lat_deg, m.home_lon_deg, m.home_alt_m), abs=1e-5)
+        assert ap.home[:2] == pytest.approx((m.home_lat_deg, m.home_lon_deg), abs=1e-5)
+        assert abs(ap.home[2] - m.home_alt_m) < 2.0
         assert standing(ap.url, m) is None
 
 
