@@ -285,6 +285,8 @@ in the heading it stands in, beside the line through q0 that the mission's home 
 
 
 HEADING_RATE_HZ = 2.0
+"""GLOBAL_POSITION_INT (its heading) asked for at this rate before arming: ArduPilot sends it
+only once asked; the logger asks again at its own rate."""
 
 
 async def standing_note(link: Link, mission: mv.Mission) -> str | None:
@@ -294,8 +296,6 @@ async def standing_note(link: Link, mission: mv.Mission) -> str | None:
     want = mission.start_heading_deg
     if link.vehicle != "fixedwing" or want is None:
         return None
-    # the heading is GLOBAL_POSITION_INT's, which ArduPilot sends only once asked (the logger
-    # asks again at its own rate)
     await link.telemetry.set_rate_position(HEADING_RATE_HZ)
     stands = (
         await first(
