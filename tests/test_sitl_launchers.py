@@ -153,7 +153,7 @@ def test_an_old_px4_sih_refuses_a_start_heading_it_cannot_take():
 @pytest.fixture(scope="module")
 def plane_mission(tmp_path_factory) -> tuple[mission.Mission, dict[str, Path]]:
     """A turn-aware ArduPlane mission (8 sensors, 20 m/s, turn radius 100 m) and its files in
-    every format, as ``mavplan plan`` writes them."""
+    every format, as ``mavplan plan`` writes them (by extension), and its PX4 .plan ("px4")."""
     sc = scenario.random_scenario(
         8, 1500.0, 3, v_max_m_s=20.0, flight_time_s=200.0, radius_m=120.0, altitude_m=60.0
     )
@@ -162,6 +162,8 @@ def plane_mission(tmp_path_factory) -> tuple[mission.Mission, dict[str, Path]]:
     m = mission.build(plan, mission.VehicleProfile("ardupilot", "fixedwing", "loiter"))
     out = tmp_path_factory.mktemp("plane")
     files = {ext: write(m, out / f"mission{ext}", plan) for ext in formats.EXTENSIONS.values()}
+    px4 = mission.build(plan, mission.VehicleProfile("px4", "fixedwing", "land"))
+    files["px4"] = write(px4, out / "mission-px4.plan", plan)
     return m, files
 
 
@@ -172,7 +174,7 @@ def test_every_mission_file_holds_the_heading_the_launchers_stand_a_plane_in(pla
     m, files = plane_mission
     heading = m.start_heading_deg
     assert 10.0 < heading < 350.0  # not the north a launcher stood it in before
-    for path in files.values():
+    for path in (files[ext] for ext in formats.EXTENSIONS.values()):
         home, got, source = _mission_home(path)
         assert got == pytest.approx(heading, abs=1e-3) and source == f" (from {path})"
         assert home == pytest.approx((m.home_lat_deg, m.home_lon_deg, m.home_alt_m), abs=1e-6)
@@ -257,3 +259,20 @@ def test_fly_says_when_a_real_plane_stands_off_its_missions_heading(plane_missio
     stands = float(note.split("heading ")[1].split("°")[0])
     assert abs(math.remainder(stands - off, 360.0)) < 2.0
     assert f"off the mission's {m.start_heading_deg:.1f}° (from home to its first waypoint)" in note
+
+
+@pytest.mark.sitl
+def test_a_real_px4_plane_that_takes_no_heading_stands_north_and_fly_says_so(plane_mission):
+    """``sitl/px4_sih.sh --vehicle fixedwing --mission FILE`` with a SIH that has no
+    SIH_LOC_YAW0 (MAVPLAN_SITL_DIR's 1.17-dev): the launcher warns, the plane stands north, and
+    ``fly``'s check before arming says so with both headings."""
+    _, files = plane_mission
+    px4 = formats.read(files["px4"])
+    with sitl.autopilot("px4-plane", mission=files["px4"], speedup=5) as ap:
+        note = standing(ap.url, px4)
+        said = ap.output.read_text()
+    assert "warning: this PX4 SIH takes no start heading" in said
+    assert f"not in the mission's heading {round(px4.start_heading_deg, 2):g}" in said
+    assert note is not None and note.startswith("the plane stands at heading ")
+    stands = float(note.split("heading ")[1].split("°")[0])
+    assert abs(math.remainder(stands, 360.0)) < 2.0
