@@ -100,15 +100,20 @@ def check_plan(
     budget_m: float,
     start: ArrayLike,
     end: ArrayLike,
+    cost_m: float | None = None,
 ) -> None:
     """Raise PlannerBugError unless the plan is sound: it starts at ``start`` and ends at ``end``,
-    its length is within ``budget_m`` (1e-6 relative), each sensor-bound waypoint lies in its disk,
-    and the claimed visited set equals the set of disks the polyline really enters."""
+    its cost (its length, unless ``cost_m`` gives another: V_max times its time in a wind) is
+    within ``budget_m`` (1e-6 relative), each sensor-bound waypoint lies in its disk, and the
+    claimed visited set equals the set of disks the polyline really enters."""
     p = np.asarray(polyline, float).reshape(-1, 2)
     c, r = np.asarray(centers, float).reshape(-1, 2), np.asarray(radii, float)
     if len(waypoint_sensors) != len(p):
         raise PlannerBugError(f"{len(waypoint_sensors)} waypoint labels for {len(p)} waypoints")
-    _check_ends_and_budget(p[0], p[-1], path_length(p), start, end, budget_m)
+    if cost_m is None:
+        _check_ends_and_budget(p[0], p[-1], path_length(p), start, end, budget_m)
+    else:
+        _check_ends_and_budget(p[0], p[-1], cost_m, start, end, budget_m, "cost (V_max × time)")
     for k, i in enumerate(waypoint_sensors):
         if i is None:
             continue
@@ -125,12 +130,13 @@ def _check_ends_and_budget(
     start: ArrayLike,
     end: ArrayLike,
     budget_m: float,
+    what: str = "length",
 ) -> None:
     first, last = np.asarray(first, float), np.asarray(last, float)
     if not (np.allclose(first, start, atol=1e-9) and np.allclose(last, end, atol=1e-9)):
         raise PlannerBugError(f"path runs {first.tolist()} -> {last.tolist()}, not start -> end")
     if length > budget_m * (1 + BUDGET_RTOL):
-        raise PlannerBugError(f"path length {length:.6f} m exceeds the budget {budget_m:.6f} m")
+        raise PlannerBugError(f"path {what} {length:.6f} m exceeds the budget {budget_m:.6f} m")
 
 
 def _check_claims(entered_indices: np.ndarray, claimed: ArrayLike) -> None:

@@ -24,8 +24,9 @@ from mavplan.errors import InfeasibleError, InputError
 from mavplan.estimation import mse_collected, sensor_weight
 from mavplan.geodesy import LocalFrame, Origin
 from mavplan.ioutil import is_number, read_text
+from mavplan.wind import CALM, LegTimer, Wind
 
-TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation"}
+TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation", "wind"}
 UAV_KEYS = {
     "start_m",
     "end_m",
@@ -35,7 +36,10 @@ UAV_KEYS = {
     "turn_radius_m",
     "max_bank_deg",
     "start_heading_deg",
+    "max_airspeed_m_s",
+    "min_airspeed_m_s",
 }
+WIND_KEYS = {"speed_m_s", "from_deg"}
 SENSOR_KEYS = {"id", "x_m", "y_m", "radius_m", "weight", "noise_var"}
 ORIGIN_KEYS = ("lat_deg", "lon_deg", "alt_m")
 ESTIMATION_KEYS = {"noise_var", "signal_range", "bits"}
@@ -75,6 +79,10 @@ class UAV:
     ``turn_radius_m`` is the minimum turn radius ρ (m; 0 for a vehicle that turns on the spot,
     every multirotor); ``start_heading_deg`` fixes the heading at the start (compass degrees,
     0 = north, clockwise: the take-off direction), None leaves it to the planner.
+
+    ``max_airspeed_m_s`` is the most airspeed the airframe flies (None: V_max), what decides its
+    ground speed against a wind; ``min_airspeed_m_s`` the least (0 for a multirotor; a fixed
+    wing's stall margin, ArduPlane ``AIRSPEED_MIN``, PX4 ``FW_AIRSPD_MIN``).
     """
 
     start_m: tuple[float, float]
@@ -84,6 +92,13 @@ class UAV:
     altitude_m: float = 100.0
     turn_radius_m: float = 0.0
     start_heading_deg: float | None = None
+    max_airspeed_m_s: float | None = None
+    min_airspeed_m_s: float = 0.0
+
+    @property
+    def airspeed_max_m_s(self) -> float:
+        """The most airspeed (m/s): ``max_airspeed_m_s``, or V_max when not given."""
+        return self.v_max_m_s if self.max_airspeed_m_s is None else self.max_airspeed_m_s
 
     @property
     def start_heading_rad(self) -> float | None:
@@ -132,6 +147,7 @@ class Scenario:
     area_m: tuple[float, float, float, float]
     origin: Origin = field(default_factory=Origin)
     estimation: Estimation = field(default_factory=Estimation)
+    wind: Wind = CALM
 
     @property
     def n(self) -> int:
@@ -182,16 +198,31 @@ class Scenario:
     def frame(self) -> LocalFrame:
         return LocalFrame(self.origin)
 
+    def leg_timer(self) -> LegTimer:
+        """Times of straight legs for this UAV in this scenario's wind."""
+        u = self.uav
+        return LegTimer(u.v_max_m_s, u.airspeed_max_m_s, self.wind)
+
     def with_overrides(
         self,
         *,
         flight_time_s: float | None = None,
         radius_m: float | None = None,
         turn_radius_m: float | None = None,
+        wind_speed_m_s: float | None = None,
+        wind_from_deg: float | None = None,
     ) -> Scenario:
-        """A copy with T, every sensor's radius and/or the turn radius replaced, validated
-        again."""
+        """A copy with T, every sensor's radius, the turn radius and/or the wind's speed or
+        direction replaced, validated again."""
         sc = self
+        if wind_speed_m_s is not None or wind_from_deg is not None:
+            w = sc.wind
+            wind = Wind(
+                w.speed_m_s if wind_speed_m_s is None else wind_speed_m_s,
+                w.from_deg if wind_from_deg is None else wind_from_deg,
+            )
+            wind.validate("--wind-speed-m-s", "--wind-from-deg")
+            sc = replace(sc, wind=replace(wind, from_deg=float(wind.from_deg) % 360.0))
         if flight_time_s is not None:
             _finite_positive("flight_time_s", flight_time_s)
             sc = replace(sc, uav=replace(sc.uav, flight_time_s=float(flight_time_s)))
@@ -224,6 +255,7 @@ class Scenario:
                 f"uav.flight_time_s = {u.flight_time_s:g} s is below the minimum "
                 f"T_min = |end − start| / v_max = {u.t_min_s:.6g} s"
             )
+        self._validate_wind()
         xmin, ymin, xmax, ymax = self.area_m
         for i, v in enumerate(self.area_m):
             _coordinate(f"area_m[{i}]", v)
@@ -244,6 +276,33 @@ class Scenario:
             _finite_positive(f"{where}.weight", s.weight)
         self.estimation.validate()
 
+    def _validate_wind(self) -> None:
+        u, w = self.uav, self.wind
+        if u.max_airspeed_m_s is not None:
+            _finite_positive("uav.max_airspeed_m_s", u.max_airspeed_m_s)
+        v = _nonnegative("uav.min_airspeed_m_s", u.min_airspeed_m_s)
+        if v > u.airspeed_max_m_s:
+            raise InputError(
+                f"uav: the airspeed window is empty: min_airspeed_m_s = {v:g} m/s is above "
+                f"max_airspeed_m_s = {u.airspeed_max_m_s:g} m/s"
+            )
+        w.validate()
+        if w.calm:
+            return
+        self.leg_timer().check()
+        if v > 0 and w.speed_m_s > u.v_max_m_s - v:
+            raise InputError(
+                f"wind {w.describe()}: downwind a fixed wing at its min_airspeed_m_s = {v:g} m/s "
+                f"would make {v + w.speed_m_s:g} m/s over the ground, above v_max_m_s = "
+                f"{u.v_max_m_s:g} m/s"
+            )
+        t_min = self.leg_timer().path_time([u.start_m, u.end_m])
+        if u.flight_time_s < t_min * (1 - 1e-12):
+            raise InfeasibleError(
+                f"uav.flight_time_s = {u.flight_time_s:g} s is below the {t_min:.6g} s that the "
+                f"straight line from start to end takes in the wind {w.describe()}"
+            )
+
     def to_dict(self) -> dict[str, Any]:
         """The scenario-file document (sensors inline)."""
         o, u, e = self.origin, self.uav, self.estimation
@@ -263,6 +322,8 @@ class Scenario:
                     if u.start_heading_deg is None
                     else {"start_heading_deg": u.start_heading_deg}
                 ),
+                **({} if u.max_airspeed_m_s is None else {"max_airspeed_m_s": u.max_airspeed_m_s}),
+                **({"min_airspeed_m_s": u.min_airspeed_m_s} if u.min_airspeed_m_s > 0 else {}),
             },
             "sensors": [_sensor_dict(s) for s in self.sensors],
             "estimation": {
@@ -270,6 +331,7 @@ class Scenario:
                 "signal_range": e.signal_range,
                 "bits": e.bits,
             },
+            **({} if self.wind.calm else {"wind": self.wind.to_json()}),
         }
 
 
@@ -296,6 +358,12 @@ def _finite_positive(name: str, v: Any) -> float:
     if v <= 0:
         raise InputError(f"{name} must be > 0, got {v!r}")
     return v
+
+
+def _nonnegative(name: str, v: Any) -> float:
+    if not is_number(v) or not math.isfinite(v) or v < 0:
+        raise InputError(f"{name} must be a number >= 0, got {v!r}")
+    return float(v)
 
 
 def _coordinate(name: str, v: Any) -> float:
@@ -375,6 +443,12 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
             if u.get("start_heading_deg") is None
             else _finite("uav.start_heading_deg", u["start_heading_deg"]) % 360.0
         ),
+        max_airspeed_m_s=(
+            None
+            if u.get("max_airspeed_m_s") is None
+            else _finite_positive("uav.max_airspeed_m_s", u["max_airspeed_m_s"])
+        ),
+        min_airspeed_m_s=_nonnegative("uav.min_airspeed_m_s", u.get("min_airspeed_m_s", 0.0)),
     )
     defaults = _mapping("defaults", doc.get("defaults") or {}, {"radius_m", "weight"})
     default_radius = defaults.get("radius_m")
@@ -401,9 +475,18 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
         area = tuple(_finite(f"area_m[{i}]", v) for i, v in enumerate(a))
     else:
         area = bounding_box(uav, sensors)
-    sc = Scenario(name, uav, sensors, area, origin, estimation)
+    sc = Scenario(name, uav, sensors, area, origin, estimation, _wind(doc.get("wind")))
     sc.validate()
     return sc
+
+
+def _wind(doc: Any) -> Wind:
+    if doc is None:
+        return CALM
+    w = _mapping("wind", doc, WIND_KEYS, WIND_KEYS)
+    wind = Wind(w["speed_m_s"], w["from_deg"])
+    wind.validate()
+    return Wind(float(wind.speed_m_s), float(wind.from_deg) % 360.0)
 
 
 def bounding_box(uav: UAV, sensors: tuple[Sensor, ...]) -> tuple[float, float, float, float]:

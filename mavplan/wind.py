@@ -34,13 +34,15 @@ class Wind:
     speed_m_s: float = 0.0
     from_deg: float = 0.0
 
-    def validate(self, where: str = "wind") -> None:
-        """Raise InputError naming the first bad field (``where`` prefixes the names)."""
+    def validate(
+        self, speed_name: str = "wind.speed_m_s", from_name: str = "wind.from_deg"
+    ) -> None:
+        """Raise InputError naming the first bad field (by the names given)."""
         s, d = self.speed_m_s, self.from_deg
         if not is_number(s) or not math.isfinite(s) or s < 0:
-            raise InputError(f"{where}.speed_m_s must be a number >= 0 (m/s), got {s!r}")
+            raise InputError(f"{speed_name} must be a number >= 0 (m/s), got {s!r}")
         if not is_number(d) or not math.isfinite(d):
-            raise InputError(f"{where}.from_deg must be a compass direction in degrees, got {d!r}")
+            raise InputError(f"{from_name} must be a compass direction in degrees, got {d!r}")
 
     @property
     def calm(self) -> bool:
@@ -83,11 +85,11 @@ class LegTimer:
     airspeed_max_m_s: float
     wind: Wind = CALM
 
-    def check(self, where: str = "wind") -> None:
+    def check(self) -> None:
         """InputError when the vehicle cannot make headway against the wind."""
         if self.wind.speed_m_s >= self.airspeed_max_m_s:
             raise InputError(
-                f"{where} {self.wind.describe()} is not slower than the airframe's "
+                f"wind {self.wind.describe()} is not slower than the airframe's "
                 f"uav.max_airspeed_m_s = {self.airspeed_max_m_s:g} m/s: it cannot fly against it"
             )
 

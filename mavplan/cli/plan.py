@@ -67,6 +67,11 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
         zero=True,
         at_most=scenario.EXTENT_M,
     )
+    check_number("wind-speed-m-s", args.wind_speed_m_s, "a speed in m/s", zero=True)
+    if args.wind_from_deg is not None and not math.isfinite(args.wind_from_deg):
+        raise InputError(
+            f"--wind-from-deg must be a compass direction in degrees, got {args.wind_from_deg:g}"
+        )
     sc = scenario.load(args.scenario)
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle
@@ -80,7 +85,11 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
         rho = scenario.turn_radius_for_bank(sc.uav.v_max_m_s, scenario.DEFAULT_BANK_DEG)
     try:
         return sc.with_overrides(
-            flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
+            flight_time_s=args.flight_time,
+            radius_m=args.radius,
+            turn_radius_m=rho,
+            wind_speed_m_s=args.wind_speed_m_s,
+            wind_from_deg=args.wind_from_deg,
         )
     except InfeasibleError:
         if args.flight_time is None:
@@ -140,6 +149,20 @@ def summary(plan, startup_s: float | None = None) -> str:
     ]
     if plan.turn_radius_m > 0:
         lines.insert(4, f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc")
+    if not sc.wind.calm:
+        air = plan.leg_airspeeds_m_s
+        lines[3] = (
+            f"length     {plan.length_m:.1f} m (the budget is T: every leg timed in the wind)"
+        )
+        lines[4] = (
+            f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s in the wind, "
+            f"ground speed at most {sc.uav.v_max_m_s:g} m/s"
+        )
+        lines.insert(
+            5,
+            f"wind       {sc.wind.describe()}: airspeed {air.min():.1f}-{air.max():.1f} m/s "
+            f"(the airframe's limit {sc.uav.airspeed_max_m_s:g})",
+        )
     if startup_s is not None:
         lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
     st = plan.stats
@@ -309,6 +332,18 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="M",
         help="override every sensor's radius, m (default: the scenario's)",
+    )
+    p.add_argument(
+        "--wind-speed-m-s",
+        type=float,
+        metavar="S",
+        help="plan in a steady wind of S m/s (default: the scenario's wind, else calm)",
+    )
+    p.add_argument(
+        "--wind-from-deg",
+        type=float,
+        metavar="D",
+        help="compass direction the wind blows from, degrees (default: the scenario's, else 0)",
     )
     p.add_argument(
         "--turn-radius-m",

@@ -5,6 +5,11 @@
 scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubins curve:
 greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
+In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
+``LegTimer`` (a leg and its reverse differ): greedy runs Algorithm 1 with (P4) in wind
+(windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
+plans in a wind are not built yet and are refused by name.
+
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
 ``max(r − margin, MIN_RADIUS_FRACTION · r)``, and the resulting polyline is judged again against
@@ -37,24 +42,38 @@ def _methods() -> dict[str, Callable[..., Plan]]:
     }
 
 
+def _check_wind_method(scenario: Scenario, method: str) -> None:
+    wind = scenario.wind.describe()
+    if scenario.uav.turn_radius_m > 0:
+        raise InputError(
+            f"turn-aware plans (turn radius {scenario.uav.turn_radius_m:g} m) in a wind "
+            f"({wind}) are not supported yet: plan with turn_radius_m 0 or in still air"
+        )
+    if method == "search":
+        raise InputError(
+            f"--method search does not plan in a wind ({wind}) yet: use greedy, strip or zigzag"
+        )
+
+
 def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) -> Plan:
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
-    turn radius ρ > 0 the Dubins greedy (turning.py)."""
+    turn radius ρ > 0 the Dubins greedy (turning.py). In a wind both solvers run Algorithm 1
+    as written, with (P4) in the wind by Clarabel (``"fast"``) or cvxpy."""
     if scenario.uav.turn_radius_m > 0:
         if solver != "fast":
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
         from mavplan.planning.turning import plan_turning_greedy
 
         return plan_turning_greedy(scenario, **options)
-    if solver == "fast":
+    if solver == "fast" and scenario.wind.calm:
         from mavplan.planning.fastgreedy import plan_fast_greedy
 
         return plan_fast_greedy(scenario, **options)
-    if solver == "cvxpy":
+    if solver in ("fast", "cvxpy"):
         from mavplan.planning.greedy import plan_greedy
 
-        return plan_greedy(scenario, solver="cvxpy", **options)
+        return plan_greedy(scenario, solver=solver, **options)
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
@@ -94,6 +113,8 @@ def plan(
     table = _methods()
     if method not in table:
         raise InputError(f"unknown method {method!r} (choose from {', '.join(table)})")
+    if not scenario.wind.calm:
+        _check_wind_method(scenario, method)
     number = isinstance(margin_m, int | float) and not isinstance(margin_m, bool)
     if not (number and math.isfinite(margin_m) and margin_m >= 0):
         raise InputError(f"margin_m must be a number of metres >= 0, got {margin_m!r}")

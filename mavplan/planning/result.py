@@ -62,9 +62,23 @@ class Plan:
         return geometry.path_length(self.waypoints_m)
 
     @property
+    def leg_times_s(self) -> np.ndarray:
+        """Seconds to fly each segment of ``waypoints_m`` in the scenario's wind (at V_max, or
+        slower where the airspeed limit holds the vehicle back)."""
+        return self.scenario.leg_timer().times(np.diff(self.waypoints_m, axis=0))
+
+    @property
+    def leg_airspeeds_m_s(self) -> np.ndarray:
+        """Airspeed (m/s) each segment of ``waypoints_m`` is flown at in ``leg_times_s``."""
+        return self.scenario.leg_timer().airspeeds(np.diff(self.waypoints_m, axis=0))
+
+    @property
     def duration_s(self) -> float:
-        """Flight time at V_max, seconds."""
-        return self.length_m / self.scenario.uav.v_max_m_s
+        """Predicted flight time from start to end, seconds: the length at V_max in still air,
+        the sum of ``leg_times_s`` in a wind."""
+        if self.scenario.wind.calm:
+            return self.length_m / self.scenario.uav.v_max_m_s
+        return float(self.leg_times_s.sum())
 
     @property
     def k(self) -> int:
@@ -103,6 +117,11 @@ class Plan:
             "stats": self.stats,
             "scenario_spec": sc.to_dict(),
             **({} if self.poses is None else self._curve_dict()),
+            **(
+                {}
+                if sc.wind.calm
+                else {"wind": sc.wind.to_json(), "predicted_flight_s": round(self.duration_s, 6)}
+            ),
         }
 
     def _curve_dict(self) -> dict[str, Any]:
@@ -141,8 +160,10 @@ def finish_plan(
     order, entry = geometry.first_entries(p, c, r)
     if claimed is None:
         claimed = sorted({i for i in waypoint_sensors if i is not None} | set(order.tolist()))
+    u = scenario.uav
+    cost = None if scenario.wind.calm else u.v_max_m_s * scenario.leg_timer().path_time(p)
     geometry.check_plan(
-        p, waypoint_sensors, claimed, c, r, scenario.uav.budget_m, scenario.start, scenario.end
+        p, waypoint_sensors, claimed, c, r, u.budget_m, scenario.start, scenario.end, cost
     )
     ids = scenario.ids
     return Plan(

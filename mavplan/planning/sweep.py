@@ -29,7 +29,8 @@ at the end of each leg onto the next with the shortest Dubins path of radius ρ 
 strips closer than 2ρ is a loop beyond the band's edge); the start heading is the first leg's
 unless the scenario fixes it. The curve's length, turns included, is what must fit.
 
-The path length grows with h, so bisection on h finds the tallest band within V_max·T.
+The path length grows with h, so bisection on h finds the tallest band within V_max·T (in a
+wind: the path's flight time within T, priced by ``LegTimer``).
 The visited set is claimed from the pattern's own model (sensors within r_n of one of its
 pieces, measured in the band's frame) and checked by the referee like every plan.
 """
@@ -286,8 +287,11 @@ def _plan_sweep(
             f"even the straight line start -> end, with its turn onto it from the fixed start "
             f"heading, is longer than V_max·T = {budget:.1f} m"
         )
+    timer = None if scenario.wind.calm else scenario.leg_timer()
 
     def length(path: np.ndarray) -> float:
+        if timer is not None:  # V_max times the time in the wind (a polyline: ρ = 0)
+            return timer.v_max_m_s * timer.path_time(path)
         return turning_length(path, rho, heading)
 
     # with no sensor there is nothing to sweep for: fly the straight line

@@ -1,0 +1,116 @@
+"""(P4) in a steady wind: the quickest path start -> q_1 -> ... -> q_K -> end, q_k in disk k.
+
+Each leg v_k = q_{k+1} − q_k takes t(v_k), the convex gauge of ``mavplan.wind.LegTimer``:
+t >= |v| / V_max and D·t >= |L v| − w·v. Costs are in metres of budget, V_max·t (the still-air
+length where the wind is calm), so the budget stays V_max·T. The programme is an SOCP:
+
+    minimise Σ e_k  subject to  e_k >= |v_k|,  (D / V_max)·e_k + w·v_k >= |L v_k|,
+                                |q_k − c_k| <= r_k.
+
+``"cvxpy"`` builds it with cvxpy (the reference, as touring.py does for still air); ``"fast"``
+hands the same cones to Clarabel directly. Both return waypoints projected into their disks and
+the cost recomputed from them, so the referee agrees.
+"""
+
+from __future__ import annotations
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from mavplan.errors import InputError, PlannerBugError
+from mavplan.planning.touring import SOLVERS, project_into_disks
+from mavplan.wind import LegTimer
+
+
+def _scale(start: np.ndarray, end: np.ndarray, c: np.ndarray, r: np.ndarray) -> float:
+    return max(1.0, float(np.abs(np.vstack([c - start, end - start])).max()), float(r.max()))
+
+
+def _solve_cvxpy(timer: LegTimer, start, end, c, r) -> np.ndarray:
+    import cvxpy as cp
+
+    ell, w, d = timer.cone
+    scale = _scale(start, end, c, r)
+    q = cp.Variable((len(c), 2))
+    path = cp.vstack([np.zeros((1, 2)), q, ((end - start) / scale).reshape(1, 2)])
+    legs = path[1:] - path[:-1]
+    air = (cp.norm(legs @ ell.T, 2, axis=1) - legs @ w) * (timer.v_max_m_s / d)
+    cost = cp.sum(cp.maximum(cp.norm(legs, 2, axis=1), air))
+    problem = cp.Problem(
+        cp.Minimize(cost), [cp.norm(q - (c - start) / scale, 2, axis=1) <= r / scale]
+    )
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        raise PlannerBugError(f"(P4) in wind with {len(c)} disks: Clarabel failed: {exc}") from None
+    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or q.value is None:
+        raise PlannerBugError(
+            f"(P4) in wind with {len(c)} disks: Clarabel returned {problem.status}"
+        )
+    return start + q.value * scale
+
+
+def _settings() -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.tol_gap_abs = s.tol_gap_rel = 1e-10
+    s.tol_feas = 1e-10
+    return s
+
+
+def _solve_fast(timer: LegTimer, start, end, c, r) -> np.ndarray:
+    """Clarabel on the conic form: x = (q_1..q_K, e_0..e_K), each cone s = b − A x."""
+    k = len(c)
+    ell, w, d = timer.cone
+    scale = _scale(start, end, c, r)
+    cs, rs = (c - start) / scale, r / scale
+    nq, n = 2 * k, 3 * k + 1
+    # leg j: v_j = p_{j+1} − p_j = G_j x + g_j (p_0 = start = 0, p_{K+1} = end)
+    gm = np.zeros((k + 1, 2, n))
+    j = np.arange(k)
+    for dim in (0, 1):
+        gm[j, dim, 2 * j + dim] = 1.0
+        gm[j + 1, dim, 2 * j + dim] = -1.0
+    g = np.zeros((k + 1, 2))
+    g[k] = (end - start) / scale
+    pick_e = np.zeros((k + 1, n))
+    pick_e[np.arange(k + 1), nq + np.arange(k + 1)] = 1.0
+    legs_a = np.concatenate(
+        (
+            -pick_e[:, None, :],
+            -gm,
+            (-(d / timer.v_max_m_s) * pick_e - np.einsum("i,jin->jn", w, gm))[:, None, :],
+            -np.einsum("ai,jin->jan", ell, gm),
+        ),
+        axis=1,
+    )
+    legs_b = np.concatenate((np.zeros((k + 1, 1)), g, (g @ w)[:, None], g @ ell.T), axis=1)
+    disks_a = np.zeros((k, 3, n))
+    disks_a[j, 1, 2 * j] = disks_a[j, 2, 2 * j + 1] = -1.0
+    disks_b = np.concatenate((rs[:, None], -cs), axis=1)
+    a = sp.csc_matrix(np.concatenate((legs_a.reshape(-1, n), disks_a.reshape(-1, n))))
+    b = np.concatenate((legs_b.reshape(-1), disks_b.reshape(-1)))
+    obj = np.concatenate((np.zeros(nq), np.ones(k + 1)))
+    cones = [clarabel.SecondOrderConeT(3)] * (3 * k + 2)
+    sol = clarabel.DefaultSolver(sp.csc_matrix((n, n)), obj, a, b, cones, _settings()).solve()
+    if str(sol.status) not in ("Solved", "AlmostSolved"):
+        raise PlannerBugError(f"(P4) in wind with {k} disks: Clarabel returned {sol.status}")
+    return start + np.asarray(sol.x[:nq]).reshape(k, 2) * scale
+
+
+def solve_wind_p4(
+    timer: LegTimer, start, end, centers, radii, solver: str = "fast"
+) -> tuple[np.ndarray, float]:
+    """Waypoints (K, 2) inside the disks, visited in the given order, and the cost (m: V_max
+    times the flight time) of start -> waypoints -> end in ``timer``'s wind."""
+    s, e = np.asarray(start, float).reshape(2), np.asarray(end, float).reshape(2)
+    c, r = np.asarray(centers, float).reshape(-1, 2), np.asarray(radii, float).reshape(-1)
+    if solver not in SOLVERS:
+        raise InputError(f"unknown (P4) solver {solver!r} (choose from {', '.join(SOLVERS)})")
+    if len(c) == 0:
+        q = np.zeros((0, 2))
+    else:
+        q = (_solve_cvxpy if solver == "cvxpy" else _solve_fast)(timer, s, e, c, r)
+        q = project_into_disks(q, c, r)
+    return q, timer.v_max_m_s * timer.path_time(np.vstack([s, q, e]))
