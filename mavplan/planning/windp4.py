@@ -14,6 +14,8 @@ the cost recomputed from them, so the referee agrees.
 
 from __future__ import annotations
 
+import threading
+
 import clarabel
 import numpy as np
 import scipy.sparse as sp
@@ -54,29 +56,27 @@ def _solve_cvxpy(timer: LegTimer, start, end, c, r) -> np.ndarray:
 def _settings() -> clarabel.DefaultSettings:
     s = clarabel.DefaultSettings()
     s.verbose = False
+    s.presolve_enable = False  # keeps the solver's data updatable (_solver)
     s.tol_gap_abs = s.tol_gap_rel = 1e-10
     s.tol_feas = 1e-10
     return s
 
 
-def _solve_fast(timer: LegTimer, start, end, c, r) -> np.ndarray:
-    """Clarabel on the conic form: x = (q_1..q_K, e_0..e_K), each cone s = b − A x."""
-    k = len(c)
+def _structure(k: int, timer: LegTimer) -> tuple[sp.csc_matrix, np.ndarray, list]:
+    """The conic form's constant part for K disks: A (CSC), objective, cones. x = (q_1..q_K,
+    e_0..e_K); leg j is v_j = p_{j+1} − p_j = G_j x + g_j (p_0 = start, p_{K+1} = end); each
+    cone is s = b − A x: the cap (e_j, v_j), the air ((D/V) e_j + w·v_j, L v_j), the disks
+    (r_i, q_i − c_i)."""
     ell, w, d = timer.cone
-    scale = _scale(start, end, c, r)
-    cs, rs = (c - start) / scale, r / scale
     nq, n = 2 * k, 3 * k + 1
-    # leg j: v_j = p_{j+1} − p_j = G_j x + g_j (p_0 = start = 0, p_{K+1} = end)
     gm = np.zeros((k + 1, 2, n))
     j = np.arange(k)
     for dim in (0, 1):
         gm[j, dim, 2 * j + dim] = 1.0
         gm[j + 1, dim, 2 * j + dim] = -1.0
-    g = np.zeros((k + 1, 2))
-    g[k] = (end - start) / scale
     pick_e = np.zeros((k + 1, n))
     pick_e[np.arange(k + 1), nq + np.arange(k + 1)] = 1.0
-    legs_a = np.concatenate(
+    legs = np.concatenate(
         (
             -pick_e[:, None, :],
             -gm,
@@ -85,18 +85,48 @@ def _solve_fast(timer: LegTimer, start, end, c, r) -> np.ndarray:
         ),
         axis=1,
     )
-    legs_b = np.concatenate((np.zeros((k + 1, 1)), g, (g @ w)[:, None], g @ ell.T), axis=1)
-    disks_a = np.zeros((k, 3, n))
-    disks_a[j, 1, 2 * j] = disks_a[j, 2, 2 * j + 1] = -1.0
-    disks_b = np.concatenate((rs[:, None], -cs), axis=1)
-    a = sp.csc_matrix(np.concatenate((legs_a.reshape(-1, n), disks_a.reshape(-1, n))))
-    b = np.concatenate((legs_b.reshape(-1), disks_b.reshape(-1)))
+    disks = np.zeros((k, 3, n))
+    disks[j, 1, 2 * j] = disks[j, 2, 2 * j + 1] = -1.0
+    a = sp.csc_matrix(np.concatenate((legs.reshape(-1, n), disks.reshape(-1, n))))
     obj = np.concatenate((np.zeros(nq), np.ones(k + 1)))
-    cones = [clarabel.SecondOrderConeT(3)] * (3 * k + 2)
-    sol = clarabel.DefaultSolver(sp.csc_matrix((n, n)), obj, a, b, cones, _settings()).solve()
+    return a, obj, [clarabel.SecondOrderConeT(3)] * (3 * k + 2)
+
+
+_SOLVERS = threading.local()
+
+
+def _solver(k: int, timer: LegTimer) -> clarabel.DefaultSolver:
+    """This thread's Clarabel solver for K disks in ``timer``'s wind, set up (equilibrated,
+    factorised symbolically) once: each solve only replaces b, which is all that differs."""
+    cache = _SOLVERS.__dict__.setdefault("by_shape", {})
+    key = (k, timer)
+    if key not in cache:
+        if len(cache) >= 64:
+            cache.clear()
+        a, obj, cones = _structure(k, timer)
+        n = a.shape[1]
+        cache[key] = clarabel.DefaultSolver(
+            sp.csc_matrix((n, n)), obj, a, np.zeros(a.shape[0]), cones, _settings()
+        )
+    return cache[key]
+
+
+def _solve_fast(timer: LegTimer, start, end, c, r) -> np.ndarray:
+    """Clarabel on the conic form of ``_structure``; only the right-hand side b is built here."""
+    k = len(c)
+    ell, w, _ = timer.cone
+    scale = _scale(start, end, c, r)
+    g = np.zeros((k + 1, 2))
+    g[k] = (end - start) / scale
+    legs_b = np.concatenate((np.zeros((k + 1, 1)), g, (g @ w)[:, None], g @ ell.T), axis=1)
+    disks_b = np.concatenate(((r / scale)[:, None], -(c - start) / scale), axis=1)
+    b = np.concatenate((legs_b.reshape(-1), disks_b.reshape(-1)))
+    solver = _solver(k, timer)
+    solver.update(b=b)
+    sol = solver.solve()
     if str(sol.status) not in ("Solved", "AlmostSolved"):
         raise PlannerBugError(f"(P4) in wind with {k} disks: Clarabel returned {sol.status}")
-    return start + np.asarray(sol.x[:nq]).reshape(k, 2) * scale
+    return start + np.asarray(sol.x[: 2 * k]).reshape(k, 2) * scale
 
 
 def solve_wind_p4(
