@@ -294,17 +294,21 @@ def check_curve(
     budget_m: float,
     start: ArrayLike,
     end: ArrayLike,
+    cost_m: float | None = None,
 ) -> None:
     """Raise PlannerBugError unless the curve is sound: its pieces join up from ``start`` to
-    ``end``, its length (arcs included) is within ``budget_m``, and the claimed visited set
-    equals the set of disks its exact lines and arcs enter."""
+    ``end``, its length (arcs included; or ``cost_m``, V_max times its time in a wind) is within
+    ``budget_m``, and the claimed visited set equals the set of disks its exact lines and arcs
+    enter."""
     if not segments:
         raise PlannerBugError("the curve has no segments")
     for k, (a, b) in enumerate(itertools.pairwise(segments)):
         if not np.allclose(a.end, b.start, atol=1e-6):
             raise PlannerBugError(f"curve segment {k + 1} starts {b.start}, not at {a.end}")
-    _check_ends_and_budget(
-        segments[0].start, segments[-1].end, curve_length(segments), start, end, budget_m
-    )
+    ends = (segments[0].start, segments[-1].end)
+    if cost_m is None:
+        _check_ends_and_budget(*ends, curve_length(segments), start, end, budget_m)
+    else:
+        _check_ends_and_budget(*ends, cost_m, start, end, budget_m, "cost (V_max × time)")
     c, r = np.asarray(centers, float).reshape(-1, 2), np.asarray(radii, float)
     _check_claims(curve_first_entries(segments, c, r)[0], claimed)

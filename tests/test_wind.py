@@ -185,18 +185,37 @@ def test_a_calm_wind_plans_exactly_as_still_air():
 
 
 @pytest.mark.parametrize(
-    ("change", "words"),
+    ("method", "options", "turn_radius_m"),
     [
-        ({"method": "search"}, "--method search does not plan in a wind"),
-        ({"turn": 300.0}, "turn-aware plans"),
+        ("search", {"iterations": 20}, 0.0),
+        ("greedy", {}, 60.0),
+        ("search", {"iterations": 10}, 60.0),
     ],
 )
-def test_what_does_not_plan_in_wind_yet_is_refused_by_name(change, words):
+def test_plans_that_price_length_are_fitted_to_t_in_the_wind(method, options, turn_radius_m):
+    sc = _windy(Wind(5.0, 135.0)).with_overrides(turn_radius_m=turn_radius_m)
+    p = planning.plan(sc, method, margin_m=0.0, **options)
+    timed = sc.leg_timer().path_time(p.timing_points)
+    assert p.duration_s == pytest.approx(timed) and timed <= sc.uav.flight_time_s * (1 + 1e-6)
+    assert p.stats["still_air_flight_time_s"] < sc.uav.flight_time_s
+    if turn_radius_m:
+        # arcs at the wind's ground speeds need about the still-air bank of ρ at V_max
+        planned = math.degrees(math.atan(10.0**2 / (60.0 * 9.80665)))
+        assert planned - 1e-6 <= p.stats["max_bank_deg"] <= planned + 5.0
+    calm = planning.plan(dataclasses.replace(sc, wind=CALM), method, margin_m=0.0, **options)
+    assert sc.leg_timer().path_time(calm.timing_points) > sc.uav.flight_time_s
+
+
+def test_min_time_in_wind_visits_every_disk_and_sets_t_to_its_flight():
     sc = _windy(Wind(5.0, 135.0))
-    if "turn" in change:
-        sc = sc.with_overrides(turn_radius_m=change["turn"])
-    with pytest.raises(InputError, match=words):
-        planning.plan(sc, change.get("method", "greedy"))
+    p = planning.plan(sc, "search", objective="min-time", iterations=10, margin_m=0.0)
+    assert p.k == sc.n
+    assert p.scenario.uav.flight_time_s == pytest.approx(p.duration_s)
+    still = planning.plan(
+        dataclasses.replace(sc, wind=CALM), "search", objective="min-time", iterations=10
+    )
+    # the same order, its waypoints re-placed by (P4) in the wind: never slower
+    assert p.duration_s <= sc.leg_timer().path_time(still.waypoints_m) + 1e-9
 
 
 def test_cli_plans_in_the_wind_it_is_given(tmp_path):

@@ -8,7 +8,7 @@ greedy and search by turning.py, the sweeps with turns of radius ρ at their end
 In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
 ``LegTimer`` (a leg and its reverse differ): greedy runs Algorithm 1 with (P4) in wind
 (windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
-plans in a wind are not built yet and are refused by name.
+planners still price length: windfit.py fits their still-air plans to T in the wind.
 
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
@@ -26,6 +26,7 @@ from typing import Any
 from mavplan.errors import InputError
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
+from mavplan.wind import CALM
 
 Progress = Callable[[float, str], None]
 """Progress callback: fraction done in [0, 1] and a short status text."""
@@ -42,19 +43,6 @@ def _methods() -> dict[str, Callable[..., Plan]]:
     }
 
 
-def _check_wind_method(scenario: Scenario, method: str) -> None:
-    wind = scenario.wind.describe()
-    if scenario.uav.turn_radius_m > 0:
-        raise InputError(
-            f"turn-aware plans (turn radius {scenario.uav.turn_radius_m:g} m) in a wind "
-            f"({wind}) are not supported yet: plan with turn_radius_m 0 or in still air"
-        )
-    if method == "search":
-        raise InputError(
-            f"--method search does not plan in a wind ({wind}) yet: use greedy, strip or zigzag"
-        )
-
-
 def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) -> Plan:
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
@@ -65,6 +53,10 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
         from mavplan.planning.turning import plan_turning_greedy
 
+        if not scenario.wind.calm:
+            from mavplan.planning.windfit import fit_to_wind
+
+            return fit_to_wind(scenario, "greedy", lambda sc: plan_turning_greedy(sc, **options))
         return plan_turning_greedy(scenario, **options)
     if solver == "fast" and scenario.wind.calm:
         from mavplan.planning.fastgreedy import plan_fast_greedy
@@ -84,6 +76,19 @@ def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options
 
     if objective not in OBJECTIVES:
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+    if not scenario.wind.calm:
+        from mavplan.planning.windfit import fit_to_wind, time_in_wind
+
+        calm = replace(scenario, wind=CALM)
+        if objective == "min-time":
+            return time_in_wind(
+                scenario, "search", _plan_search(calm, objective=objective, **options)
+            )
+
+        def probe(sc: Scenario) -> Plan:
+            return _plan_greedy(sc) if sc.uav.turn_radius_m > 0 else _plan_greedy(sc, solver="fast")
+
+        return fit_to_wind(scenario, "search", lambda sc: _plan_search(sc, **options), probe)
     if scenario.uav.turn_radius_m > 0:
         from mavplan.planning.turning import plan_turning_search
 
@@ -113,8 +118,6 @@ def plan(
     table = _methods()
     if method not in table:
         raise InputError(f"unknown method {method!r} (choose from {', '.join(table)})")
-    if not scenario.wind.calm:
-        _check_wind_method(scenario, method)
     number = isinstance(margin_m, int | float) and not isinstance(margin_m, bool)
     if not (number and math.isfinite(margin_m) and margin_m >= 0):
         raise InputError(f"margin_m must be a number of metres >= 0, got {margin_m!r}")

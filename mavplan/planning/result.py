@@ -62,6 +62,13 @@ class Plan:
         return geometry.path_length(self.waypoints_m)
 
     @property
+    def timing_points(self) -> np.ndarray:
+        """The path as it is timed in a wind: ``waypoints_m``, a curve sampled every degree."""
+        if self.poses is None:
+            return self.waypoints_m
+        return geometry.sample_curve(self.curve, math.radians(1.0))
+
+    @property
     def leg_times_s(self) -> np.ndarray:
         """Seconds to fly each segment of ``waypoints_m`` in the scenario's wind (at V_max, or
         slower where the airspeed limit holds the vehicle back)."""
@@ -78,7 +85,7 @@ class Plan:
         the sum of ``leg_times_s`` in a wind."""
         if self.scenario.wind.calm:
             return self.length_m / self.scenario.uav.v_max_m_s
-        return float(self.leg_times_s.sum())
+        return self.scenario.leg_timer().path_time(self.timing_points)
 
     @property
     def k(self) -> int:
@@ -244,8 +251,12 @@ def finish_dubins_plan(
     order, entry = geometry.curve_first_entries(segments, c, r)
     if claimed is None:
         claimed = order.tolist()
+    cost = None
+    if not scenario.wind.calm:
+        timed = geometry.sample_curve(segments, math.radians(1.0))
+        cost = scenario.uav.v_max_m_s * scenario.leg_timer().path_time(timed)
     geometry.check_curve(
-        segments, claimed, c, r, scenario.uav.budget_m, scenario.start, scenario.end
+        segments, claimed, c, r, scenario.uav.budget_m, scenario.start, scenario.end, cost
     )
     ids = scenario.ids
     return Plan(
