@@ -362,3 +362,15 @@ def test_visit_all_restarts_keep_the_best_of_every_run():
     # the longer run repeats the shorter one's iterations first, so it can only be as short
     assert more.length <= first.length
     assert len(geometry.disks_entered(more.path, c, r)) == 12
+
+
+def test_a_search_bounded_by_iterations_has_no_time_limit_unless_given():
+    """--iterations N alone is the only bound (same seed and N give the same plan, however
+    loaded the machine); with --time-limit too, whichever comes first."""
+    from mavplan.planning.problem import check_options
+
+    sc = random_scenario(12, 2000.0, 3, flight_time_s=120.0)
+    assert plan(sc, "search", iterations=3).stats["time_limit_s"] is None
+    assert plan(sc, "search", iterations=3, time_limit_s=2.0).stats["time_limit_s"] == 2.0
+    with pytest.raises(InputError, match="--time-limit must be a number of seconds > 0"):
+        check_options(math.inf, None, 0)

@@ -76,6 +76,9 @@ def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options
 
     if objective not in OBJECTIVES:
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+    if options.get("iterations") is not None and options.get("time_limit_s") is None:
+        # bounded by its iterations alone, so a loaded machine plans the same (--iterations)
+        options = {**options, "time_limit_s": math.inf}
     if not scenario.wind.calm:
         from mavplan.planning.windfit import fit_to_wind, time_in_wind
 

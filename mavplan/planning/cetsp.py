@@ -40,7 +40,7 @@ import numpy as np
 from mavplan.planning import moves
 from mavplan.planning.fastgreedy import plan_fast_greedy
 from mavplan.planning.order import open_path_order
-from mavplan.planning.problem import Problem, Tour, check_options
+from mavplan.planning.problem import Problem, Tour, check_options, limit_stat
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.planning.search import Walk, problem_of
 from mavplan.scenario import Scenario
@@ -235,7 +235,7 @@ def plan_min_time(
     sc = scenario.with_overrides(flight_time_s=t_min_s if t_min_s > 0 else uav.flight_time_s)
     stats.update(
         objective="min-time",
-        time_limit_s=time_limit_s,
+        time_limit_s=limit_stat(time_limit_s),
         min_flight_time_s=t_min_s,
         walk_from_greedy=walk is not None,
     )

@@ -194,10 +194,12 @@ class Tour:
 
 
 def check_options(time_limit_s: float, iterations: int | None, seed: int) -> None:
-    """Raise InputError for a time limit that is not a positive number of seconds, an iteration
-    count that is not a positive whole number, or a seed that is not a whole number."""
+    """Raise InputError for a time limit that is not a positive number of seconds (no limit,
+    inf, only with ``iterations``), an iteration count that is not a positive whole number, or
+    a seed that is not a whole number."""
     number = isinstance(time_limit_s, int | float) and not isinstance(time_limit_s, bool)
-    if not (number and math.isfinite(time_limit_s) and time_limit_s > 0):
+    bounded = iterations is not None and time_limit_s == math.inf
+    if not (number and (math.isfinite(time_limit_s) or bounded) and time_limit_s > 0):
         raise InputError(f"--time-limit must be a number of seconds > 0, got {time_limit_s!r}")
     if iterations is not None and (
         not isinstance(iterations, int) or isinstance(iterations, bool) or iterations < 1
@@ -205,6 +207,11 @@ def check_options(time_limit_s: float, iterations: int | None, seed: int) -> Non
         raise InputError(f"--iterations must be a whole number >= 1, got {iterations!r}")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise InputError(f"--seed must be a whole number >= 0, got {seed!r}")
+
+
+def limit_stat(time_limit_s: float) -> float | None:
+    """The time limit as plan.json records it: None for none (a search bounded by iterations)."""
+    return time_limit_s if math.isfinite(time_limit_s) else None
 
 
 OBJECTIVES = ("max-weight", "min-time")

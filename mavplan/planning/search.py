@@ -36,7 +36,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from mavplan.planning.fastgreedy import plan_fast_greedy
-from mavplan.planning.problem import SQUEEZE_OVER, Problem, Tour, check_options
+from mavplan.planning.problem import SQUEEZE_OVER, Problem, Tour, check_options, limit_stat
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
 
@@ -191,7 +191,7 @@ def plan_search(
         progress=report,
     )
     stats.update(
-        time_limit_s=time_limit_s,
+        time_limit_s=limit_stat(time_limit_s),
         greedy_k=greedy.k,
         greedy_weight=greedy.weight,
     )

@@ -56,7 +56,7 @@ import numpy as np
 
 from mavplan.errors import InfeasibleError, InputError
 from mavplan.planning import moves
-from mavplan.planning.problem import OBJECTIVES, check_options
+from mavplan.planning.problem import OBJECTIVES, check_options, limit_stat
 from mavplan.planning.result import Plan, finish_dubins_plan
 from mavplan.scenario import Scenario
 
@@ -540,12 +540,16 @@ def plan_turning_search(
         best, stats = search(prob, start, **options) if Sampled.fits(prob) else (start, {})
         t_min_s = best.length / scenario.uav.v_max_m_s
         sc = scenario.with_overrides(flight_time_s=t_min_s) if t_min_s > 0 else scenario
-        stats.update(objective="min-time", min_flight_time_s=t_min_s, time_limit_s=time_limit_s)
+        stats.update(
+            objective="min-time", min_flight_time_s=t_min_s, time_limit_s=limit_stat(time_limit_s)
+        )
         return _finish(sc, "search", best, t0, stats)
     if greedy is None:
         greedy = plan_turning_greedy(scenario)
     prob = problem_of(scenario)
     start = _tour_of(greedy)
     best, stats = search(prob, start, **options) if Sampled.fits(prob) else (start, {})
-    stats.update(time_limit_s=time_limit_s, greedy_k=greedy.k, greedy_weight=greedy.weight)
+    stats.update(
+        time_limit_s=limit_stat(time_limit_s), greedy_k=greedy.k, greedy_weight=greedy.weight
+    )
     return _finish(scenario, "search", best, t0, stats)
