@@ -83,6 +83,24 @@ def draw_scenario(ax, scenario: Scenario, visited: Sequence[str] = ()) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
+    if not scenario.wind.calm:
+        draw_wind(ax, scenario.wind.velocity_m_s, f"wind {scenario.wind.describe()}")
+
+
+def draw_wind(ax, velocity_m_s: ArrayLike, label: str, corner: tuple[float, float] = (0.14, 0.92)):
+    """An arrow along the air's motion (east, north) in a corner of ``ax``, labelled."""
+    v = np.asarray(velocity_m_s, float)
+    u = 0.06 * v / max(float(np.hypot(*v)), 1e-12)
+    x, y = corner
+    ax.annotate(
+        "",
+        xy=(x + u[0], y + u[1]),
+        xytext=(x - u[0], y - u[1]),
+        xycoords="axes fraction",
+        arrowprops={"arrowstyle": "-|>", "color": "tab:cyan", "lw": 2},
+        zorder=5,
+    )
+    ax.text(x, y - 0.09, label, transform=ax.transAxes, ha="center", fontsize=7, color="teal")
 
 
 def draw_path(ax, xy: ArrayLike, method: str = "", waypoints: bool = False, **kw: Any) -> None:
@@ -101,6 +119,8 @@ def draw_path(ax, xy: ArrayLike, method: str = "", waypoints: bool = False, **kw
 def plan_title(plan: Plan) -> str:
     sc = plan.scenario
     turns = f", turn radius {plan.turn_radius_m:.0f} m" if plan.turn_radius_m > 0 else ""
+    if not sc.wind.calm:
+        turns += f", {plan.duration_s:.0f} s in the wind"
     return (
         f"{plan.method}: K = {plan.k} of {sc.n}, length {plan.length_m:.0f} m, "
         f"T = {sc.uav.flight_time_s:g} s{turns}"
