@@ -197,13 +197,17 @@ def test_plans_that_price_length_are_fitted_to_t_in_the_wind(method, options, tu
     p = planning.plan(sc, method, margin_m=0.0, **options)
     timed = sc.leg_timer().path_time(p.timing_points)
     assert p.duration_s == pytest.approx(timed) and timed <= sc.uav.flight_time_s * (1 + 1e-6)
-    assert p.stats["still_air_flight_time_s"] < sc.uav.flight_time_s
+    assert p.stats.get("kept_greedy") or p.stats["still_air_flight_time_s"] < sc.uav.flight_time_s
     if turn_radius_m:
         # arcs at the wind's ground speeds need about the still-air bank of ρ at V_max
         planned = math.degrees(math.atan(10.0**2 / (60.0 * 9.80665)))
         assert planned - 1e-6 <= p.stats["max_bank_deg"] <= planned + 5.0
     calm = planning.plan(dataclasses.replace(sc, wind=CALM), method, margin_m=0.0, **options)
     assert sc.leg_timer().path_time(calm.timing_points) > sc.uav.flight_time_s
+    if method == "search":  # never worse than greedy in the same wind
+        greedy = planning.plan(sc, "greedy", margin_m=0.0)
+        assert (p.weight, -p.duration_s) >= (greedy.weight, -greedy.duration_s)
+        assert p.stats["greedy_k"] == greedy.k
 
 
 def test_min_time_in_wind_visits_every_disk_and_sets_t_to_its_flight():

@@ -82,16 +82,17 @@ def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options
     if not scenario.wind.calm:
         from mavplan.planning.windfit import fit_to_wind, time_in_wind
 
-        calm = replace(scenario, wind=CALM)
         if objective == "min-time":
-            return time_in_wind(
-                scenario, "search", _plan_search(calm, objective=objective, **options)
-            )
-
-        def probe(sc: Scenario) -> Plan:
-            return _plan_greedy(sc) if sc.uav.turn_radius_m > 0 else _plan_greedy(sc, solver="fast")
-
-        return fit_to_wind(scenario, "search", lambda sc: _plan_search(sc, **options), probe)
+            still = _plan_search(replace(scenario, wind=CALM), objective=objective, **options)
+            return time_in_wind(scenario, "search", still)
+        found = fit_to_wind(
+            scenario, "search", lambda sc: _plan_search(sc, **options), _plan_greedy
+        )
+        greedy = _plan_greedy(scenario)  # the greedy in the wind: search is never worse
+        stats = {**found.stats, "greedy_k": greedy.k, "greedy_weight": greedy.weight}
+        if (found.weight, -found.duration_s) >= (greedy.weight, -greedy.duration_s):
+            return replace(found, stats=stats)
+        return replace(greedy, method="search", stats={**stats, "kept_greedy": True})
     if scenario.uav.turn_radius_m > 0:
         from mavplan.planning.turning import plan_turning_search
 
