@@ -301,7 +301,8 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         choices=("fast", "cvxpy"),
         default="fast",
         help="--method greedy: fast (incremental insertion with certified (P4) prices, "
-        "default) or cvxpy (the paper's Algorithm 1 as written, (P4) through cvxpy; slow)",
+        "default; in a wind Algorithm 1 as written with (P4) by Clarabel directly) or cvxpy "
+        "(the paper's Algorithm 1 as written, (P4) through cvxpy; slow)",
     )
     p.add_argument(
         "--objective",
