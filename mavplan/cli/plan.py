@@ -135,39 +135,47 @@ def plan_scenario(args: argparse.Namespace, sc=None):
 
 def summary(plan, startup_s: float | None = None) -> str:
     """The one-screen text summary of a plan; ``startup_s``: the process's time before it, s."""
+    import numpy as np
+
     sc = plan.scenario
+    st = plan.stats
     mse = "inf (nothing collected)" if plan.k == 0 else f"{plan.mse:.6g}"
+    length = f"length     {plan.length_m:.1f} m of budget {sc.uav.budget_m:.1f} m"
+    duration = (
+        f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s "
+        f"at {sc.uav.v_max_m_s:g} m/s"
+    )
+    if not sc.wind.calm:
+        length = f"length     {plan.length_m:.1f} m (the budget is T: every leg timed in the wind)"
+        duration = (
+            f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s in the wind, "
+            f"ground speed at most {sc.uav.v_max_m_s:g} m/s"
+        )
+    if st.get("objective") == "min-time":
+        duration = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
     lines = [
         f"scenario   {sc.name}  ({sc.n} sensors)",
         f"method     {plan.method}",
         f"collected  K = {plan.k} of {sc.n}, weight {plan.weight:.6g} of {sum(sc.weights):.6g}",
-        f"length     {plan.length_m:.1f} m of budget {sc.uav.budget_m:.1f} m",
-        f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s "
-        f"at {sc.uav.v_max_m_s:g} m/s",
+        length,
+        duration,
         f"MSE        {mse}",
         f"runtime    {plan.runtime_s:.3f} s",
     ]
-    if plan.turn_radius_m > 0:
-        lines.insert(4, f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc")
     if not sc.wind.calm:
-        air = plan.leg_airspeeds_m_s
-        lines[3] = (
-            f"length     {plan.length_m:.1f} m (the budget is T: every leg timed in the wind)"
-        )
-        lines[4] = (
-            f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s in the wind, "
-            f"ground speed at most {sc.uav.v_max_m_s:g} m/s"
-        )
+        air = sc.leg_timer().airspeeds(np.diff(plan.timing_points, axis=0))
         lines.insert(
             5,
             f"wind       {sc.wind.describe()}: airspeed {air.min():.1f}-{air.max():.1f} m/s "
             f"(the airframe's limit {sc.uav.airspeed_max_m_s:g})",
         )
+    if plan.turn_radius_m > 0:
+        turns = f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc"
+        if "max_bank_deg" in st:
+            turns += f"; in the wind they need up to {st['max_bank_deg']:.1f}° of bank"
+        lines.insert(4, turns)
     if startup_s is not None:
         lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
-    st = plan.stats
-    if st.get("objective") == "min-time":
-        lines[4] = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
     if "iterations" in st:
         lines.append(
             f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
