@@ -11,13 +11,15 @@ mean sea level: the terrain is taken as flat, so "H above home" is H above the g
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
 from mavplan import geometry
+from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import InputError
+from mavplan.wind import CALM, Wind
 
 if TYPE_CHECKING:
     from mavplan.geodesy import LocalFrame
@@ -88,7 +90,14 @@ def px4_stored_form(
     return PX4_INT_FRAME[frame], (p1, p2, p3, p4)
 
 
-SPEED_TYPE_GROUND = 1  # DO_CHANGE_SPEED param1
+SPEED_TYPE_AIRSPEED = 0  # DO_CHANGE_SPEED param1
+SPEED_TYPE_GROUND = 1
+AIRSPEED_STEP_M_S = 0.5
+"""A fixed wing in wind gets a new airspeed item only where a leg's planned airspeed differs from
+the one last set by more than this (m/s): a leg flown that much off its airspeed is that much off
+its ground speed at most (2.5 % at 20 m/s, 1 % at 50), inside the plan's 5 % on time and speed
+and inside what TECS holds anyway, while the chords of an arc, whose airspeed drifts with every
+few degrees of heading, would otherwise each get an item."""
 PX4_TKO_PITCH_DEG = 10.0
 """PX4's fixed-wing climb-out pitch, FW_TKO_PITCH_MIN's default: PX4 keeps no NAV_TAKEOFF
 pitch (param1), so a PX4 climb-out is planned at this one."""
@@ -231,6 +240,39 @@ class Mission:
     a polyline plan. A fixed wing climbs out in the heading it stands in (ArduPlane holds its
     ground course; so does the built-in vehicle), so place it so (SITL and ``mavplan sim``: the
     fourth field of ``--home``)."""
+    wind: Wind = CALM
+    """The wind the plan was made for (its airspeed items, on a fixed wing, are flown in it)."""
+
+    @property
+    def altitude_m(self) -> float:
+        """The mission's flight altitude above home (its take-off altitude), metres."""
+        for it in self.items:
+            if it.command == MAV_CMD_NAV_TAKEOFF:
+                return it.alt_m
+        return max(it.alt_m for it in self.items if it.frame == MAV_FRAME_GLOBAL_RELATIVE_ALT)
+
+    @property
+    def tas_per_eas(self) -> float:
+        """True over equivalent airspeed at ``altitude_m`` in the standard atmosphere above home:
+        the air the airspeed items are written for (the autopilots take equivalent airspeed)."""
+        return eas2tas(*isa(self.home_alt_m), self.altitude_m)
+
+    @property
+    def airspeeds_m_s(self) -> tuple[float, ...]:
+        """True airspeeds (m/s) its airspeed items (DO_CHANGE_SPEED, speed type AIRSPEED) ask for,
+        in order; empty for a mission that sets only a ground speed."""
+        k = self.tas_per_eas
+        return tuple(it.param2 * k for it in self.items if _is_airspeed_item(it))
+
+    def for_air(self, tas_per_eas: float) -> Mission:
+        """The mission with its airspeed items as equivalent airspeeds for air of ``tas_per_eas``
+        (a vehicle's own, from its barometer) instead of the standard atmosphere's."""
+        scale = self.tas_per_eas / tas_per_eas
+        items = tuple(
+            replace(it, param2=it.param2 * scale) if _is_airspeed_item(it) else it
+            for it in self.items
+        )
+        return replace(self, items=items)
 
     @property
     def path_items(self) -> tuple[MissionItem, ...]:
@@ -250,6 +292,12 @@ class Mission:
     def path_deg(self) -> np.ndarray:
         """(lat_deg, lon_deg) of the flown polyline's vertices (``path_items``), shape (M, 2)."""
         return np.array([(it.lat_deg, it.lon_deg) for it in self.path_items], float).reshape(-1, 2)
+
+
+def _is_airspeed_item(it: MissionItem) -> bool:
+    return (
+        it.command == MAV_CMD_DO_CHANGE_SPEED and it.param1 == SPEED_TYPE_AIRSPEED and it.param2 > 0
+    )
 
 
 def climb_out_m(profile: VehicleProfile, altitude_m: float, v_max_m_s: float) -> float:
@@ -274,7 +322,22 @@ def build(
     the plan begins, and flies on to the next point; place the vehicle in that heading
     (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it stands in. Its
     waypoints' param2 is where each turn starts (``turn_start_m``).
-    Otherwise home is q0 and param2 the profile's acceptance radius."""
+    Otherwise home is q0 and param2 the profile's acceptance radius.
+
+    A fixed wing in a wind (``scenario.wind`` not calm) gets airspeeds instead of the ground
+    speed: after the take-off and after each waypoint, a DO_CHANGE_SPEED of speed type AIRSPEED
+    with the airspeed the next leg is planned at (``leg_airspeeds_m_s``), where it differs from
+    the one set by more than AIRSPEED_STEP_M_S, as an equivalent airspeed in the standard
+    atmosphere at H (``Mission.tas_per_eas``; ``Mission.for_air`` converts them for a vehicle's
+    own air): both autopilots fly it as their airspeed setpoint (ArduPlane's new_airspeed_cm,
+    taken only within AIRSPEED_MIN..AIRSPEED_MAX; PX4's cruising speed, clamped to
+    FW_AIRSPD_MIN..FW_AIRSPD_MAX), and then its ground speed is the plan's on every leg. There
+    is no ground-speed item then: ArduPlane takes that as MIN_GROUNDSPEED, a floor that raises
+    its airspeed target in whole m/s with a hysteresis of 1.2 (calc_airspeed_errors), which held
+    plane-jet 1 m/s above its target in still air and downwind would put the ground speed that
+    far over V_max; PX4 reads any DO_CHANGE_SPEED's speed as an airspeed. A multirotor keeps
+    its ground-speed cap in wind (it flies slower only where its airspeed limit holds it back,
+    which the plan already counts)."""
     profile = profile or VehicleProfile()
     sc = plan.scenario
     frame = frame or sc.frame()
@@ -328,13 +391,32 @@ def build(
         alt_m=alt,
         sensor_id=labels[0],
     )
-    add(
-        MAV_FRAME_MISSION,
-        MAV_CMD_DO_CHANGE_SPEED,
-        param1=float(SPEED_TYPE_GROUND),
-        param2=sc.uav.v_max_m_s,
-        param3=-1.0,
-    )
+    airspeeds = leg_airspeeds_m_s(plan, pts) if fixed_wing and not sc.wind.calm else None
+    tas_per_eas = eas2tas(*isa(sc.origin.alt_m), alt)  # Mission.tas_per_eas
+    flown = math.nan
+
+    def set_airspeed(k: int) -> None:
+        nonlocal flown
+        if not abs(airspeeds[k] - flown) <= AIRSPEED_STEP_M_S:
+            flown = float(airspeeds[k])
+            add(
+                MAV_FRAME_MISSION,
+                MAV_CMD_DO_CHANGE_SPEED,
+                param1=float(SPEED_TYPE_AIRSPEED),
+                param2=round(flown / tas_per_eas, 2),
+                param3=-1.0,
+            )
+
+    if airspeeds is None:
+        add(
+            MAV_FRAME_MISSION,
+            MAV_CMD_DO_CHANGE_SPEED,
+            param1=float(SPEED_TYPE_GROUND),
+            param2=sc.uav.v_max_m_s,
+            param3=-1.0,
+        )
+    else:
+        set_airspeed(0)
     accept = np.full(len(pts), profile.acceptance_radius_m)
     if fixed_wing and heading is not None:
         accept[1:-1] = np.maximum(accept[1:-1], turn_start_m(pts, plan.turn_radius_m))
@@ -349,6 +431,8 @@ def build(
             alt_m=alt,
             sensor_id=labels[k],
         )
+        if airspeeds is not None and k < len(pts) - 1:
+            set_airspeed(k)  # both autopilots run a DO item once the waypoint before it is reached
     end = {"lat_deg": lat[-1], "lon_deg": lon[-1]}
     touchdown = pts[-1:]
     if profile.end_action == "land" and fixed_wing:
@@ -372,7 +456,27 @@ def build(
         geofence=_fence(np.vstack([pts, touchdown]), plan, profile, frame),
         name=sc.name,
         start_heading_deg=None if heading is None else compass_deg(heading),
+        wind=sc.wind,
     )
+
+
+def leg_airspeeds_m_s(plan: Plan, pts: np.ndarray) -> np.ndarray:
+    """True airspeed (m/s) each leg of the polyline ``pts`` (M, 2) is flown at to keep the plan's
+    ground speed in its wind (``LegTimer.airspeeds``, as ``Plan.leg_airspeeds_m_s``, at most the
+    airframe's max airspeed by the timer's making); InputError naming the first leg below its
+    ``min_airspeed_m_s``, which a scenario's validation keeps any leg at V_max above."""
+    u = plan.scenario.uav
+    air = plan.scenario.leg_timer().airspeeds(np.diff(pts, axis=0))
+    lo, hi = u.min_airspeed_m_s, u.airspeed_max_m_s
+    bad = np.flatnonzero(air < lo * (1 - 1e-9))
+    if len(bad):
+        k = int(bad[0])
+        raise InputError(
+            f"leg {k + 1} of the mission needs {air[k]:.2f} m/s of airspeed in the wind "
+            f"{plan.scenario.wind.describe()}, outside the airframe's window "
+            f"[{lo:g}, {hi:g}] m/s (uav.min_airspeed_m_s, uav.max_airspeed_m_s)"
+        )
+    return air
 
 
 def _spaced(

@@ -99,12 +99,15 @@ async def _prepare(
     link: Link, mission: Mission, v_max_m_s: float, length_m: float, budget_s: float | None
 ) -> UploadResult:
     """Everything that can refuse the mission is checked before anything on the vehicle changes:
-    then its speed cap, the parameters for what it does not store, and the verified upload."""
-    from mavplan.vehicle.flight import cruise_altitude_m
-
+    then its speed cap, the parameters for what it does not store, and the verified upload. A
+    fixed wing's airspeed items (a mission for a wind) go up as equivalent airspeeds for the air
+    the vehicle measures, as its speed parameters do (``Mission.for_air``)."""
     check_mission(mission, link.firmware, link.name)
-    speed = await apply_speed_limit(link, v_max_m_s, mission.home_alt_m, cruise_altitude_m(mission))
+    speed = await apply_speed_limit(
+        link, v_max_m_s, mission.home_alt_m, mission.altitude_m, mission.airspeeds_m_s
+    )
     say(f"speed limit set: {speed.describe()}")
+    mission = mission.for_air(speed.tas_per_eas)
     warning = speed.warning(length_m, budget_s)
     if warning:
         say(f"warning: {warning}")

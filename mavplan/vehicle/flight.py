@@ -236,14 +236,6 @@ async def take_off(link: Link, altitude_m: float) -> None:
     )
 
 
-def cruise_altitude_m(mission: mv.Mission) -> float:
-    """The mission's flight altitude above home (its take-off altitude), metres."""
-    for it in mission.items:
-        if it.command == mv.MAV_CMD_NAV_TAKEOFF:
-            return it.alt_m
-    return max(it.alt_m for it in mission.items if it.frame == mv.MAV_FRAME_GLOBAL_RELATIVE_ALT)
-
-
 async def wait_for_end(link: Link, mission: mv.Mission) -> str:
     """Wait until the mission is on its last item and the vehicle has landed (land/RTL end) or is
     at the final point (waypoint/loiter end); returns "landed" or "loitering"."""
@@ -286,7 +278,7 @@ async def operate(link: Link, mission: mv.Mission) -> str:
     await arm(link)
     say(f"armed {link.name}")
     if link.vehicle == "multirotor" and link.firmware == "ardupilot":
-        alt = cruise_altitude_m(mission)
+        alt = mission.altitude_m
         await take_off(link, alt)
         say(f"took off to {alt:g} m")
     try:

@@ -17,6 +17,14 @@ max 48: 48.0); rounding down made the flight 0.7 % slower than planned. ArduPlan
 climbs out with TECS-controlled throttle (``TKOFF_OPTIONS`` bit 0) instead of full throttle,
 which took plane-jet to 77 m/s in its take-off climb.
 
+In wind a fixed wing's mission flies each leg at its own airspeed (mission.build: DO_CHANGE_SPEED
+of speed type AIRSPEED), up to the airframe's ``uav.max_airspeed_m_s`` on the legs into the wind:
+the airspeed maximum is set to the highest of those (and V_max), the cruise airspeed stays at V_max,
+and each item must lie inside the vehicle's window, its own minimum (``AIRSPEED_MIN``,
+``FW_AIRSPD_MIN``, read, never changed) to that maximum, or the upload is refused before anything
+changes: ArduPlane ignores an airspeed item outside AIRSPEED_MIN..AIRSPEED_MAX (it keeps the
+previous leg's) and PX4 clamps it, so either would fly the leg off the plan's ground speed.
+
 Each parameter is set in its own MAVLink type, found by reading it first (ArduPlane 4.7:
 ``AIRSPEED_MAX`` INT16, ``AIRSPEED_CRUISE`` REAL32); an integer parameter gets the whole number
 at or below the cap. The values the vehicle keeps are read back after setting, so a firmware
@@ -31,6 +39,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -73,20 +82,29 @@ def speed_params(
     v_max_m_s: float,
     vehicle: VehicleKind = "multirotor",
     tas_per_eas: float = 1.0,
+    airspeed_max_m_s: float = 0.0,
 ) -> list[SpeedParam]:
     """The parameters to set for a horizontal cap of ``v_max_m_s``, within each firmware's
     documented range, in the order to set them (the hard limit before the cruise speed). A fixed
-    wing's are equivalent airspeeds: ``tas_per_eas`` converts them to true airspeed."""
+    wing's are equivalent airspeeds: ``tas_per_eas`` converts them to true airspeed; its maximum
+    is ``airspeed_max_m_s`` (true airspeed) when that is above V_max: the most its mission's
+    airspeed items ask for in wind."""
     if vehicle == "fixedwing":
         top = PX4_FW_AIRSPEED_LIMIT_M_S if firmware == "px4" else ARDUPLANE_AIRSPEED_LIMIT_M_S
         v = min(v_max_m_s / tas_per_eas, top)
+        vmax = min(max(v_max_m_s, airspeed_max_m_s) / tas_per_eas, top)
         if firmware == "px4":
-            return [SpeedParam(n, v, tas_per_eas) for n in ("FW_AIRSPD_MAX", "FW_AIRSPD_TRIM")]
-        # AIRSPEED_MAX is a whole number (INT16) and the mission's DO_CHANGE_SPEED (a ground
-        # speed: ArduPlane's MIN_GROUNDSPEED) drives the airspeed up to it: both get the one at
-        # or above V_max, so that the plan's time holds
-        v = float(math.ceil(v - 1e-6))
-        return [SpeedParam(n, v, tas_per_eas) for n in ("AIRSPEED_MAX", "AIRSPEED_CRUISE")]
+            return [
+                SpeedParam("FW_AIRSPD_MAX", vmax, tas_per_eas),
+                SpeedParam("FW_AIRSPD_TRIM", v, tas_per_eas),
+            ]
+        # AIRSPEED_MAX is a whole number (INT16) and the still-air mission's DO_CHANGE_SPEED (a
+        # ground speed: ArduPlane's MIN_GROUNDSPEED) drives the airspeed up to it: both get the
+        # one at or above V_max, so that the plan's time holds
+        return [
+            SpeedParam("AIRSPEED_MAX", float(math.ceil(vmax - 1e-6)), tas_per_eas),
+            SpeedParam("AIRSPEED_CRUISE", float(math.ceil(v - 1e-6)), tas_per_eas),
+        ]
     if firmware == "px4":
         v = min(v_max_m_s, PX4_XY_VEL_LIMIT_M_S)
         return [SpeedParam("MPC_XY_VEL_MAX", v), SpeedParam("MPC_XY_CRUISE", v)]
@@ -230,20 +248,71 @@ async def air_density_ratio(link: Link, home_alt_m: float, climb_m: float) -> fl
     return eas2tas(*isa(home_alt_m), climb_m)
 
 
+async def get_param(link: Link, name: str) -> float:
+    """The value of the parameter ``name``, read in its own type; UploadError when it has none."""
+    from mavsdk.plugins.param import ParamError
+
+    try:
+        return float(await link.param.get_param_float(name))
+    except ParamError as exc:
+        if exc.result.name != "WRONG_TYPE":
+            raise UploadError(f"{link.name} has no parameter {name}: {exc.result.name}") from None
+    return float(await link.param.get_param_int(name))
+
+
+MIN_AIRSPEED_PARAM = {"px4": "FW_AIRSPD_MIN", "ardupilot": "AIRSPEED_MIN"}
+
+
+async def check_airspeed_window(
+    link: Link, airspeeds_m_s: Sequence[float], tas_per_eas: float, params: list[SpeedParam]
+) -> None:
+    """UploadError naming the first airspeed (true, m/s; equivalent: / ``tas_per_eas``) outside
+    the vehicle's own minimum and the maximum of ``params`` (the first, as they will be set)."""
+    name = MIN_AIRSPEED_PARAM[link.firmware]
+    lo, hi = await get_param(link, name), params[0]
+    for tas in airspeeds_m_s:
+        eas = tas / tas_per_eas
+        if lo - 1e-3 <= eas <= hi.value + 1e-3:
+            continue
+        limit = f"{name} = {lo:g}" if eas < lo else f"{hi.name} = {hi.value:g} (its top)"
+        raise UploadError(
+            f"the mission flies a leg at {tas:.1f} m/s true airspeed ({eas:.1f} m/s equivalent "
+            f"here), outside the vehicle's window at {limit}: "
+            + (
+                "ArduPlane would ignore that speed item"
+                if link.firmware == "ardupilot"
+                else "PX4 would clamp it"
+            )
+            + "; plan with uav.min_airspeed_m_s and uav.max_airspeed_m_s inside "
+            f"{lo * tas_per_eas:.1f}..{hi.value * tas_per_eas:.1f} m/s"
+        )
+
+
 async def apply_speed_limit(
-    link: Link, v_max_m_s: float, home_alt_m: float = 0.0, climb_m: float = 0.0
+    link: Link,
+    v_max_m_s: float,
+    home_alt_m: float = 0.0,
+    climb_m: float = 0.0,
+    airspeeds_m_s: Sequence[float] = (),
 ) -> SpeedSetting:
     """Set the speed parameters on the vehicle, read them back, and return what it kept. A
     fixed wing's airspeeds are for the air ``climb_m`` metres above its home (``home_alt_m``
-    m AMSL)."""
+    m AMSL); ``airspeeds_m_s`` are the true airspeeds its mission's airspeed items ask for (in
+    wind), checked against its window before anything is set."""
     ratio, others = 1.0, []
     if link.vehicle == "fixedwing":
         ratio = await air_density_ratio(link, home_alt_m, climb_m)
+    params = speed_params(
+        link.firmware, v_max_m_s, link.vehicle, ratio, max(airspeeds_m_s, default=0.0)
+    )
+    if link.vehicle == "fixedwing":
+        if airspeeds_m_s:
+            await check_airspeed_window(link, airspeeds_m_s, ratio, params)
         if link.firmware == "ardupilot":
             name, value = ARDUPLANE_TKOFF_OPTIONS
             others.append(SpeedParam(name, await set_param(link, name, value), 0.0))
     kept = []
-    for p in speed_params(link.firmware, v_max_m_s, link.vehicle, ratio):
+    for p in params:
         value = await set_param(link, p.name, p.value)
         kept.append(SpeedParam(p.name, value, p.m_s_per_unit))
     effective = min(p.m_s for p in kept)
