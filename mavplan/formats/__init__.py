@@ -22,6 +22,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from mavplan.errors import InputError
+from mavplan.ioutil import is_number
 from mavplan.mission import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,
@@ -29,11 +30,13 @@ from mavplan.mission import (
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
+    SPEED_TYPE_GROUND,
     Firmware,
     MissionItem,
     VehicleKind,
     VehicleProfile,
 )
+from mavplan.wind import CALM, Wind
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -137,11 +140,39 @@ def start_heading(path: Path, meta: dict) -> float | None:
 
 
 def speed_of(items: list[MissionItem] | tuple[MissionItem, ...]) -> float:
-    """The first DO_CHANGE_SPEED's speed (m/s), 0 when the mission sets none."""
+    """The first ground-speed DO_CHANGE_SPEED's speed (m/s), 0 when the mission sets none (a
+    fixed wing's mission in wind sets airspeeds only)."""
     return next(
-        (it.param2 for it in items if it.command == MAV_CMD_DO_CHANGE_SPEED and it.param2 > 0),
+        (
+            it.param2
+            for it in items
+            if it.command == MAV_CMD_DO_CHANGE_SPEED
+            and it.param1 == SPEED_TYPE_GROUND
+            and it.param2 > 0
+        ),
         0.0,
     )
+
+
+def wind_json(mission: Mission) -> dict[str, dict[str, float]]:
+    """``{"wind": {speed_m_s, from_deg}}`` for a file's mavplan metadata, ``{}`` in still air (whose
+    files stay as they were)."""
+    return {} if mission.wind.calm else {"wind": mission.wind.to_json()}
+
+
+def wind_of(path: Path, meta: dict) -> Wind:
+    """The ``wind`` of a file's mavplan metadata (CALM without one); InputError naming the file
+    and the key otherwise."""
+    w = meta.get("wind")
+    if w is None:
+        return CALM
+    if not isinstance(w, dict) or not all(is_number(w.get(k)) for k in ("speed_m_s", "from_deg")):
+        raise InputError(
+            f"{path}: mavplan wind must be {{speed_m_s, from_deg}} (numbers), got {w!r}"
+        )
+    wind = Wind(float(w["speed_m_s"]), float(w["from_deg"]))
+    wind.validate(f"{path}: mavplan wind.speed_m_s", f"{path}: mavplan wind.from_deg")
+    return wind
 
 
 __all__ = ["EXTENSIONS", "FORMATS", "format_of", "module", "read", "write"]

@@ -13,8 +13,10 @@ A FeatureCollection; each feature's ``kind`` property says what it is:
   with every MAVLink field, so that ``read`` rebuilds the Mission.
 
 Sensors and disks need the Plan (``write(mission, path, plan=plan)``). The collection carries the
-vehicle profile in a foreign member ``mavplan``. Coordinates are [lon, lat] (and altitude in
-metres: above home for mission items, above mean sea level for home), rings counter-clockwise.
+vehicle profile in a foreign member ``mavplan``, and the wind the plan was made for (when there
+is one) there and on ``planned_path`` as ``wind``: {speed_m_s, from_deg}. Coordinates are
+[lon, lat] (and altitude in metres: above home for mission items, above mean sea level for home),
+rings counter-clockwise.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError
-from mavplan.formats import nan_to_none, start_heading
+from mavplan.formats import nan_to_none, start_heading, wind_json, wind_of
 from mavplan.geodesy import WGS84
 from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import Mission, MissionItem, VehicleProfile
@@ -110,7 +112,7 @@ def to_document(mission: Mission, plan: Plan | None = None) -> dict[str, Any]:
                 )
             )
     path = [[lon, lat] for lat, lon in mission.path_deg.tolist()]
-    path_props: dict[str, Any] = {"length_m": path_length_m(mission)}
+    path_props: dict[str, Any] = {"length_m": path_length_m(mission), **wind_json(mission)}
     if plan is not None:
         path_props.update(
             method=plan.method,
@@ -148,6 +150,7 @@ def to_document(mission: Mission, plan: Plan | None = None) -> dict[str, Any]:
             "profile": asdict(mission.profile),
             "cruise_speed_m_s": mission.cruise_speed_m_s,
             "start_heading_deg": mission.start_heading_deg,
+            **wind_json(mission),
         },
         "features": feats,
     }
@@ -215,6 +218,7 @@ def read(path: str | Path) -> Mission:
         geofence=fence,
         name=str(meta.get("name", path.stem)),
         start_heading_deg=start_heading(path, meta),
+        wind=wind_of(path, meta),
     )
 
 

@@ -1,9 +1,11 @@
 """KML 2.2 mission files for Google Earth: the same layers as the GeoJSON file.
 
 Folders: Sensors (green when visited, red when missed), Communication disks (geodesic circles on
-the ground), Planned path (at the mission altitude above ground), Geofence, and Mission items
-(one placemark per MAVLink item, its fields in ExtendedData, so that ``read`` rebuilds the
-Mission). Coordinates are ``lon,lat,alt``. Written with the standard library's ElementTree.
+the ground), Planned path (at the mission altitude above ground; its description names the wind
+the plan was made for), Geofence, and Mission items (one placemark per MAVLink item, its fields
+in ExtendedData, so that ``read`` rebuilds the Mission; the Document's ``mavplan`` data holds the
+profile, home, fence and wind). Coordinates are ``lon,lat,alt``. Written with the standard
+library's ElementTree.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError
-from mavplan.formats import start_heading
+from mavplan.formats import start_heading, wind_json, wind_of
 from mavplan.formats.geojson import ITEM_FIELDS, path_length_m, sensor_layers
 from mavplan.ioutil import write_text_atomic
 from mavplan.mission import MAV_FRAME_GLOBAL, Mission, MissionItem, VehicleProfile
@@ -91,6 +93,7 @@ def to_element(mission: Mission, plan: Plan | None = None) -> ET.Element:
                     "home": [mission.home_lat_deg, mission.home_lon_deg, mission.home_alt_m],
                     "geofence": [list(v) for v in mission.geofence],
                     "start_heading_deg": mission.start_heading_deg,
+                    **wind_json(mission),
                 }
             )
         },
@@ -119,6 +122,8 @@ def to_element(mission: Mission, plan: Plan | None = None) -> ET.Element:
     desc = f"{path_length_m(mission):.1f} m"
     if plan is not None:
         desc += f", {plan.method}, K = {plan.k}, {plan.duration_s:.1f} s at V_max"
+    if not mission.wind.calm:
+        desc += f" in the wind {mission.wind.describe()}"
     pm = _placemark(folder, "planned path", "path", desc)
     line = _sub(pm, "LineString")
     _sub(line, "altitudeMode", "relativeToGround")
@@ -199,6 +204,7 @@ def read(path: str | Path) -> Mission:
         geofence=fence,
         name=(doc.findtext(f"{_Q}name") or path.stem),
         start_heading_deg=start_heading(path, meta),
+        wind=wind_of(path, meta),
     )
 
 

@@ -9,7 +9,10 @@ GeoFenceController::load, RallyPointController::load) and MAVSDK's importer: a t
 
 Home is not an item in a .plan: it is ``plannedHomePosition``. For ArduPilot, whose missions
 carry home as item 0, the writer drops that item and the reader puts it back (as MAVSDK does).
-Each item serving a sensor carries a ``mavplanSensorId`` key, which other tools ignore.
+Each item serving a sensor carries a ``mavplanSensorId`` key, and a plan made for a wind has a
+top-level ``mavplan`` object holding it (``{"wind": {"speed_m_s", "from_deg"}}``): other tools
+ignore both (QGroundControl's JsonHelper::validateKeys checks only the keys it knows; MAVSDK's
+importer reads only ``mission``).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from mavplan.errors import InputError
-from mavplan.formats import infer_profile, nan_to_none, speed_of
+from mavplan.formats import infer_profile, nan_to_none, speed_of, wind_json, wind_of
 from mavplan.ioutil import read_text, write_text_atomic
 from mavplan.mission import (
     MAV_CMD_NAV_WAYPOINT,
@@ -42,6 +45,7 @@ def to_document(mission: Mission) -> dict[str, Any]:
     p = mission.profile
     items = mission.items[1:] if p.firmware == "ardupilot" else mission.items
     fence = [[lat, lon] for lat, lon in mission.geofence]
+    ours = wind_json(mission)
     return {
         "fileType": "Plan",
         "version": 1,
@@ -73,6 +77,7 @@ def to_document(mission: Mission) -> dict[str, Any]:
             ),
         },
         "rallyPoints": {"version": 2, "points": []},
+        **({"mavplan": ours} if ours else {}),
     }
 
 
@@ -207,6 +212,7 @@ def read(path: str | Path) -> Mission:
         cruise_speed_m_s=speed_of(items) or float(d.get(m, speed_key, "mission", (int, float), 0)),
         geofence=_read_fence(d, d.get(root, "geoFence", "", dict)),
         name=path.stem,
+        wind=wind_of(path, d.get(root, "mavplan", "", dict, {})),
     )
 
 
