@@ -242,6 +242,9 @@ class Mission:
     fourth field of ``--home``)."""
     wind: Wind = CALM
     """The wind the plan was made for (its airspeed items, on a fixed wing, are flown in it)."""
+    air_tas_per_eas: float | None = None
+    """True over equivalent airspeed of the air its airspeed items are given for (``for_air``);
+    None: the standard atmosphere's at its altitude, as ``build`` writes them."""
 
     @property
     def altitude_m(self) -> float:
@@ -253,8 +256,11 @@ class Mission:
 
     @property
     def tas_per_eas(self) -> float:
-        """True over equivalent airspeed at ``altitude_m`` in the standard atmosphere above home:
-        the air the airspeed items are written for (the autopilots take equivalent airspeed)."""
+        """True over equivalent airspeed of the air the airspeed items are given for (the
+        autopilots take equivalent airspeed): ``air_tas_per_eas``, or that of the standard
+        atmosphere at ``altitude_m`` above home."""
+        if self.air_tas_per_eas is not None:
+            return self.air_tas_per_eas
         return eas2tas(*isa(self.home_alt_m), self.altitude_m)
 
     @property
@@ -272,7 +278,7 @@ class Mission:
             replace(it, param2=it.param2 * scale) if _is_airspeed_item(it) else it
             for it in self.items
         )
-        return replace(self, items=items)
+        return replace(self, items=items, air_tas_per_eas=tas_per_eas)
 
     @property
     def path_items(self) -> tuple[MissionItem, ...]:
