@@ -261,7 +261,7 @@ class Mission:
         atmosphere at ``altitude_m`` above home."""
         if self.air_tas_per_eas is not None:
             return self.air_tas_per_eas
-        return eas2tas(*isa(self.home_alt_m), self.altitude_m)
+        return standard_tas_per_eas(self.home_alt_m, self.altitude_m)
 
     @property
     def airspeeds_m_s(self) -> tuple[float, ...]:
@@ -298,6 +298,12 @@ class Mission:
     def path_deg(self) -> np.ndarray:
         """(lat_deg, lon_deg) of the flown polyline's vertices (``path_items``), shape (M, 2)."""
         return np.array([(it.lat_deg, it.lon_deg) for it in self.path_items], float).reshape(-1, 2)
+
+
+def standard_tas_per_eas(home_alt_m: float, altitude_m: float) -> float:
+    """True over equivalent airspeed ``altitude_m`` metres above a home ``home_alt_m`` m above
+    mean sea level, in the standard atmosphere."""
+    return eas2tas(*isa(home_alt_m), altitude_m)
 
 
 def _is_airspeed_item(it: MissionItem) -> bool:
@@ -339,9 +345,10 @@ def build(
     taken only within AIRSPEED_MIN..AIRSPEED_MAX; PX4's cruising speed, clamped to
     FW_AIRSPD_MIN..FW_AIRSPD_MAX), and then its ground speed is the plan's on every leg. There
     is no ground-speed item then: ArduPlane takes that as MIN_GROUNDSPEED, a floor that raises
-    its airspeed target in whole m/s with a hysteresis of 1.2 (calc_airspeed_errors), which held
-    plane-jet 1 m/s above its target in still air and downwind would put the ground speed that
-    far over V_max; PX4 reads any DO_CHANGE_SPEED's speed as an airspeed. A multirotor keeps
+    its airspeed target in whole m/s and lowers it only after 1.2 m/s (calc_airspeed_errors),
+    which in still air drove plane-jet from its 47.2 m/s cruise to its 48 m/s maximum
+    (vehicle/speed.py) and after an upwind leg would keep the next downwind one up to 1 m/s
+    over the plan; PX4 reads any DO_CHANGE_SPEED's speed as an airspeed. A multirotor keeps
     its ground-speed cap in wind (it flies slower only where its airspeed limit holds it back,
     which the plan already counts)."""
     profile = profile or VehicleProfile()
@@ -398,7 +405,7 @@ def build(
         sensor_id=labels[0],
     )
     airspeeds = leg_airspeeds_m_s(plan, pts) if fixed_wing and not sc.wind.calm else None
-    tas_per_eas = eas2tas(*isa(sc.origin.alt_m), alt)  # Mission.tas_per_eas
+    tas_per_eas = standard_tas_per_eas(sc.origin.alt_m, alt)  # the Mission's
     flown = math.nan
 
     def set_airspeed(k: int) -> None:
