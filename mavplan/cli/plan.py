@@ -67,6 +67,11 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
         zero=True,
         at_most=scenario.EXTENT_M,
     )
+    check_number("wind-speed-m-s", args.wind_speed_m_s, "a speed in m/s", zero=True)
+    if args.wind_from_deg is not None and not math.isfinite(args.wind_from_deg):
+        raise InputError(
+            f"--wind-from-deg must be a compass direction in degrees, got {args.wind_from_deg:g}"
+        )
     sc = scenario.load(args.scenario)
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle
@@ -80,7 +85,11 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
         rho = scenario.turn_radius_for_bank(sc.uav.v_max_m_s, scenario.DEFAULT_BANK_DEG)
     try:
         return sc.with_overrides(
-            flight_time_s=args.flight_time, radius_m=args.radius, turn_radius_m=rho
+            flight_time_s=args.flight_time,
+            radius_m=args.radius,
+            turn_radius_m=rho,
+            wind_speed_m_s=args.wind_speed_m_s,
+            wind_from_deg=args.wind_from_deg,
         )
     except InfeasibleError:
         if args.flight_time is None:
@@ -126,25 +135,47 @@ def plan_scenario(args: argparse.Namespace, sc=None):
 
 def summary(plan, startup_s: float | None = None) -> str:
     """The one-screen text summary of a plan; ``startup_s``: the process's time before it, s."""
+    import numpy as np
+
     sc = plan.scenario
+    st = plan.stats
     mse = "inf (nothing collected)" if plan.k == 0 else f"{plan.mse:.6g}"
+    length = f"length     {plan.length_m:.1f} m of budget {sc.uav.budget_m:.1f} m"
+    duration = (
+        f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s "
+        f"at {sc.uav.v_max_m_s:g} m/s"
+    )
+    if not sc.wind.calm:
+        length = f"length     {plan.length_m:.1f} m (the budget is T: every leg timed in the wind)"
+        duration = (
+            f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s in the wind, "
+            f"ground speed at most {sc.uav.v_max_m_s:g} m/s"
+        )
+    if st.get("objective") == "min-time":
+        duration = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
     lines = [
         f"scenario   {sc.name}  ({sc.n} sensors)",
         f"method     {plan.method}",
         f"collected  K = {plan.k} of {sc.n}, weight {plan.weight:.6g} of {sum(sc.weights):.6g}",
-        f"length     {plan.length_m:.1f} m of budget {sc.uav.budget_m:.1f} m",
-        f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s "
-        f"at {sc.uav.v_max_m_s:g} m/s",
+        length,
+        duration,
         f"MSE        {mse}",
         f"runtime    {plan.runtime_s:.3f} s",
     ]
+    if not sc.wind.calm:
+        air = sc.leg_timer().airspeeds(np.diff(plan.timing_points, axis=0))
+        lines.insert(
+            5,
+            f"wind       {sc.wind.describe()}: airspeed {air.min():.1f}-{air.max():.1f} m/s "
+            f"(the airframe's limit {sc.uav.airspeed_max_m_s:g})",
+        )
     if plan.turn_radius_m > 0:
-        lines.insert(4, f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc")
+        turns = f"turns      radius {plan.turn_radius_m:.1f} m: length counts every arc"
+        if "max_bank_deg" in st:
+            turns += f"; in the wind they need up to {st['max_bank_deg']:.1f}° of bank"
+        lines.insert(4, turns)
     if startup_s is not None:
         lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
-    st = plan.stats
-    if st.get("objective") == "min-time":
-        lines[4] = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
     if "iterations" in st:
         lines.append(
             f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
@@ -278,7 +309,8 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         choices=("fast", "cvxpy"),
         default="fast",
         help="--method greedy: fast (incremental insertion with certified (P4) prices, "
-        "default) or cvxpy (the paper's Algorithm 1 as written, (P4) through cvxpy; slow)",
+        "default; in a wind Algorithm 1 as written with (P4) by Clarabel directly) or cvxpy "
+        "(the paper's Algorithm 1 as written, (P4) through cvxpy; slow)",
     )
     p.add_argument(
         "--objective",
@@ -309,6 +341,18 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="M",
         help="override every sensor's radius, m (default: the scenario's)",
+    )
+    p.add_argument(
+        "--wind-speed-m-s",
+        type=float,
+        metavar="S",
+        help="plan in a steady wind of S m/s (default: the scenario's wind, else calm)",
+    )
+    p.add_argument(
+        "--wind-from-deg",
+        type=float,
+        metavar="D",
+        help="compass direction the wind blows from, degrees (default: the scenario's, else 0)",
     )
     p.add_argument(
         "--turn-radius-m",

@@ -5,6 +5,11 @@
 scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubins curve:
 greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
+In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
+``LegTimer`` (a leg and its reverse differ): greedy runs Algorithm 1 with (P4) in wind
+(windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
+planners still price length: windfit.py fits their still-air plans to T in the wind.
+
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
 ``max(r − margin, MIN_RADIUS_FRACTION · r)``, and the resulting polyline is judged again against
@@ -21,6 +26,7 @@ from typing import Any
 from mavplan.errors import InputError
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
+from mavplan.wind import CALM
 
 Progress = Callable[[float, str], None]
 """Progress callback: fraction done in [0, 1] and a short status text."""
@@ -40,21 +46,26 @@ def _methods() -> dict[str, Callable[..., Plan]]:
 def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) -> Plan:
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
-    turn radius ρ > 0 the Dubins greedy (turning.py)."""
+    turn radius ρ > 0 the Dubins greedy (turning.py). In a wind both solvers run Algorithm 1
+    as written, with (P4) in the wind by Clarabel (``"fast"``) or cvxpy."""
     if scenario.uav.turn_radius_m > 0:
         if solver != "fast":
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
         from mavplan.planning.turning import plan_turning_greedy
 
+        if not scenario.wind.calm:
+            from mavplan.planning.windfit import fit_to_wind
+
+            return fit_to_wind(scenario, "greedy", lambda sc: plan_turning_greedy(sc, **options))
         return plan_turning_greedy(scenario, **options)
-    if solver == "fast":
+    if solver == "fast" and scenario.wind.calm:
         from mavplan.planning.fastgreedy import plan_fast_greedy
 
         return plan_fast_greedy(scenario, **options)
-    if solver == "cvxpy":
+    if solver in ("fast", "cvxpy"):
         from mavplan.planning.greedy import plan_greedy
 
-        return plan_greedy(scenario, solver="cvxpy", **options)
+        return plan_greedy(scenario, solver=solver, **options)
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
@@ -65,6 +76,23 @@ def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options
 
     if objective not in OBJECTIVES:
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+    if options.get("iterations") is not None and options.get("time_limit_s") is None:
+        # bounded by its iterations alone, so a loaded machine plans the same (--iterations)
+        options = {**options, "time_limit_s": math.inf}
+    if not scenario.wind.calm:
+        from mavplan.planning.windfit import fit_to_wind, time_in_wind
+
+        if objective == "min-time":
+            still = _plan_search(replace(scenario, wind=CALM), objective=objective, **options)
+            return time_in_wind(scenario, "search", still)
+        found = fit_to_wind(
+            scenario, "search", lambda sc: _plan_search(sc, **options), _plan_greedy
+        )
+        greedy = _plan_greedy(scenario)  # the greedy in the wind: search is never worse
+        stats = {**found.stats, "greedy_k": greedy.k, "greedy_weight": greedy.weight}
+        if (found.weight, -found.duration_s) >= (greedy.weight, -greedy.duration_s):
+            return replace(found, stats=stats)
+        return replace(greedy, method="search", stats={**stats, "kept_greedy": True})
     if scenario.uav.turn_radius_m > 0:
         from mavplan.planning.turning import plan_turning_search
 
