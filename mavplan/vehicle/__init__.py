@@ -28,6 +28,7 @@ from mavplan.vehicle.speed import (
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
 from mavplan.vehicle.tracking import tracking_note
 from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
+from mavplan.vehicle.windwatch import WindWatch
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -236,8 +237,9 @@ def fly(
     rate_hz: float = DEFAULT_RATE_HZ,
 ) -> FlightResult:
     """Upload ``mission`` (speed capped at the plan's V_max), arm, take off, fly it and log the
-    flight to ``out`` until it has landed or is loitering at the end. Ctrl-C stops and keeps
-    the log (``end`` is then "interrupted")."""
+    flight to ``out`` until it has landed or is loitering at the end, warning when the wind the
+    autopilot estimates breaks the plan's T or V_max (``WindWatch``; the lines said are in
+    ``log.wind_notes``). Ctrl-C stops and keeps the log (``end`` is then "interrupted")."""
     from mavplan.vehicle.flight import operate, standing_note
 
     check_writable(out)
@@ -258,8 +260,10 @@ def fly(
                 say(f"warning: {note}")
                 result.notes.append(note)
             stop = asyncio.Event()
+            fixed_wing = result.upload.vehicle == "fixedwing"
+            watch = WindWatch(plan, result.upload.speed.effective_m_s if fixed_wing else None)
             logger = asyncio.create_task(
-                record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log)
+                record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log, watch=watch)
             )
             flight = asyncio.create_task(operate(link, mission))
             try:

@@ -1,0 +1,220 @@
+"""The flight against the wind it meets: the autopilot's wind estimate, once it holds steady,
+re-times the rest of the plan, and a warning says when that breaks T or V_max.
+
+Pure logic over position samples (no link): ``fly`` feeds it live, a test can feed it a log.
+
+The autopilot's first estimates are not the wind: ArduPilot reports none (zero) on the ground
+and its EKF needs seconds of flight to converge (real ArduCopter SITL, drag fusion, 8 m/s: see
+STABLE_WINDOW_S); PX4 starts from its initial state. An estimate counts once the vehicle has
+departed and every estimate of the last STABLE_WINDOW_S seconds lies within STABLE_SPREAD_M_S of
+their mean, which is then the wind used.
+
+The rest of the plan is the plan's polyline from the vehicle's position (projected on it, never
+backwards) to its end. A multirotor caps its ground speed at V_max and flies up to its top
+airspeed: ``LegTimer(V_max, airspeed_max, wind)``. A fixed wing holds the airspeed it was set
+to, whatever the wind does to its ground speed: ``LegTimer(inf, airspeed, wind)``, and its
+fastest remaining leg over the ground is checked against V_max.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from mavplan.report import describe_wind, planned_limits
+from mavplan.wind import LegTimer, Wind
+
+if TYPE_CHECKING:
+    from mavplan.planning.result import Plan
+
+STABLE_WINDOW_S = 10.0
+"""Vehicle seconds of estimates that must agree before the estimate is used."""
+STABLE_SPREAD_M_S = 1.0
+"""How far (m/s, as vectors) each estimate of that window may lie from their mean."""
+CHECK_INTERVAL_S = 1.0
+"""Vehicle seconds between two checks."""
+REWARN_WIND_M_S = 1.5
+"""A warning is said again when the estimate moves this far (m/s, as vectors) from the one the
+last line said."""
+SPEED_RTOL = 0.05
+"""A fixed wing's ground speed this fraction above V_max breaks the cap (report's tolerance)."""
+LOOKAHEAD_M = 200.0
+"""How far along the plan past its last known progress the vehicle's position is looked for."""
+NO_ESTIMATE_S = 30.0
+"""Seconds after departure without any estimate before the flight says it cannot check."""
+
+
+class _Progress:
+    """The vehicle's progress along a polyline: the segment it is on, found by projection
+    within LOOKAHEAD_M ahead of where it was last (a path may cross itself)."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.p = np.asarray(points, float)
+        self.s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(self.p, axis=0).T))])
+        self.segment, self.done_m = 0, 0.0
+
+    def update(self, xy: np.ndarray) -> int:
+        """Feed a position (ENU m); returns the index of the segment the vehicle is on."""
+        a, b = self.p[:-1], self.p[1:]
+        ab = b - a
+        dd = np.einsum("ij,ij->i", ab, ab)
+        u = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+        d = np.hypot(*(a + u[:, None] * ab - xy).T)
+        along = self.s[:-1] + u * np.sqrt(dd)
+        ahead = np.arange(len(d)) >= self.segment
+        ahead &= (along >= self.done_m) & (self.s[:-1] <= self.done_m + LOOKAHEAD_M)
+        if ahead.any():
+            j = int(np.flatnonzero(ahead)[np.argmin(d[ahead])])
+            self.segment, self.done_m = j, float(along[j])
+        return self.segment
+
+    def rest(self, xy: np.ndarray) -> np.ndarray:
+        """The polyline from ``xy`` on: ``xy`` and the vertices after its segment."""
+        return np.vstack([xy, self.p[self.segment + 1 :]])
+
+
+@dataclass(frozen=True)
+class Forecast:
+    """What the estimated wind makes of the rest of the flight."""
+
+    wind: Wind
+    total_s: float
+    """Predicted flight time from departure to the end, s (inf when it cannot fly against it)."""
+    top_ground_speed_m_s: float | None
+    """A fixed wing's fastest remaining leg over the ground (m/s); None for a multirotor."""
+    over_t: bool
+    over_v_max: bool
+    cannot: bool
+
+    @property
+    def broken(self) -> bool:
+        return self.cannot or self.over_t or self.over_v_max
+
+
+class WindWatch:
+    """Feed it every position sample (``update``); it returns the line to say, if any.
+
+    ``airspeed_m_s`` is the airspeed a fixed wing was set to fly (its legs are then timed at
+    it); None for a multirotor (timed with the plan's V_max and the airframe's top airspeed).
+    """
+
+    def __init__(self, plan: Plan, airspeed_m_s: float | None = None) -> None:
+        uav = plan.scenario.uav
+        self.planned, self.airspeed_max_m_s = planned_limits(plan)
+        self.v_max_m_s, self.budget_s = uav.v_max_m_s, uav.flight_time_s
+        self.fixed_wing_airspeed_m_s = airspeed_m_s
+        self.progress = _Progress(plan.waypoints_m)
+        self.window: deque[tuple[float, np.ndarray]] = deque()
+        self.last_check_s = -math.inf
+        self.said: Forecast | None = None
+        self.estimates = 0
+        self.noted_none = False
+
+    def stable(self) -> Wind | None:
+        """The mean of the last STABLE_WINDOW_S of estimates when they agree, else None."""
+        if not self.window or self.window[-1][0] - self.window[0][0] < STABLE_WINDOW_S:
+            return None
+        v = np.array([w for _, w in self.window])
+        mean = v.mean(axis=0)
+        if np.hypot(*(v - mean).T).max() > STABLE_SPREAD_M_S:
+            return None
+        return Wind.from_velocity(float(mean[0]), float(mean[1]))
+
+    def forecast(self, wind: Wind, xy: np.ndarray, since_departure_s: float) -> Forecast:
+        """The rest of the plan from ``xy`` (ENU m) in ``wind``, ``since_departure_s`` flown."""
+        a = self.fixed_wing_airspeed_m_s
+        top = self.airspeed_max_m_s if a is None else a
+        if wind.speed_m_s >= top:
+            return Forecast(wind, math.inf, None, True, False, True)
+        timer = LegTimer(self.v_max_m_s if a is None else math.inf, top, wind)
+        legs = np.diff(self.progress.rest(xy), axis=0)
+        legs = legs[np.hypot(*legs.T) > 0]
+        total = since_departure_s + float(timer.times(legs).sum())
+        ground = None
+        if a is not None and len(legs):
+            ground = float((np.hypot(*legs.T) / timer.times(legs)).max())
+        over_v = ground is not None and ground > self.v_max_m_s * (1 + SPEED_RTOL)
+        return Forecast(wind, total, ground, total > self.budget_s, over_v, False)
+
+    def update(
+        self,
+        t_s: float,
+        xy: np.ndarray,
+        since_departure_s: float,
+        estimate: Wind | None,
+    ) -> str | None:
+        """One position sample after departure: vehicle time (s), ENU position (m), seconds
+        since departure and the autopilot's latest wind estimate (None: none)."""
+        xy = np.asarray(xy, float)
+        self.progress.update(xy)
+        if estimate is not None:
+            self.estimates += 1
+            self.window.append((t_s, estimate.velocity_m_s))
+            while len(self.window) > 1 and t_s - self.window[1][0] >= STABLE_WINDOW_S:
+                self.window.popleft()  # keep the newest that span STABLE_WINDOW_S
+        elif since_departure_s > NO_ESTIMATE_S and not self.estimates and not self.noted_none:
+            self.noted_none = True
+            return (
+                f"note: no wind estimate from the autopilot {NO_ESTIMATE_S:g} s into the flight: "
+                "the flight is not checked against the wind (ArduCopter estimates it only with "
+                "drag fusion, EK3_DRAG_BCOEF_X/Y and EK3_DRAG_MCOEF; a PX4 multicopter with "
+                "EKF2_DRAG_CTRL)"
+            )
+        if t_s - self.last_check_s < CHECK_INTERVAL_S:
+            return None
+        self.last_check_s = t_s
+        wind = self.stable()
+        if wind is None:
+            return None
+        f = self.forecast(wind, xy, since_departure_s)
+        if not self._material(f):
+            return None
+        self.said = f
+        return self.describe(f)
+
+    def _material(self, f: Forecast) -> bool:
+        """Whether ``f`` is worth a line: a broken plan first seen; after a line, a plan that
+        fits again, breaks in another way, or meets a wind REWARN_WIND_M_S from the last line's
+        (the prediction alone drifts as the flight goes, where the airframe is faster or slower
+        through the air than its limits say: that is no news about the wind)."""
+        last = self.said
+        if last is None:
+            return f.broken
+        if (f.over_t, f.over_v_max, f.cannot) != (last.over_t, last.over_v_max, last.cannot):
+            return True
+        moved = np.linalg.norm(f.wind.velocity_m_s - last.wind.velocity_m_s)
+        return f.broken and moved > REWARN_WIND_M_S
+
+    def describe(self, f: Forecast) -> str:
+        """The line for ``f`` (see ``update``)."""
+        head = f"wind estimate {describe_wind(f.wind)} (plan: {describe_wind(self.planned)})"
+        if f.cannot:
+            top = (
+                self.airspeed_max_m_s
+                if self.fixed_wing_airspeed_m_s is None
+                else (self.fixed_wing_airspeed_m_s)
+            )
+            return (
+                f"warning: {head} is not slower than the {top:g} m/s the airframe flies at "
+                "most through the air: it cannot fly the plan's legs against it"
+            )
+        clauses = []
+        t, budget = f.total_s, self.budget_s
+        if f.over_t:
+            clauses.append(
+                f"the flight takes {t:.0f} s against T = {budget:g} s "
+                f"(+{t - budget:.0f} s, +{t / budget - 1:.0%})"
+            )
+        if f.over_v_max:
+            g, v = f.top_ground_speed_m_s, self.v_max_m_s
+            clauses.append(
+                f"at {self.fixed_wing_airspeed_m_s:g} m/s airspeed the legs ahead are flown at "
+                f"up to {g:.1f} m/s over the ground, V_max = {v:g} m/s (+{g / v - 1:.0%})"
+            )
+        if not clauses:
+            return f"{head}: the plan fits again, the flight takes {t:.0f} s of T = {budget:g} s"
+        return f"warning: {head}: " + "; ".join(clauses)
