@@ -29,6 +29,7 @@ from mavplan.geodesy import Origin
 from mavplan.scenario import from_dict
 from mavplan.vehicle.link import Link
 from mavplan.vehicle.speed import set_param
+from mavplan.vehicle.windwatch import WindWatch
 from mavplan.wind import Wind
 
 pytestmark = pytest.mark.sitl
@@ -195,3 +196,28 @@ def test_the_tlog_and_the_jsonl_agree_on_the_estimate(flown):
         for f in ("flight.jsonl", "flight.tlog")
     )
     assert np.linalg.norm(a.velocity_m_s - b.velocity_m_s) < 0.3
+
+
+def _replay(track: flightlog.Track, plan) -> list[str]:
+    """What fly's wind check says fed a recorded log, sample by sample."""
+    cov, watch = report.Coverage(plan), WindWatch(plan)
+    xy = report.track_enu(track, plan)
+    said = []
+    for k, t in enumerate(track.t_s.tolist()):
+        cov.update(t, *xy[k])
+        if cov.t_departure is None or cov.done:
+            continue
+        line = watch.update(
+            t, xy[k], cov.since_departure(t), flightlog.estimate(*track.wind_m_s[k])
+        )
+        if line:
+            said.append(line)
+    return said
+
+
+@pytest.mark.parametrize("log", ["flight.tlog", "flight.BIN"])
+def test_the_wind_check_fed_a_recorded_log_warns_as_the_flight_did(flown, log):
+    said = _replay(flightlog.read_flight(flown["dir"] / log), flown["plan"])
+    live = flown["result"].log.wind_notes
+    assert said and said[0].split(":")[0] == live[0].split(":")[0] == "warning"
+    assert "against T = 50 s (+" in said[0]

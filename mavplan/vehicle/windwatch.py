@@ -40,6 +40,10 @@ CHECK_INTERVAL_S = 1.0
 REWARN_WIND_M_S = 1.5
 """A warning is said again when the estimate moves this far (m/s, as vectors) from the one the
 last line said."""
+BUDGET_RTOL = 0.02
+"""A predicted flight time this fraction over T is not yet a warning (the prediction is no
+closer than that: real ArduCopter in 8 m/s flew its legs 1-3 % off the timing of its own
+airspeed)."""
 SPEED_RTOL = 0.05
 """A fixed wing's ground speed this fraction above V_max breaks the cap (report's tolerance)."""
 LOOKAHEAD_M = 200.0
@@ -138,7 +142,8 @@ class WindWatch:
         if a is not None and len(legs):
             ground = float((np.hypot(*legs.T) / timer.times(legs)).max())
         over_v = ground is not None and ground > self.v_max_m_s * (1 + SPEED_RTOL)
-        return Forecast(wind, total, ground, total > self.budget_s, over_v, False)
+        over_t = total > self.budget_s * (1 + BUDGET_RTOL)
+        return Forecast(wind, total, ground, over_t, over_v, False)
 
     def update(
         self,
