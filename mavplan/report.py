@@ -44,7 +44,7 @@ import numpy as np
 from mavplan import geometry
 from mavplan.flightlog import Track
 from mavplan.planning.result import Plan
-from mavplan.wind import CALM, LegTimer, Wind
+from mavplan.wind import Wind
 
 STATION_RADIUS_M = 3.0
 """Horizontal distance within which the vehicle counts as at its start or at the plan's end."""
@@ -145,27 +145,20 @@ def _mse_of(plan: Plan, ids: list[str]) -> float | None:
     return None if math.isinf(value) else value
 
 
-def planned_limits(plan: Plan) -> tuple[Wind, float]:
-    """The plan's wind and the airframe's top airspeed (m/s): the scenario's ``wind`` and
-    ``uav.max_airspeed_m_s``, still air and V_max for a scenario without them."""
-    uav = plan.scenario.uav
-    return getattr(plan.scenario, "wind", CALM), getattr(uav, "max_airspeed_m_s", uav.v_max_m_s)
-
-
 def _wind_report(track: Track, plan: Plan, window: slice) -> dict[str, Any]:
     """The report's wind keys (see module doc) over the samples ``window`` of the legs."""
-    planned, airspeed_max = planned_limits(plan)
+    sc = plan.scenario
     w = track.wind_m_s[window]
     w = w[np.isfinite(w[:, 0])]
     air = track.airspeed_m_s[window]
     air = air[np.isfinite(air)]
     estimated = Wind.from_velocity(*map(float, w.mean(axis=0))) if len(w) else None
     predicted = None
-    if estimated is not None and estimated.speed_m_s < airspeed_max:
-        timer = LegTimer(plan.scenario.uav.v_max_m_s, airspeed_max, estimated)
+    if estimated is not None and estimated.speed_m_s < sc.uav.airspeed_max_m_s:
+        timer = replace(sc, wind=estimated).leg_timer()
         predicted = round(timer.path_time(plan.waypoints_m), 3)
     return {
-        "wind_planned": planned.to_json(),
+        "wind_planned": sc.wind.to_json(),
         "wind_estimated": None
         if estimated is None
         else {k: round(v, 3) for k, v in estimated.to_json().items()},

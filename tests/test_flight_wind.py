@@ -20,10 +20,9 @@ V_MAX = 10.0
 BUDGET_S = 110.0
 
 
-@pytest.fixture(scope="module")
-def line_plan():
-    """One sensor on a 1 km line to the east: 100 s at V_max 10 m/s in still air, T = 110 s."""
-    sc = from_dict(
+def line_scenario(**more):
+    """One sensor on a 1 km line to the east, V_max 10 m/s, T = 110 s; ``more`` keys added."""
+    return from_dict(
         {
             "origin": {"lat_deg": 47.0, "lon_deg": 8.0, "alt_m": 400.0},
             "uav": {
@@ -31,11 +30,29 @@ def line_plan():
                 "end_m": [1000, 0],
                 "v_max_m_s": V_MAX,
                 "flight_time_s": BUDGET_S,
+                **more.pop("uav", {}),
             },
             "sensors": [{"id": "a", "x_m": 500, "y_m": 0, "radius_m": 20}],
+            **more,
         }
     )
-    return make_plan(sc, "greedy")
+
+
+@pytest.fixture(scope="module")
+def line_plan():
+    """The line in still air: 100 s at V_max."""
+    return make_plan(line_scenario(), "greedy")
+
+
+@pytest.fixture(scope="module")
+def headwind_plan(tmp_path_factory):
+    """The line planned for 4 m/s from the east, up to 15 m/s of airspeed (T = 110 s holds:
+    10 m/s over the ground at 14 m/s), as read back from its plan.json."""
+    from mavplan.planning import load_plan
+
+    sc = line_scenario(uav={"max_airspeed_m_s": 15.0}, wind={"speed_m_s": 4.0, "from_deg": 90.0})
+    path = make_plan(sc, "greedy").save(tmp_path_factory.mktemp("plan") / "plan.json")
+    return load_plan(path)
 
 
 # ----------------------------------------------------------------------------- log fields
@@ -95,7 +112,7 @@ def test_an_estimate_of_exactly_zero_is_none(kind, fields):
 def watch_flight(plan, estimates, speed=V_MAX, dt=0.5, airspeed=None, until_s=None):
     """Feed a WindWatch a flight along the plan's line at ``speed`` from departure, one sample
     every ``dt``, with the estimate ``estimates(t)`` (Wind or None): [(t, line)]."""
-    w = WindWatch(plan, airspeed)
+    w = WindWatch(plan, None if airspeed is None else np.full(len(plan.waypoints_m) - 1, airspeed))
     p = plan.waypoints_m
     length = float(np.hypot(*(p[-1] - p[0])))
     said = []
@@ -117,6 +134,19 @@ def test_a_headwind_the_calm_plan_cannot_keep_is_warned_once_it_holds(line_plan)
     assert "the flight takes 250 s against T = 110 s (+140 s, +127%)" in line
 
 
+def test_the_wind_the_plan_was_made_for_breaks_nothing(headwind_plan):
+    assert watch_flight(headwind_plan, lambda t: Wind(4.0, 90.0)) == []
+
+
+def test_a_stronger_wind_than_planned_is_warned_against_the_plans_wind(headwind_plan):
+    # 9 m/s from the east at 15 m/s airspeed: 6 m/s over the ground, 1000 m in 167 s
+    said = watch_flight(headwind_plan, lambda t: Wind(9.0, 90.0), speed=6.0)
+    assert len(said) == 1
+    line = said[0][1]
+    assert line.startswith("warning: wind estimate 9 m/s from 90° (plan: 4 m/s from 90°): ")
+    assert "the flight takes 167 s against T = 110 s (+57 s, +52%)" in line
+
+
 def test_a_tailwind_breaks_nothing_for_a_multirotor(line_plan):
     assert watch_flight(line_plan, lambda t: Wind(6.0, 270.0)) == []
 
@@ -131,9 +161,7 @@ def test_estimates_that_do_not_agree_are_not_used(line_plan):
 def test_a_wind_it_cannot_fly_against_is_said(line_plan):
     said = watch_flight(line_plan, lambda t: Wind(11.0, 90.0), until_s=30.0)
     assert len(said) == 1
-    assert (
-        "is not slower than the 10 m/s the airframe flies at most through the air" in (said[0][1])
-    )
+    assert "is not slower than the 10 m/s the airframe flies through the air" in said[0][1]
 
 
 def test_the_warning_is_said_again_when_the_wind_changes_and_when_the_plan_fits_again(line_plan):
@@ -151,9 +179,7 @@ def test_a_fixed_wing_at_its_airspeed_downwind_is_over_v_max(line_plan):
     said = watch_flight(line_plan, lambda t: Wind(4.0, 270.0), airspeed=10.0)
     assert len(said) == 1
     line = said[0][1]
-    assert "at 10 m/s airspeed the legs ahead are flown at up to 14.0 m/s over the ground, " in (
-        line
-    )
+    assert "at its airspeed the legs ahead are flown at up to 14.0 m/s over the ground, " in line
     assert "V_max = 10 m/s (+40%)" in line and "against T" not in line
 
 
@@ -178,6 +204,16 @@ def samples_along(plan, wind, speed=8.0, dt=0.5):
         v = tuple(direction * speed)
         out.append(flightlog.FlightSample.at(float(t), float(lat), float(lon), 30.0, v, 1, wind))
     return flightlog.Track.from_samples(out, "test", "jsonl")
+
+
+def test_the_report_of_a_plan_made_for_wind_predicts_in_it(headwind_plan):
+    r = report.analyse(samples_along(headwind_plan, Wind(4.0, 90.0), speed=10.0), headwind_plan)
+    assert r["wind_planned"] == {"speed_m_s": 4.0, "from_deg": 90.0}
+    assert r["predicted_flight_s"] == pytest.approx(100.0, abs=1e-3)
+    assert r["predicted_in_estimate_s"] == pytest.approx(100.0, abs=1e-3)
+    assert r["mean_airspeed_m_s"] == pytest.approx(14.0)
+    text = report.summary(r)
+    assert "wind       planned 4 m/s from 90°, estimated 4 m/s from 90° (the autopilot's)" in text
 
 
 def test_the_report_shows_both_winds_the_airspeed_and_the_predicted_times(line_plan):

@@ -260,8 +260,7 @@ def fly(
                 say(f"warning: {note}")
                 result.notes.append(note)
             stop = asyncio.Event()
-            fixed_wing = result.upload.vehicle == "fixedwing"
-            watch = WindWatch(plan, result.upload.speed.effective_m_s if fixed_wing else None)
+            watch = WindWatch(plan, _fixed_wing_airspeeds(plan, result.upload))
             logger = asyncio.create_task(
                 record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log, watch=watch)
             )
@@ -285,6 +284,16 @@ def fly(
             say(f"warning: {note}")
             result.notes.append(note)
     return result
+
+
+def _fixed_wing_airspeeds(plan: Plan, upload: UploadResult):
+    """The true airspeed a fixed wing flies each segment of the plan at: the one its speed
+    parameters were set to (the mission holds no airspeed of its own); None for a multirotor."""
+    import numpy as np
+
+    if upload.vehicle != "fixedwing":
+        return None
+    return np.full(len(plan.waypoints_m) - 1, upload.speed.effective_m_s)
 
 
 HELD_FRACTION = 0.95

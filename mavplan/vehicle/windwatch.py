@@ -11,21 +11,22 @@ their mean, which is then the wind used.
 
 The rest of the plan is the plan's polyline from the vehicle's position (projected on it, never
 backwards) to its end. A multirotor caps its ground speed at V_max and flies up to its top
-airspeed: ``LegTimer(V_max, airspeed_max, wind)``. A fixed wing holds the airspeed it was set
-to, whatever the wind does to its ground speed: ``LegTimer(inf, airspeed, wind)``, and its
-fastest remaining leg over the ground is checked against V_max.
+airspeed (``uav.max_airspeed_m_s``): the scenario's ``LegTimer`` in the estimated wind. A fixed
+wing holds the airspeed its mission sets for each leg, whatever the wind does to its ground
+speed: each leg is timed by ``LegTimer(inf, that airspeed, wind)``, and its fastest remaining
+leg over the ground is checked against V_max.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mavplan.report import describe_wind, planned_limits
+from mavplan.report import describe_wind
 from mavplan.wind import LegTimer, Wind
 
 if TYPE_CHECKING:
@@ -102,15 +103,16 @@ class Forecast:
 class WindWatch:
     """Feed it every position sample (``update``); it returns the line to say, if any.
 
-    ``airspeed_m_s`` is the airspeed a fixed wing was set to fly (its legs are then timed at
-    it); None for a multirotor (timed with the plan's V_max and the airframe's top airspeed).
+    ``airspeeds_m_s`` are the true airspeeds a fixed wing flies each segment of the plan's
+    ``waypoints_m`` at (its legs are then timed at them); None for a multirotor (timed with the
+    plan's V_max and the airframe's top airspeed).
     """
 
-    def __init__(self, plan: Plan, airspeed_m_s: float | None = None) -> None:
-        uav = plan.scenario.uav
-        self.planned, self.airspeed_max_m_s = planned_limits(plan)
-        self.v_max_m_s, self.budget_s = uav.v_max_m_s, uav.flight_time_s
-        self.fixed_wing_airspeed_m_s = airspeed_m_s
+    def __init__(self, plan: Plan, airspeeds_m_s: np.ndarray | None = None) -> None:
+        sc = plan.scenario
+        self.scenario, self.planned = sc, sc.wind
+        self.v_max_m_s, self.budget_s = sc.uav.v_max_m_s, sc.uav.flight_time_s
+        self.airspeeds_m_s = None if airspeeds_m_s is None else np.asarray(airspeeds_m_s, float)
         self.progress = _Progress(plan.waypoints_m)
         self.window: deque[tuple[float, np.ndarray]] = deque()
         self.last_check_s = -math.inf
@@ -128,21 +130,32 @@ class WindWatch:
             return None
         return Wind.from_velocity(float(mean[0]), float(mean[1]))
 
+    def top_airspeed_m_s(self) -> float:
+        """The airspeed (m/s) the slowest leg ahead is flown at most: the one to fly against."""
+        if self.airspeeds_m_s is None:
+            return self.scenario.uav.airspeed_max_m_s
+        return float(self.airspeeds_m_s[self.progress.segment :].min())
+
     def forecast(self, wind: Wind, xy: np.ndarray, since_departure_s: float) -> Forecast:
         """The rest of the plan from ``xy`` (ENU m) in ``wind``, ``since_departure_s`` flown."""
-        a = self.fixed_wing_airspeed_m_s
-        top = self.airspeed_max_m_s if a is None else a
-        if wind.speed_m_s >= top:
+        if wind.speed_m_s >= self.top_airspeed_m_s():
             return Forecast(wind, math.inf, None, True, False, True)
-        timer = LegTimer(self.v_max_m_s if a is None else math.inf, top, wind)
         legs = np.diff(self.progress.rest(xy), axis=0)
-        legs = legs[np.hypot(*legs.T) > 0]
-        total = since_departure_s + float(timer.times(legs).sum())
+        if self.airspeeds_m_s is None:
+            times = replace(self.scenario, wind=wind).leg_timer().times(legs)
+        else:
+            airspeeds = self.airspeeds_m_s[self.progress.segment :]
+            times = np.array(
+                [LegTimer(math.inf, a, wind).times(v) for v, a in zip(legs, airspeeds, strict=True)]
+            )
+        length = np.hypot(*legs.T)
+        total = since_departure_s + float(times.sum())
+        moving = length > 0
         ground = None
-        if a is not None and len(legs):
-            ground = float((np.hypot(*legs.T) / timer.times(legs)).max())
-        over_v = ground is not None and ground > self.v_max_m_s * (1 + SPEED_RTOL)
+        if self.airspeeds_m_s is not None and moving.any():
+            ground = float((length[moving] / times[moving]).max())
         over_t = total > self.budget_s * (1 + BUDGET_RTOL)
+        over_v = ground is not None and ground > self.v_max_m_s * (1 + SPEED_RTOL)
         return Forecast(wind, total, ground, over_t, over_v, False)
 
     def update(
@@ -198,14 +211,9 @@ class WindWatch:
         """The line for ``f`` (see ``update``)."""
         head = f"wind estimate {describe_wind(f.wind)} (plan: {describe_wind(self.planned)})"
         if f.cannot:
-            top = (
-                self.airspeed_max_m_s
-                if self.fixed_wing_airspeed_m_s is None
-                else (self.fixed_wing_airspeed_m_s)
-            )
             return (
-                f"warning: {head} is not slower than the {top:g} m/s the airframe flies at "
-                "most through the air: it cannot fly the plan's legs against it"
+                f"warning: {head} is not slower than the {self.top_airspeed_m_s():g} m/s the "
+                "airframe flies through the air: it cannot fly the plan's legs against it"
             )
         clauses = []
         t, budget = f.total_s, self.budget_s
@@ -217,8 +225,8 @@ class WindWatch:
         if f.over_v_max:
             g, v = f.top_ground_speed_m_s, self.v_max_m_s
             clauses.append(
-                f"at {self.fixed_wing_airspeed_m_s:g} m/s airspeed the legs ahead are flown at "
-                f"up to {g:.1f} m/s over the ground, V_max = {v:g} m/s (+{g / v - 1:.0%})"
+                f"at its airspeed the legs ahead are flown at up to {g:.1f} m/s over the "
+                f"ground, V_max = {v:g} m/s (+{g / v - 1:.0%})"
             )
         if not clauses:
             return f"{head}: the plan fits again, the flight takes {t:.0f} s of T = {budget:g} s"
