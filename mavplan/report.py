@@ -178,10 +178,7 @@ def first_pass_s(t_s: np.ndarray, xy: np.ndarray, point: np.ndarray) -> float | 
     """The time of the track's first closest pass of ``point`` within PASS_RADIUS_M (on the
     segment where it is closest, not still closing in), interpolated; None when it never
     passes that close."""
-    a, ab = xy[:-1], np.diff(xy, axis=0)
-    dd = np.einsum("ij,ij->i", ab, ab)
-    u = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    d = np.hypot(*(a + u[:, None] * ab - point).T)
+    d, u = geometry.point_segment_distances(xy, point)
     hits = np.flatnonzero((d <= PASS_RADIUS_M) & (u < 1.0))
     if not len(hits):
         return None

@@ -4,10 +4,12 @@ re-times the rest of the plan, and a warning says when that breaks T or V_max.
 Pure logic over position samples (no link): ``fly`` feeds it live, a test can feed it a log.
 
 The autopilot's first estimates are not the wind: ArduPilot reports none (zero) on the ground
-and its EKF needs seconds of flight to converge (real ArduCopter SITL, drag fusion, 8 m/s: see
-STABLE_WINDOW_S); PX4 starts from its initial state. An estimate counts once the vehicle has
-departed and every estimate of the last STABLE_WINDOW_S seconds lies within STABLE_SPREAD_M_S of
-their mean, which is then the wind used.
+and its EKF needs seconds of flight to converge (real ArduCopter SITL with drag fusion in 8 m/s
+from 45°: the first estimate 1.2 s after lift-off, within 1 m/s of the wind at its height from
+6 s on, within 0.3 m/s from 8 s; ArduPlane's closes in over half a minute); PX4's starts from
+velocity minus airspeed. An estimate counts once the vehicle has departed and every estimate
+of the last STABLE_WINDOW_S seconds lies within STABLE_SPREAD_M_S of their mean, which is then
+the wind used.
 
 The rest of the plan is the plan's polyline from the vehicle's position (projected on it, never
 backwards) to its end. A multirotor caps its ground speed at V_max and flies up to its top
@@ -26,6 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mavplan import geometry
 from mavplan.report import describe_wind
 from mavplan.wind import LegTimer, Wind
 
@@ -42,9 +45,8 @@ REWARN_WIND_M_S = 1.5
 """A warning is said again when the estimate moves this far (m/s, as vectors) from the one the
 last line said."""
 BUDGET_RTOL = 0.02
-"""A predicted flight time this fraction over T is not yet a warning (the prediction is no
-closer than that: real ArduCopter in 8 m/s flew its legs 1-3 % off the timing of its own
-airspeed)."""
+"""A predicted flight time less than this fraction over T is no warning: the prediction is only
+as good as the airframe's airspeed limit and the estimate."""
 SPEED_RTOL = 0.05
 """A fixed wing's ground speed this fraction above V_max breaks the cap (report's tolerance)."""
 LOOKAHEAD_M = 200.0
@@ -64,12 +66,8 @@ class _Progress:
 
     def update(self, xy: np.ndarray) -> int:
         """Feed a position (ENU m); returns the index of the segment the vehicle is on."""
-        a, b = self.p[:-1], self.p[1:]
-        ab = b - a
-        dd = np.einsum("ij,ij->i", ab, ab)
-        u = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-        d = np.hypot(*(a + u[:, None] * ab - xy).T)
-        along = self.s[:-1] + u * np.sqrt(dd)
+        d, u = geometry.point_segment_distances(self.p, xy)
+        along = self.s[:-1] + u * np.diff(self.s)
         ahead = np.arange(len(d)) >= self.segment
         ahead &= (along >= self.done_m) & (self.s[:-1] <= self.done_m + LOOKAHEAD_M)
         if ahead.any():
