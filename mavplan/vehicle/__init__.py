@@ -287,12 +287,15 @@ def fly(
 
 
 def _fixed_wing_airspeeds(plan: Plan, upload: UploadResult):
-    """The true airspeed a fixed wing flies each segment of the plan at: the one its speed
-    parameters were set to (the mission holds no airspeed of its own); None for a multirotor."""
+    """The true airspeed a fixed wing flies each segment of the plan at: in a plan made for a
+    wind, the one planned for it (``Plan.leg_airspeeds_m_s``, what its mission's airspeed items
+    ask for); in still air, the one its speed parameters were set to. None for a multirotor."""
     import numpy as np
 
     if upload.vehicle != "fixedwing":
         return None
+    if not plan.scenario.wind.calm:
+        return plan.leg_airspeeds_m_s
     return np.full(len(plan.waypoints_m) - 1, upload.speed.effective_m_s)
 
 
