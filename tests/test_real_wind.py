@@ -14,8 +14,11 @@ SITL's second MAVLink port, as MAVProxy would.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
 import shutil
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -82,30 +85,34 @@ async def _set_params(url: str, params: dict[str, float]) -> dict[str, float]:
         return {name: await set_param(link, name, value) for name, value in params.items()}
 
 
-class _Tlog:
-    """A ground station's .tlog of the flight: pymavlink on the SITL's second MAVLink port."""
+TLOG_LISTENER = """
+import sys
+from pymavlink import mavutil
+conn = mavutil.mavlink_connection(sys.argv[1], source_system=250)
+conn.setup_logfile(sys.argv[2])
+conn.wait_heartbeat(timeout=30)
+conn.mav.request_data_stream_send(conn.target_system, 1, 0, 10, 1)
+print("listening", flush=True)
+while True:
+    conn.recv_match(blocking=True, timeout=0.5)
+"""
+"""A ground station's .tlog: pymavlink on SITL's second MAVLink port, in a process of its own
+(in the test's, sharing the interpreter with MAVSDK's loop, it fell behind on a loaded machine
+and SITL's port stopped sending to it)."""
 
-    def __init__(self, instance: int, path: Path) -> None:
-        from pymavlink import mavutil
 
-        self.conn = mavutil.mavlink_connection(
-            f"tcp:127.0.0.1:{5762 + 10 * instance}", source_system=250
-        )
-        self.conn.setup_logfile(str(path))
-        self.conn.wait_heartbeat(timeout=30)
-        self.conn.mav.request_data_stream_send(self.conn.target_system, 1, 0, 10, 1)
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def _run(self) -> None:
-        while not self.stop.is_set():
-            self.conn.recv_match(blocking=True, timeout=0.5)
-
-    def close(self) -> None:
-        self.stop.set()
-        self.thread.join()
-        self.conn.close()
+@contextlib.contextmanager
+def _tlog(instance: int, path: Path):
+    url = f"tcp:127.0.0.1:{5762 + 10 * instance}"
+    listener = subprocess.Popen(
+        [sys.executable, "-c", TLOG_LISTENER, url, str(path)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert listener.stdout.readline().strip() == "listening"
+        yield
+    finally:
+        listener.terminate()
+        listener.wait(10)
 
 
 @pytest.fixture(scope="module")
@@ -120,13 +127,12 @@ def flown(tmp_path_factory):
         watchdog.daemon = True
         watchdog.start()
         kept = asyncio.run(_set_params(ap.url, WIND_PARAMS))
-        tlog = _Tlog(ap.instance, d / "flight.tlog")
         try:
-            t0 = time.monotonic()
-            result = vehicle.fly(m, plan, ap.url, d / "flight.jsonl")
-            wall = time.monotonic() - t0
+            with _tlog(ap.instance, d / "flight.tlog"):
+                t0 = time.monotonic()
+                result = vehicle.fly(m, plan, ap.url, d / "flight.jsonl")
+                wall = time.monotonic() - t0
         finally:
-            tlog.close()
             watchdog.cancel()
         for log in ap.logs():
             shutil.copy(log, d / "flight.BIN")
@@ -154,16 +160,17 @@ def test_sitl_kept_the_wind_and_the_drag_fusion(flown):
 @pytest.mark.parametrize("log", ["flight.jsonl", "flight.tlog", "flight.BIN"])
 def test_every_log_of_the_flight_holds_estimates_near_the_sitl_wind(flown, log):
     track = flightlog.read_flight(flown["dir"] / log)
+    assert report.analyse(track, flown["plan"])["reached_end"]  # the whole flight
     assert track.has_wind
     w = _estimate_over_the_legs(track, flown["plan"])
     assert _near_sitl_wind(w), w
 
 
 def test_the_airspeed_flown_is_the_copters_top_airspeed_into_the_wind(flown):
-    """Ground velocity − estimate: this copter at its top airspeed (about 10.3 m/s upwind)
-    makes about 4 m/s over the ground at 45° into an 8 m/s wind."""
+    """Ground velocity − estimate: this copter at its top airspeed makes 4 m/s over the ground
+    at 45° into an 8 m/s wind (measured: 10.9 m/s mean airspeed, 3.96 m/s ground speed)."""
     r = report.analyse(flightlog.read_flight(flown["dir"] / "flight.jsonl"), flown["plan"])
-    assert 9.0 <= r["mean_airspeed_m_s"] <= 11.0
+    assert 10.0 <= r["mean_airspeed_m_s"] <= 11.5
     assert r["mean_ground_speed_m_s"] < 8.0
     assert r["flight_time_s"] > r["flight_time_budget_s"]
 
