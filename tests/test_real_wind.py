@@ -86,19 +86,23 @@ async def _set_params(url: str, params: dict[str, float]) -> dict[str, float]:
 
 
 TLOG_LISTENER = """
-import sys
+import signal, sys
 from pymavlink import mavutil
 conn = mavutil.mavlink_connection(sys.argv[1], source_system=250)
 conn.setup_logfile(sys.argv[2])
+signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
 conn.wait_heartbeat(timeout=30)
 conn.mav.request_data_stream_send(conn.target_system, 1, 0, 10, 1)
 print("listening", flush=True)
-while True:
-    conn.recv_match(blocking=True, timeout=0.5)
+try:
+    while True:
+        conn.recv_match(blocking=True, timeout=0.5)
+finally:
+    conn.logfile.close()
 """
-"""A ground station's .tlog: pymavlink on SITL's second MAVLink port, in a process of its own
-(in the test's, sharing the interpreter with MAVSDK's loop, it fell behind on a loaded machine
-and SITL's port stopped sending to it)."""
+"""A ground station's .tlog: pymavlink on SITL's second MAVLink port, in a process of its own,
+which closes the log when terminated (its buffered tail was lost otherwise: the .tlog stopped a
+minute of flight early)."""
 
 
 @contextlib.contextmanager
