@@ -94,8 +94,14 @@ class Forecast:
     cannot: bool
 
     @property
+    def breaches(self) -> set[str]:
+        """Which promises it breaks: "T", "V_max", "headway"."""
+        flags = (("T", self.over_t), ("V_max", self.over_v_max), ("headway", self.cannot))
+        return {name for name, broken in flags if broken}
+
+    @property
     def broken(self) -> bool:
-        return self.cannot or self.over_t or self.over_v_max
+        return bool(self.breaches)
 
 
 class WindWatch:
@@ -193,17 +199,21 @@ class WindWatch:
         return self.describe(f)
 
     def _material(self, f: Forecast) -> bool:
-        """Whether ``f`` is worth a line: a broken plan first seen; after a line, a plan that
-        fits again, breaks in another way, or meets a wind REWARN_WIND_M_S from the last line's
-        (the prediction alone drifts as the flight goes, where the airframe is faster or slower
-        through the air than its limits say: that is no news about the wind)."""
+        """Whether ``f`` is worth a line: a broken plan first seen; after a line, a breach the
+        last line did not say, a plan that fits again (within T itself: no line flickers about
+        T·(1 + BUDGET_RTOL)), or a wind REWARN_WIND_M_S from the last line's. The prediction
+        alone drifts as the flight goes, where the airframe is faster or slower through the air
+        than its limits say: that is no news about the wind."""
         last = self.said
         if last is None:
             return f.broken
-        if (f.over_t, f.over_v_max, f.cannot) != (last.over_t, last.over_v_max, last.cannot):
+        if not f.broken:
+            return last.broken and f.total_s <= self.budget_s
+        if f.breaches - last.breaches:
             return True
-        moved = np.linalg.norm(f.wind.velocity_m_s - last.wind.velocity_m_s)
-        return f.broken and moved > REWARN_WIND_M_S
+        return float(np.linalg.norm(f.wind.velocity_m_s - last.wind.velocity_m_s)) > (
+            REWARN_WIND_M_S
+        )
 
     def describe(self, f: Forecast) -> str:
         """The line for ``f`` (see ``update``)."""
