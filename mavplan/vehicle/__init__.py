@@ -278,7 +278,8 @@ def fly(
 
     with contextlib.suppress(KeyboardInterrupt):
         asyncio.run(main())
-    if result.upload is not None and result.upload.vehicle == "fixedwing":
+    fixed_wing = result.upload is not None and result.upload.vehicle == "fixedwing"
+    if fixed_wing and plan.scenario.wind.calm:  # in a planned wind each leg has its own airspeed
         note = held_speed_note(out, uav.v_max_m_s, result.upload.speed.effective_m_s)
         if note and result.end != "interrupted":
             say(f"warning: {note}")
@@ -304,20 +305,25 @@ HELD_FRACTION = 0.95
 
 
 def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> str | None:
-    """When a fixed wing's logged ground speed (its median over the samples above half the set
-    speed ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold
-    V_max and what to plan for instead; None otherwise."""
+    """When a fixed wing's logged speed (its median over the samples above half the set speed
+    ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold V_max and
+    what to plan for instead; None otherwise. The speed is the airspeed where the log has the
+    autopilot's wind estimate (in wind the ground speed is not what the aircraft holds), the
+    ground speed elsewhere."""
     import numpy as np
 
     from mavplan.flightlog import read_flight
 
-    speeds = read_flight(log_path).ground_speed_m_s
+    track = read_flight(log_path)
+    speeds, what = track.ground_speed_m_s, "median in flight"
+    if track.has_wind:
+        speeds, what = track.airspeed_m_s[np.isfinite(track.airspeed_m_s)], "median airspeed"
     flying = speeds[speeds > 0.5 * set_m_s]
     if not len(flying) or np.median(flying) >= HELD_FRACTION * set_m_s:
         return None
     held = float(np.median(flying))
     return (
-        f"the aircraft held {held:.1f} m/s (median in flight), not the {set_m_s:.1f} m/s it "
+        f"the aircraft held {held:.1f} m/s ({what}), not the {set_m_s:.1f} m/s it "
         f"was set to: it cannot hold V_max = {v_max_m_s:g} m/s and the flight took about "
         f"{v_max_m_s / held - 1:.0%} longer than planned; plan at the speed it holds "
         f"(uav.v_max_m_s: {math.floor(held):d})"
