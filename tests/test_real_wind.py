@@ -86,37 +86,52 @@ async def _set_params(url: str, params: dict[str, float]) -> dict[str, float]:
 
 
 TLOG_LISTENER = """
-import signal, sys
+import select, sys, time
 from pymavlink import mavutil
 conn = mavutil.mavlink_connection(sys.argv[1], source_system=250)
 conn.setup_logfile(sys.argv[2])
-signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
 conn.wait_heartbeat(timeout=30)
-conn.mav.request_data_stream_send(conn.target_system, 1, 0, 10, 1)
+for stream, hz in ((0, 0), (6, 10), (2, 2), (12, 2)):  # none; POSITION, EXT_STATUS, EXTRA3
+    conn.mav.request_data_stream_send(conn.target_system, 1, stream, hz, int(hz > 0))
 print("listening", flush=True)
-try:
-    while True:
-        conn.recv_match(blocking=True, timeout=0.5)
-finally:
-    conn.logfile.close()
+until, deadline, latest = None, None, 0.0
+while until is None or (latest < until and time.monotonic() < deadline):
+    msg = conn.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=0.2)
+    if msg is not None:
+        latest = msg.time_boot_ms / 1000.0
+    if until is None and select.select([sys.stdin], [], [], 0)[0]:
+        until, deadline = float(sys.stdin.readline()), time.monotonic() + 60.0
+conn.logfile.close()
 """
-"""A ground station's .tlog: pymavlink on SITL's second MAVLink port, in a process of its own,
-which closes the log when terminated (its buffered tail was lost otherwise: the .tlog stopped a
-minute of flight early)."""
+"""A ground station's .tlog: pymavlink on SITL's second MAVLink port (positions, mission state
+and the wind only), in a process of its own. Told the vehicle time of the flight's last sample,
+it reads on until it has logged it: on a loaded machine it lags seconds behind the vehicle, and
+stopped at once it lost the last minute of flight."""
 
 
 @contextlib.contextmanager
 def _tlog(instance: int, path: Path):
+    """Yields a function to call with the vehicle time (s) the .tlog must reach."""
     url = f"tcp:127.0.0.1:{5762 + 10 * instance}"
     listener = subprocess.Popen(
-        [sys.executable, "-c", TLOG_LISTENER, url, str(path)], stdout=subprocess.PIPE, text=True
+        [sys.executable, "-c", TLOG_LISTENER, url, str(path)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
     )
+
+    def finish(t_s: float) -> None:
+        listener.stdin.write(f"{t_s}\n")
+        listener.stdin.flush()
+        listener.wait(90)
+
     try:
         assert listener.stdout.readline().strip() == "listening"
-        yield
+        yield finish
     finally:
-        listener.terminate()
-        listener.wait(10)
+        if listener.poll() is None:
+            listener.kill()
+            listener.wait()
 
 
 @pytest.fixture(scope="module")
@@ -132,10 +147,11 @@ def flown(tmp_path_factory):
         watchdog.start()
         kept = asyncio.run(_set_params(ap.url, WIND_PARAMS))
         try:
-            with _tlog(ap.instance, d / "flight.tlog"):
+            with _tlog(ap.instance, d / "flight.tlog") as finish_tlog:
                 t0 = time.monotonic()
                 result = vehicle.fly(m, plan, ap.url, d / "flight.jsonl")
                 wall = time.monotonic() - t0
+                finish_tlog(float(flightlog.read_flight(d / "flight.jsonl").t_s[-1]))
         finally:
             watchdog.cancel()
         for log in ap.logs():
