@@ -183,10 +183,44 @@ def test_a_fixed_wing_at_its_airspeed_downwind_is_over_v_max(line_plan):
     assert "V_max = 10 m/s (+40%)" in line and "against T" not in line
 
 
+def test_a_fixed_wing_about_its_speed_tolerance_is_warned_once(line_plan):
+    # 0.3 and 0.8 m/s tailwinds by turns, 20 s each: 10.3 and 10.8 m/s over the ground, about
+    # V_max + 5 %
+    said = watch_flight(
+        line_plan, lambda t: Wind(0.8 if int(t // 20) % 2 else 0.3, 270.0), airspeed=10.0
+    )
+    assert len(said) == 1 and "m/s over the ground, V_max = 10 m/s" in said[0][1]
+
+
 def test_no_estimate_at_all_is_said_once(line_plan):
     said = watch_flight(line_plan, lambda t: None)
     assert len(said) == 1 and said[0][0] > NO_ESTIMATE_S
     assert said[0][1].startswith("note: no wind estimate from the autopilot")
+
+
+def test_a_fixed_wing_in_wind_holds_its_airspeed_not_its_ground_speed(line_plan, tmp_path):
+    """fly's held-speed note: real ArduPlane in 8 m/s held 19.8 m/s of its 20.2 through the air,
+    14.6 m/s over the ground."""
+    from mavplan.vehicle import held_speed_note
+
+    into_the_wind = samples_along(line_plan, Wind(5.4, 90.0), speed=14.6)
+    path = tmp_path / "flight.jsonl"
+    lines = []
+    for k in range(len(into_the_wind)):
+        w = flightlog.estimate(*into_the_wind.wind_m_s[k])
+        s = flightlog.FlightSample.at(
+            float(into_the_wind.t_s[k]), float(into_the_wind.lat_deg[k]),
+            float(into_the_wind.lon_deg[k]), 30.0, (14.6, 0.0), 1, w,
+        )  # fmt: skip
+        lines.append(s.to_json())
+    path.write_text("\n".join(lines) + "\n")
+    assert held_speed_note(path, 20.0, 20.2) is None
+    without = [
+        json.dumps({k: v for k, v in json.loads(x).items() if "wind" not in k and "air" not in k})
+        for x in lines
+    ]
+    path.write_text("\n".join(without) + "\n")
+    assert "the aircraft held 14.6 m/s (median in flight)" in held_speed_note(path, 20.0, 20.2)
 
 
 # ----------------------------------------------------------------------------- report

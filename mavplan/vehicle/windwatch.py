@@ -200,15 +200,17 @@ class WindWatch:
 
     def _material(self, f: Forecast) -> bool:
         """Whether ``f`` is worth a line: a broken plan first seen; after a line, a breach the
-        last line did not say, a plan that fits again (within T itself: no line flickers about
-        T·(1 + BUDGET_RTOL)), or a wind REWARN_WIND_M_S from the last line's. The prediction
-        alone drifts as the flight goes, where the airframe is faster or slower through the air
-        than its limits say: that is no news about the wind."""
+        last line did not say, a plan that fits again (within T and V_max themselves: no line
+        flickers about their tolerances), or a wind REWARN_WIND_M_S from the last line's. The
+        prediction alone drifts as the flight goes, where the airframe is faster or slower
+        through the air than its limits say: that is no news about the wind."""
         last = self.said
         if last is None:
             return f.broken
         if not f.broken:
-            return last.broken and f.total_s <= self.budget_s
+            g = f.top_ground_speed_m_s
+            within = f.total_s <= self.budget_s and (g is None or g <= self.v_max_m_s)
+            return last.broken and within
         if f.breaches - last.breaches:
             return True
         return float(np.linalg.norm(f.wind.velocity_m_s - last.wind.velocity_m_s)) > (
