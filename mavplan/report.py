@@ -295,7 +295,7 @@ def describe_wind(w: Wind) -> str:
     return Wind(round(w.speed_m_s, 1), round(w.from_deg) % 360).describe()
 
 
-def _wind_line(r: dict[str, Any]) -> str | None:
+def wind_summary(r: dict[str, Any]) -> str | None:
     """Planned against estimated wind; None when the plan is for still air and the log holds no
     estimate (a flight of before the wind)."""
     planned, est = Wind(**r["wind_planned"]), r["wind_estimated"]
@@ -343,7 +343,7 @@ def summary(report: dict[str, Any]) -> str:
         ),
         "MSE        " + ("inf" if r["mse"] is None else f"{r['mse']:.6g}"),
     ]
-    wind, air = _wind_line(r), _airspeed_line(r)
+    wind, air = wind_summary(r), _airspeed_line(r)
     if air:
         lines.insert(3, f"airspeed   {air}")
     if wind:
@@ -368,7 +368,7 @@ def _html(report: dict[str, Any], png: bytes) -> str:
             f"{r['max_ground_speed_m_s']:.2f} / "
             f"{_mean_speed(r)} m/s (V_max {r['v_max_m_s']:g} m/s)",
         ),
-        *((("wind", w),) if (w := _wind_line(r)) else ()),
+        *((("wind", w),) if (w := wind_summary(r)) else ()),
         *((("airspeed", a),) if (a := _airspeed_line(r)) else ()),
         (
             "flight time",

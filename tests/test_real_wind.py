@@ -52,9 +52,10 @@ SPEEDUP = 20.0
 SESSION_TIMEOUT_S = 300.0
 """Wall seconds the SITL lives: a flight that never ends fails on the lost link instead of
 hanging the suite (the flight takes under a minute)."""
-SPEED_TOL_M_S = 1.0
-DIRECTION_TOL_DEG = 15.0
-"""How near the EKF's mean estimate over the legs lies to SITL's wind (measured: see report)."""
+SPEED_TOL_M_S = 0.5
+DIRECTION_TOL_DEG = 6.0
+"""How near the EKF's mean estimate over the legs lies to SITL's wind: measured 7.86-7.87 m/s
+from 42.9° in every log of five flights (0.13 m/s and 2.1° off)."""
 
 
 def calm_plan():
