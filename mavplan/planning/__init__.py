@@ -19,6 +19,7 @@ the true radii, so ``visited`` lists the true disks it enters.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
@@ -46,8 +47,10 @@ def _methods() -> dict[str, Callable[..., Plan]]:
 def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) -> Plan:
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
-    turn radius ρ > 0 the Dubins greedy (turning.py). In a wind both solvers run Algorithm 1
-    as written, with (P4) in the wind by Clarabel (``"fast"``) or cvxpy."""
+    turn radius ρ > 0 the Dubins greedy (turning.py). In a wind ``"cvxpy"`` runs Algorithm 1 as
+    written with costs in time and cvxpy's (P4) in the wind; ``"fast"`` the best of the same
+    with Clarabel's (P4), the fast greedy fitted to the wind and its still-air plan cut short
+    to fit (windfit.py)."""
     if scenario.uav.turn_radius_m > 0:
         if solver != "fast":
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
@@ -62,11 +65,28 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
         from mavplan.planning.fastgreedy import plan_fast_greedy
 
         return plan_fast_greedy(scenario, **options)
+    if solver == "fast":
+        return _plan_fast_greedy_in_wind(scenario, **options)
     if solver in ("fast", "cvxpy"):
         from mavplan.planning.greedy import plan_greedy
 
         return plan_greedy(scenario, solver=solver, **options)
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
+
+
+def _plan_fast_greedy_in_wind(scenario: Scenario, **options: Any) -> Plan:
+    from mavplan.planning.fastgreedy import plan_fast_greedy
+    from mavplan.planning.greedy import plan_greedy
+    from mavplan.planning.windfit import best_of, cut_to_fit, fit_to_wind
+
+    t0 = time.perf_counter()
+    still = plan_fast_greedy(replace(scenario, wind=CALM), **options)
+    plans = {
+        "priced": plan_greedy(scenario, solver="fast", **options),
+        "fitted": fit_to_wind(scenario, "greedy", lambda sc: plan_fast_greedy(sc, **options)),
+        "cut": cut_to_fit(scenario, "greedy", still),
+    }
+    return best_of(plans, time.perf_counter() - t0)
 
 
 def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options: Any) -> Plan:

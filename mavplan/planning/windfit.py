@@ -97,6 +97,35 @@ def fit_to_wind(
     return _in_wind(scenario, method, plan, time.perf_counter() - t0, stats)
 
 
+def cut_to_fit(scenario: Scenario, method: str, plan: Plan) -> Plan:
+    """A still-air polyline cut short to fit T in ``scenario``'s wind: its longest prefix of
+    waypoints, then straight to the end, whose flight fits, re-placed by (P4) in the wind."""
+    timer, p = scenario.leg_timer(), plan.waypoints_m
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
+    for m in range(len(p) - 1, 0, -1):
+        cut = np.vstack((p[:m], p[-1:]))
+        if timer.path_time(cut) <= scenario.uav.flight_time_s:
+            break
+    still = finish_plan(
+        replace(scenario, wind=CALM, uav=replace(scenario.uav, flight_time_s=math.inf)),
+        method,
+        cut,
+        [*labels[:m], None],
+        plan.runtime_s,
+        dict(plan.stats),
+    )
+    return _in_wind(scenario, method, still, plan.runtime_s, dict(plan.stats))
+
+
+def best_of(plans: dict[str, Plan], runtime_s: float) -> Plan:
+    """The plan of most weight, then least flight time, of ``plans`` (named by how they were
+    made: its ``wind_plan`` stat), with the time all of them took."""
+    name, best = max(plans.items(), key=lambda kv: (kv[1].weight, -kv[1].duration_s))
+    stats = {**best.stats, "wind_plan": name, **{f"k_{n}": p.k for n, p in plans.items()}}
+    return replace(best, runtime_s=runtime_s, stats=stats)
+
+
 def time_in_wind(scenario: Scenario, method: str, plan: Plan) -> Plan:
     """A visit-all (min-time) still-air plan, timed in ``scenario``'s wind: T becomes that."""
     t0 = time.perf_counter()
