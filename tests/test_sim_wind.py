@@ -11,6 +11,7 @@ checked on the built-in only (test_px4_*).
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -49,7 +50,9 @@ COPTER = Setup("arducopter", Wind(5.0, 45.0), 8.0, 30.0, 500.0)
 """At 30 m SITL's wind is 5·sqrt(30/60) = 3.5 m/s: the quad reaches 8 m/s downwind and across,
 not upwind."""
 PLANE = Setup("arduplane", Wind(8.0, 45.0), 22.0, 100.0, 1500.0)
-GUSTY_PLANE = Setup("arduplane", Wind(8.0, 45.0), 22.0, 100.0, 1500.0, gust_m_s=3.0)
+GUSTY_COPTER = dataclasses.replace(COPTER, gust_m_s=3.0)
+GUSTY_PLANE = dataclasses.replace(PLANE, gust_m_s=3.0)
+"""SIM_WIND_TURB 3 m/s on the same flights."""
 QUAD_LIMIT_M_S = 10.3
 """ArduCopter SITL quad's top airspeed (measured: 6.76 m/s upwind at 30 m, 5.31 at 70 m, in
 5 m/s)."""
@@ -129,18 +132,22 @@ def fly(side: str, s: Setup) -> Flight:
 SIDES = ["builtin", pytest.param("sitl", marks=pytest.mark.sitl)]
 
 
-@pytest.fixture(scope="module", params=SIDES)
-def copter(request) -> Flight:
-    if request.param == "sitl":
-        sitl.build_dir(COPTER.name)
-    return fly(request.param, COPTER)
+def _flight(setup: Setup):
+    """A module fixture: the flight of ``setup`` on each side."""
+
+    @pytest.fixture(scope="module", params=SIDES)
+    def flight(request) -> Flight:
+        if request.param == "sitl":
+            sitl.build_dir(setup.name)
+        return fly(request.param, setup)
+
+    return flight
 
 
-@pytest.fixture(scope="module", params=SIDES)
-def plane(request) -> Flight:
-    if request.param == "sitl":
-        sitl.build_dir(PLANE.name)
-    return fly(request.param, PLANE)
+copter = _flight(COPTER)
+plane = _flight(PLANE)
+gusty_copter = _flight(GUSTY_COPTER)
+gusty_plane = _flight(GUSTY_PLANE)
 
 
 def _leg(f: Flight, rows: list, name: str, col: int) -> np.ndarray:
@@ -150,10 +157,12 @@ def _leg(f: Flight, rows: list, name: str, col: int) -> np.ndarray:
     return f.rec.between(rows, t0 + 15.0, t1 - 8.0)[:, col]
 
 
+def _ground_speeds(f: Flight, name: str) -> np.ndarray:
+    return np.hypot(_leg(f, f.rec.position, name, 4), _leg(f, f.rec.position, name, 5))
+
+
 def _ground_speed(f: Flight, name: str) -> float:
-    return float(
-        np.mean(np.hypot(_leg(f, f.rec.position, name, 4), _leg(f, f.rec.position, name, 5)))
-    )
+    return float(np.mean(_ground_speeds(f, name)))
 
 
 # ========================================================================== multirotor
@@ -169,12 +178,16 @@ def test_copter_upwind_makes_its_top_airspeed_less_the_wind_at_its_height(copter
     assert _ground_speed(copter, "up") == pytest.approx(QUAD_LIMIT_M_S - wind_here, abs=0.15)
 
 
-def test_arducopter_has_no_wind_estimate_and_reports_ground_speed_as_airspeed(copter):
-    """Real: WIND 0 m/s from −180° all flight; VFR_HUD airspeed = groundspeed (within 0.02)."""
+def test_arducopter_has_no_wind_estimate_and_reports_its_speed_as_airspeed(copter):
+    """Real: WIND 0 m/s from −180° all flight; VFR_HUD airspeed = its speed in the air with
+    no wind estimate, the 3-D one: 2.5 m/s climbing at WPNAV_SPEED_UP, the groundspeed on the
+    legs (within 0.02 m/s)."""
     wind = np.array(copter.rec.wind)
     assert len(wind) and np.all(wind[:, 2] == 0.0) and np.all(wind[:, 1] == -180.0)
     hud = np.array(copter.rec.hud)
-    assert np.max(np.abs(hud[:, 1] - hud[:, 2])) < 0.05
+    assert np.max(np.abs(hud[:, 1] - np.hypot(hud[:, 2], hud[:, 3]))) < 0.1
+    climbing = hud[(hud[:, 0] > copter.t_armed) & (hud[:, 0] < copter.legs["down"][0])]
+    assert np.max(climbing[:, 1] - climbing[:, 2]) > 2.0
 
 
 # ========================================================================== fixed wing
@@ -194,17 +207,148 @@ def test_plane_ground_speed_is_its_airspeed_plus_or_minus_the_wind(plane):
     assert across == pytest.approx(math.sqrt(((down + up) / 2.0) ** 2 - wind**2), abs=0.6)
     hud = np.array(plane.rec.hud)
     flying = hud[hud[:, 0] > plane.legs["down"][0]]
-    assert np.max(flying[:, 2] - flying[:, 1]) > wind - 1.0  # downwind ground speed > airspeed
-    assert np.min(flying[:, 2] - flying[:, 1]) < -(wind - 1.0)
+    # VFR_HUD: groundspeed over airspeed (equivalent, so 1.5 m/s under the true one here) by
+    # 9.4 m/s downwind and under it by 6.5 upwind (real)
+    assert np.max(flying[:, 2] - flying[:, 1]) > wind - 2.0
+    assert np.min(flying[:, 2] - flying[:, 1]) < -(wind - 2.0)
+
+
+def _settled_wind_estimate(f: Flight) -> None:
+    wind = np.array(f.rec.wind)
+    assert wind[0, 2] == 0.0
+    settled = wind[wind[:, 0] > f.t_armed + 40.0]
+    assert len(settled)
+    assert np.all(np.abs(settled[:, 2] - PLANE.wind.speed_m_s) < 1.2)
+    off = (settled[:, 1] - PLANE.wind.from_deg + 180.0) % 360.0 - 180.0
+    assert np.all(np.abs(off) < 8.0)
+
+
+# ========================================================================== PX4 (source only)
+PX4_SPEEDUP = 5.0
+"""WIND_COV's 10 Hz of simulated time stays under the built-in's 100 Hz of wall time."""
+
+
+def _px4_flight(vehicle: str, wind: Wind, seconds: float) -> wp.Record:
+    """The built-in PX4 ``vehicle`` in ``wind``: ``seconds`` of simulated time from the
+    take-off (TAKEOFF mode, then armed), on its API port's own streams."""
+    port = free_udp_port()
+    home = (47.397742, 8.545594, 488.0)
+    with SimVehicle(
+        autopilot="px4",
+        vehicle=vehicle,
+        url=f"udpout://127.0.0.1:{port}",
+        speedup=PX4_SPEEDUP,
+        home=home,
+        heading_deg=wind.from_deg,
+        wind=wind,
+    ) as sim:
+        assert sim.wait_for(lambda st: st.ready, 30.0)
+        p = wp.Probe(f"udpin:0.0.0.0:{port}", home)
+        try:
+            p.wait(lambda: bool(p.rec.position), 20.0, "position")
+            p.set_param("MIS_TAKEOFF_ALT", 80.0)  # above SITL's weaker wind near the ground
+            assert p.command(wp.MAV_CMD_DO_SET_MODE, 1, 4, 2) == 0  # AUTO.TAKEOFF
+            assert p.command(wp.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+            t_end = p.t + seconds
+            p.wait(lambda: p.t > t_end, 60.0, "flight")
+            p.rec.texts.append(f"WIND_COV every {p.interval_us(231)} us")
+        finally:
+            p.close()
+    return p.rec
+
+
+@pytest.fixture(scope="module")
+def px4_plane() -> wp.Record:
+    return _px4_flight("fixedwing", Wind(8.0, 45.0), 100.0)
+
+
+def test_px4_plane_sends_wind_cov_once_its_airspeed_fusion_runs_with_the_wind_ned(px4_plane):
+    """PX4 1.17 (EKF2 + WIND_COV.hpp): no WIND_COV before airspeed fusion (in the air, above
+    EKF2_ARSP_THR 8 m/s); then wind_x, wind_y = the air's north and east velocity, 10 Hz on
+    the onboard (API) link. 8 m/s from 45° blows towards the south-west: both −5.66 m/s."""
+    rec = px4_plane
+    cov = np.array(rec.wind_cov)
+    assert len(cov), "no WIND_COV"
+    pos = np.array(rec.position)
+    first = cov[0, 0]
+    before = pos[pos[:, 0] <= first]
+    assert np.hypot(before[-1, 4], before[-1, 5]) > 8.0  # only once it flies fast enough
+    assert np.all(before[:-5, 3] < 1.0)  # it has just left the ground
+    high = cov[cov[:, 0] > pos[pos[:, 3] > 70.0, 0][0]]  # above 60 m SITL's wind is in full
+    assert high[-1, 1:] == pytest.approx([-8.0 / math.sqrt(2)] * 2, abs=0.05)
+    assert "WIND_COV every 100000 us" in rec.texts
+
+
+def test_px4_multirotor_has_no_wind_estimate_and_no_airspeed_sensor():
+    """PX4 1.17 without EKF2_DRAG_CTRL estimates no wind on a multirotor (no WIND_COV), and
+    its VFR_HUD airspeed is NaN without an airspeed sensor (VFR_HUD.hpp)."""
+    rec = _px4_flight("multirotor", Wind(5.0, 45.0), 10.0)
+    assert not rec.wind_cov
+    hud = np.array(rec.hud)
+    assert len(hud) and np.all(np.isnan(hud[:, 1])) and np.all(np.isfinite(hud[:, 2]))
+
+
+def test_px4_plane_reads_calibrated_airspeed_while_its_ground_speed_carries_the_wind(px4_plane):
+    """PX4's VFR_HUD airspeed is the sensor's calibrated airspeed (FW_AIRSPD_TRIM 15), its
+    groundspeed that of the local position: they differ by the wind along the track."""
+    hud = np.array(px4_plane.hud)
+    flying = hud[hud[:, 0] > hud[-1, 0] - 40.0]
+    assert np.median(flying[:, 1]) == pytest.approx(15.0, abs=0.5)
+    assert np.ptp(flying[:, 2]) > 10.0  # circling: downwind 8 m/s over, upwind 8 under
+
+
+# ========================================================================== command line
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (
+            ["--wind-speed-m-s", "-1", "--wind-from-deg", "0"],
+            "--wind-speed-m-s must be a number >= 0",
+        ),
+        (
+            ["--wind-speed-m-s", "nan", "--wind-from-deg", "0"],
+            "--wind-speed-m-s must be a number >= 0",
+        ),
+        (["--wind-speed-m-s", "5", "--wind-from-deg", "inf"], "--wind-from-deg must be a compass"),
+        (["--wind-speed-m-s", "5"], "give --wind-speed-m-s and --wind-from-deg together"),
+        (["--wind-gust-m-s", "-2"], "--wind-gust-m-s must be a number >= 0"),
+    ],
+)
+def test_sim_refuses_a_bad_wind_in_one_line(argv, says, capsys):
+    from mavplan.cli import main
+
+    url = f"udpout://127.0.0.1:{free_udp_port()}"
+    assert main(["sim", "--home", "47.38,8.52,488", "--url", url, *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and len(err.splitlines()) == 1
 
 
 def test_arduplane_wind_estimate_says_where_the_wind_comes_from_once_settled(plane):
     """Real: 0 m/s on the ground; 40 s after arming and on, 7.3-8.7 m/s from 39-46° (in 8 m/s
     from 45°); WIND.direction is where it comes from."""
-    wind = np.array(plane.rec.wind)
-    assert wind[0, 2] == 0.0
-    settled = wind[wind[:, 0] > plane.t_armed + 40.0]
-    assert len(settled)
-    assert np.all(np.abs(settled[:, 2] - PLANE.wind.speed_m_s) < 1.2)
-    off = (settled[:, 1] - PLANE.wind.from_deg + 180.0) % 360.0 - 180.0
-    assert np.all(np.abs(off) < 8.0)
+    _settled_wind_estimate(plane)
+
+
+# ========================================================================== gusts
+def test_copter_in_gusts_rejects_them_until_it_flies_at_its_airspeed_limit(gusty_copter):
+    """Real, SIM_WIND_TURB 3: ground speed σ 0.04 m/s downwind and 0.10 across, means 7.98 and
+    7.97 kept; upwind at its limit σ 0.23 and the mean down to 6.49 from 6.76."""
+    f = gusty_copter
+    for name in ("down", "across"):
+        assert _ground_speed(f, name) == pytest.approx(COPTER.speed_m_s, abs=0.15), name
+        assert np.std(_ground_speeds(f, name)) < 0.2, name
+    wind_here = COPTER.wind.speed_m_s * math.sqrt(COPTER.alt_m / 60.0)
+    assert _ground_speed(f, "up") == pytest.approx(QUAD_LIMIT_M_S - wind_here - 0.15, abs=0.3)
+    assert 0.1 < np.std(_ground_speeds(f, "up")) < 0.45
+
+
+def test_plane_in_gusts_jitters_about_the_same_speeds(gusty_plane):
+    """Real, SIM_WIND_TURB 3: ground speed σ 0.72-0.84 m/s on each leg, airspeed reading σ
+    1.02-1.10, half of downwind less upwind 7.81 (8 m/s of wind), the estimate as settled."""
+    f = gusty_plane
+    down, up = _ground_speed(f, "down"), _ground_speed(f, "up")
+    assert (down - up) / 2.0 == pytest.approx(GUSTY_PLANE.wind.speed_m_s, abs=0.6)
+    for name in ("down", "up", "across"):
+        assert 0.4 < np.std(_ground_speeds(f, name)) < 1.3, name
+        assert 0.6 < np.std(_leg(f, f.rec.hud, name, 1)) < 1.6, name
+    _settled_wind_estimate(f)

@@ -24,6 +24,7 @@ MAV_CMD_DO_REPOSITION = 192
 MAV_CMD_NAV_TAKEOFF = 22
 MAV_CMD_COMPONENT_ARM_DISARM = 400
 MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_GET_MESSAGE_INTERVAL = 510
 MAV_CMD_SET_MESSAGE_INTERVAL = 511
 
 
@@ -33,8 +34,8 @@ class Record:
 
     position: list[tuple[float, ...]] = field(default_factory=list)
     """t, x east m, y north m, rel alt m, vx east, vy north (m/s)."""
-    hud: list[tuple[float, float, float]] = field(default_factory=list)
-    """t, airspeed, groundspeed (m/s)."""
+    hud: list[tuple[float, float, float, float]] = field(default_factory=list)
+    """t, airspeed, groundspeed, climb (m/s)."""
     wind: list[tuple[float, float, float]] = field(default_factory=list)
     """t, WIND.direction (deg), WIND.speed (m/s) — ArduPilot."""
     wind_cov: list[tuple[float, float, float]] = field(default_factory=list)
@@ -58,6 +59,8 @@ class Probe:
         self.alt = 0.0
         self.heartbeat = None
         self._acks: dict[int, int] = {}
+        self.intervals: dict[int, int] = {}
+        """MESSAGE_INTERVAL answers: message id -> interval (µs)."""
 
     def close(self) -> None:
         self.conn.close()
@@ -85,7 +88,7 @@ class Probe:
                     (self.t, float(x), float(y), self.alt, msg.vy / 100.0, msg.vx / 100.0)
                 )
         elif kind == "VFR_HUD":
-            self.rec.hud.append((self.t, msg.airspeed, msg.groundspeed))
+            self.rec.hud.append((self.t, msg.airspeed, msg.groundspeed, msg.climb))
         elif kind == "WIND":
             self.rec.wind.append((self.t, msg.direction, msg.speed))
         elif kind == "WIND_COV":
@@ -94,6 +97,8 @@ class Probe:
             self.rec.texts.append(msg.text)
         elif kind == "HEARTBEAT" and msg.autopilot != 8:
             self.heartbeat = msg
+        elif kind == "MESSAGE_INTERVAL":
+            self.intervals[msg.message_id] = msg.interval_us
         elif kind == "COMMAND_ACK":
             self._acks[msg.command] = msg.result
 
@@ -141,8 +146,11 @@ class Probe:
         """Every ArduPilot stream group at ``rate_hz`` (as MAVProxy asks)."""
         self.conn.mav.request_data_stream_send(self.conn.target_system, 1, 0, int(rate_hz), 1)
 
-    def message_interval(self, msg_id: int, rate_hz: float) -> int:
-        return self.command(MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / rate_hz)
+    def interval_us(self, msg_id: int) -> int:
+        """The interval the vehicle streams ``msg_id`` at (GET_MESSAGE_INTERVAL), µs."""
+        assert self.command(MAV_CMD_GET_MESSAGE_INTERVAL, msg_id) == 0
+        self.wait(lambda: msg_id in self.intervals, 5.0, "MESSAGE_INTERVAL")
+        return self.intervals[msg_id]
 
     def reposition(self, x: float, y: float, alt_rel: float) -> int | None:
         """DO_REPOSITION (COMMAND_INT, relative altitude) to local (x, y): its MAV_RESULT, or

@@ -17,7 +17,7 @@ import math
 from mavplan.atmosphere import eas2tas, isa
 from mavplan.mission import MAV_CMD_NAV_TAKEOFF
 from mavplan.sim import dynamics as dyn
-from mavplan.sim.air import RESPONSE_S, Air
+from mavplan.sim.air import Air
 from mavplan.sim.airframes import FixedWingPilot, MultirotorPilot
 from mavplan.sim.autopilots import (
     MAV_RESULT_ACCEPTED,
@@ -63,8 +63,6 @@ class FlightController:
         self.home_alt_m = home_alt_m  # AMSL: the air's density makes airspeeds true ones
         self.air = air
         """The moving air, or None: still air, and no airspeed limit on a multirotor."""
-        self.air_now = (0.0, 0.0)
-        """The true air's velocity at the vehicle (east, north m/s), turbulence included."""
         self.s = dyn.State()
         self.wind_estimator = WindEstimator(flavour)
         self.t = 0.0
@@ -108,9 +106,9 @@ class FlightController:
 
     @property
     def measured_airspeed_m_s(self) -> float:
-        """The true airspeed against the air at the vehicle, turbulence included (m/s)."""
-        s = self.s
-        return math.hypot(s.vx - self.air_now[0], s.vy - self.air_now[1])
+        """The true airspeed a pitot reads, turbulence included (m/s)."""
+        error = self.air.pitot_error_m_s if self.air is not None else 0.0
+        return self.s.airspeed + error
 
     @property
     def limits(self) -> Limits:
@@ -324,12 +322,10 @@ class FlightController:
             self.track.append((self.t, s.x, s.y, s.z, s.vx, s.vy, s.vz))
 
     def _blow(self, dt: float) -> None:
-        """The air at the vehicle now, and the part of it the airframe has taken up."""
+        """The air the vehicle is carried by now."""
         s = self.s
         air = self.air.step(dt, s.z - self.home[2], not s.on_ground)
-        self.air_now = (float(air[0]), float(air[1]))
-        k = 1.0 - math.exp(-dt / RESPONSE_S)
-        dyn.carry(s, (s.wx + k * (air[0] - s.wx), s.wy + k * (air[1] - s.wy)))
+        dyn.carry(s, (float(air[0]), float(air[1])))
 
     def _fly(self, dt: float) -> Task | None:
         """Fly the current task for one step; returns it if it is finished."""

@@ -174,7 +174,7 @@ class SimVehicle:
             raise InputError(f"--loss must be a fraction within [0, 1), got {loss!r}")
         if boot_s is not None and not (math.isfinite(boot_s) and boot_s >= 0):
             raise InputError(f"boot_s must be a non-negative number, got {boot_s!r}")
-        air = _air(wind, gust_m_s, seed)
+        air = _air(wind, gust_m_s, seed, vehicle)
         parse_url(url)
         if gcs_url is not None:
             parse_url(gcs_url, "--gcs-url")
@@ -431,16 +431,16 @@ class SimVehicle:
                 self.fc.mission.load([_nav_item(self, it) for it in items])
 
 
-def _air(wind: Wind | None, gust_m_s: float, seed: int) -> Air | None:
-    """The moving air of a vehicle given ``wind`` and ``gust_m_s``, or None for still air;
-    InputError on a bad value."""
+def _air(wind: Wind | None, gust_m_s: float, seed: int, vehicle: str) -> Air | None:
+    """The moving air of a ``vehicle`` given ``wind`` and ``gust_m_s``, or None for still
+    air; InputError on a bad value."""
     if wind is not None:
         wind.validate("--wind")
     if not (is_number(gust_m_s) and math.isfinite(gust_m_s) and gust_m_s >= 0.0):
         raise InputError(f"--wind-gust-m-s must be a number >= 0 (m/s), got {gust_m_s!r}")
     if wind is None and gust_m_s == 0.0:
         return None
-    return Air(wind or CALM, float(gust_m_s), seed)
+    return Air(wind or CALM, float(gust_m_s), seed, vehicle)
 
 
 def _nav_item(v: SimVehicle, it: RawItem) -> NavItem:
