@@ -21,6 +21,8 @@ import wind_probe as wp
 
 import sitl
 from mavplan.sim import SimVehicle, free_udp_port
+from mavplan.sim import dynamics as dyn
+from mavplan.sim.air import GUST_CARRIED, Air
 from mavplan.wind import Wind
 
 HOME = (-35.363262, 149.165237, 584.0)
@@ -297,6 +299,65 @@ def test_px4_plane_reads_calibrated_airspeed_while_its_ground_speed_carries_the_
     assert np.ptp(flying[:, 2]) > 10.0  # circling: downwind 8 m/s over, upwind 8 under
 
 
+@contextlib.contextmanager
+def _px4_plane(side: str):
+    """PX4's fixed wing in still air (SIH has no wind): yields a probe connected to its API
+    port."""
+    home = (47.397742, 8.545594, 488.0)
+    if side == "sitl":
+        with sitl.autopilot("px4-plane", home, speedup=PX4_SPEEDUP) as ap:
+            probe = wp.Probe(f"udpin:0.0.0.0:{14540 + ap.instance}", ap.home)
+            try:
+                yield probe
+            finally:
+                probe.close()
+        return
+    port = free_udp_port()
+    with SimVehicle(
+        autopilot="px4",
+        vehicle="fixedwing",
+        url=f"udpout://127.0.0.1:{port}",
+        speedup=PX4_SPEEDUP,
+        home=home,
+    ) as sim:
+        assert sim.wait_for(lambda st: st.ready, 30.0)
+        probe = wp.Probe(f"udpin:0.0.0.0:{port}", home)
+        try:
+            yield probe
+        finally:
+            probe.close()
+
+
+@pytest.fixture(scope="module", params=SIDES)
+def px4_launch(request) -> tuple[wp.Record, float]:
+    """A PX4 plane's take-off in still air: its record and the time it was told to arm."""
+    if request.param == "sitl":
+        sitl.build_dir("px4-plane")
+    with _px4_plane(request.param) as p:
+        p.wait(lambda: bool(p.rec.position), 30.0, "position")
+        t_ground = p.t + 3.0
+        p.wait(lambda: p.t > t_ground, 30.0, "standing")
+        t_arm = p.t
+        assert p.command(wp.MAV_CMD_DO_SET_MODE, 1, 4, 2) == 0  # AUTO.TAKEOFF
+        assert p.command(wp.MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+        t_end = t_arm + 40.0
+        p.wait(lambda: p.t > t_end, 120.0, "take-off")
+        return p.rec, t_arm
+
+
+def test_px4_plane_sends_wind_cov_from_its_launch_past_8_m_s_of_airspeed(px4_launch):
+    """Real SIH airplane: no WIND_COV standing; the first during its launch (EKF2_ARSP_THR
+    8 m/s of airspeed), at 6.0 and 12.1 m/s of ground speed and 0.0 and 0.6 m up in two
+    launches (the stream thinned by the load); then |wind| within 1.1 m/s in still air."""
+    rec, t_arm = px4_launch
+    cov = np.array(rec.wind_cov)
+    assert len(cov) and cov[0, 0] > t_arm
+    pos = np.array(rec.position)
+    at = pos[pos[:, 0] <= cov[0, 0]][-1]
+    assert 4.0 < math.hypot(at[4], at[5]) < 14.0 and at[3] < 5.0
+    assert np.max(np.hypot(cov[:, 1], cov[:, 2])) < 2.0
+
+
 # ========================================================================== command line
 @pytest.mark.parametrize(
     ("argv", "says"),
@@ -352,3 +413,31 @@ def test_plane_in_gusts_jitters_about_the_same_speeds(gusty_plane):
         assert 0.4 < np.std(_ground_speeds(f, name)) < 1.3, name
         assert 0.6 < np.std(_leg(f, f.rec.hud, name, 1)) < 1.6, name
     _settled_wind_estimate(f)
+
+
+# ========================================================================== the models
+def test_a_multirotor_reaches_what_its_airspeed_allows_along_the_command():
+    wind = tuple(Wind(5.0, 0.0).velocity_m_s)  # from the north: the air moves south
+    assert dyn.reachable(0.0, 8.0, wind, 10.3) == pytest.approx((0.0, 5.3))  # upwind
+    assert dyn.reachable(0.0, -8.0, wind, 10.3) == (0.0, -8.0)  # downwind: within reach
+    across = dyn.reachable(8.0, 0.0, wind, 10.3)
+    assert across == (8.0, 0.0)  # sqrt(8² + 5²) = 9.4 <= 10.3
+    assert dyn.reachable(3.0, 4.0, wind, math.inf) == (3.0, 4.0)  # still air: as commanded
+
+
+def test_the_air_is_steady_above_60_m_weaker_below_and_its_gusts_seeded():
+    wind = Wind(8.0, 45.0)
+    air = Air(wind, 0.0, 0, "fixedwing")
+    assert air.steady(100.0) == pytest.approx(wind.velocity_m_s)
+    assert air.steady(15.0) == pytest.approx(0.5 * wind.velocity_m_s)
+    assert air.steady(0.0) == pytest.approx([0.0, 0.0])
+
+    def gusts(seed: int) -> np.ndarray:
+        a = Air(wind, 3.0, seed, "fixedwing")
+        return np.array([a.step(0.02, 100.0, True) for _ in range(20000)]) - wind.velocity_m_s
+
+    first, again, other = gusts(1), gusts(1), gusts(2)
+    assert np.array_equal(first, again) and not np.array_equal(first, other)
+    assert np.std(first, axis=0) == pytest.approx([GUST_CARRIED["fixedwing"] * 3.0] * 2, rel=0.2)
+    on_ground = Air(wind, 3.0, 1, "fixedwing").step(0.02, 0.0, False)
+    assert on_ground == pytest.approx([0.0, 0.0])

@@ -313,7 +313,7 @@ class FlightController:
             dyn.step_unpowered(self.s, dt)
         self.land_detector.update()
         s = self.s
-        self.wind_estimator.update(dt, (s.wx, s.wy), s.airspeed, self.armed and not s.on_ground)
+        self.wind_estimator.update(dt, (s.wx, s.wy), s.airspeed, self.armed, not s.on_ground)
         if done is not None and done is self.task:
             self._task_done(done)
         if self.t >= self._next_track:

@@ -13,7 +13,10 @@ WIND_COV (PX4) message carries, and when it has one.
   and sideslip fusion, rc.fw_defaults; a multirotor needs EKF2_DRAG_CTRL, off by default) and
   publishes it (topic ``wind``, so WIND_COV) only while it does. Its wind states start from a
   reset to velocity minus airspeed along the heading (resetWindUsingAirspeed), so close to the
-  true wind at once. Not measured: SIH has no wind; this follows the source.
+  true wind at once (SIH has no wind: the value follows the source). Measured on SIH's
+  airplane in still air: the first WIND_COV as its launch passes 8.6 m/s of airspeed, still
+  on the ground, then |wind| within 1.1 m/s; on the API link its spacing 0.08..0.55 s (the
+  10 Hz of the onboard mode, thinned by a loaded machine).
 """
 
 from __future__ import annotations
@@ -37,13 +40,17 @@ class WindEstimator:
         self.estimate: tuple[float, float] | None = (0.0, 0.0) if ardupilot else None
         """None while the autopilot has none to publish (PX4 before its airspeed fusion)."""
 
-    def update(self, dt: float, wind: tuple[float, float], airspeed: float, flying: bool) -> None:
+    def update(
+        self, dt: float, wind: tuple[float, float], airspeed: float, armed: bool, airborne: bool
+    ) -> None:
         """One step of ``dt`` s in ``wind`` (the air the vehicle moves with), at ``airspeed``."""
-        if self.f.vehicle != "fixedwing" or not flying:
+        if self.f.vehicle != "fixedwing" or not armed:
             return
         if self.f.autopilot == "px4":
             if self.estimate is not None or airspeed > PX4_ARSP_THR_M_S:
                 self.estimate = wind
+            return
+        if not airborne:
             return
         k = 1.0 - math.exp(-dt / ARDUPLANE_SETTLE_S)
         e = self.estimate
