@@ -423,6 +423,8 @@ def test_a_multirotor_reaches_what_its_airspeed_allows_along_the_command():
     across = dyn.reachable(8.0, 0.0, wind, 10.3)
     assert across == (8.0, 0.0)  # sqrt(8² + 5²) = 9.4 <= 10.3
     assert dyn.reachable(3.0, 4.0, wind, math.inf) == (3.0, 4.0)  # still air: as commanded
+    gale = tuple(Wind(12.0, 0.0).velocity_m_s)  # stronger than its 10.3 m/s: it drifts south
+    assert dyn.reachable(0.0, 0.0, gale, 10.3) == pytest.approx((0.0, -1.7))
 
 
 def test_the_air_is_steady_above_60_m_weaker_below_and_its_gusts_seeded():

@@ -62,16 +62,22 @@ def reachable(
 ) -> tuple[float, float]:
     """The ground velocity (m/s) along (vx, vy), no faster than it, that an airspeed of at most
     ``airspeed_max`` makes good in ``wind`` (east, north m/s): the command itself when it is
-    within reach, else the fastest along its direction (none against a wind too strong)."""
+    within reach, else the fastest along its direction; against a wind too strong for any,
+    the reachable velocity nearest the command (it drifts)."""
     speed = math.hypot(vx, vy)
     wx, wy = wind
-    if math.hypot(vx - wx, vy - wy) <= airspeed_max or speed == 0.0:
+    off = math.hypot(vx - wx, vy - wy)
+    if off <= airspeed_max:
         return vx, vy
-    ux, uy = vx / speed, vy / speed
-    along = ux * wx + uy * wy
-    disc = airspeed_max**2 - (wx * wx + wy * wy) + along * along
-    reach = max(0.0, along + math.sqrt(disc)) if disc >= 0.0 else 0.0
-    return ux * reach, uy * reach
+    if speed > 0.0:
+        ux, uy = vx / speed, vy / speed
+        along = ux * wx + uy * wy
+        disc = airspeed_max**2 - (wx * wx + wy * wy) + along * along
+        reach = along + math.sqrt(disc) if disc >= 0.0 else -1.0
+        if reach >= 0.0:
+            return ux * reach, uy * reach
+    k = airspeed_max / off
+    return wx + k * (vx - wx), wy + k * (vy - wy)
 
 
 def carry(s: State, wind: tuple[float, float]) -> None:

@@ -303,10 +303,8 @@ def _hud_airspeed(fc) -> float:
     """VFR_HUD.airspeed: ArduPlane's airspeed sensor; ArduCopter's velocity against its wind
     estimate, which is none, so its 3-D speed (GCS_MAVLINK_Copter::vfr_hud_airspeed; measured:
     2.5 m/s climbing straight up); PX4's calibrated airspeed from a sensor (a fixed wing) or
-    NaN (VFR_HUD.hpp). In still air, without a wind given, the ground speed, as before."""
+    NaN (VFR_HUD.hpp; real SIH quad: NaN)."""
     s = fc.s
-    if fc.air is None:
-        return s.ground_speed
     if fc.f.vehicle == "multirotor":
         return math.hypot(s.ground_speed, s.vz) if fc.f.autopilot == "ardupilot" else math.nan
     return fc.measured_airspeed_m_s / fc.tas_per_eas
