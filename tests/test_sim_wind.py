@@ -364,15 +364,15 @@ def test_px4_plane_sends_wind_cov_from_its_launch_past_8_m_s_of_airspeed(px4_lau
     [
         (
             ["--wind-speed-m-s", "-1", "--wind-from-deg", "0"],
-            "--wind-speed-m-s must be a number >= 0",
+            "--wind-speed-m-s must be a speed in m/s >= 0",
         ),
         (
             ["--wind-speed-m-s", "nan", "--wind-from-deg", "0"],
-            "--wind-speed-m-s must be a number >= 0",
+            "--wind-speed-m-s must be a speed in m/s >= 0",
         ),
         (["--wind-speed-m-s", "5", "--wind-from-deg", "inf"], "--wind-from-deg must be a compass"),
         (["--wind-speed-m-s", "5"], "give --wind-speed-m-s and --wind-from-deg together"),
-        (["--wind-gust-m-s", "-2"], "--wind-gust-m-s must be a number >= 0"),
+        (["--wind-gust-m-s", "-2"], "--wind-gust-m-s must be a speed in m/s >= 0"),
     ],
 )
 def test_sim_refuses_a_bad_wind_in_one_line(argv, says, capsys):

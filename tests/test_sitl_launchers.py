@@ -86,7 +86,7 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
             "builtin.sh",
             ["--home", "1,2,3", "--wind-speed-m-s", "-1", "--wind-from-deg", "45"],
             {},
-            "--wind-speed-m-s must be a number >= 0",
+            "--wind-speed-m-s must be a speed in m/s >= 0",
         ),
         ("builtin.sh", ["--home", "1,2,3", "--wind-gust-m-s"], {}, "usage"),
     ],

@@ -4,11 +4,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from pathlib import Path
 
-from mavplan.cli.common import STARTED, link_options, mission_options
+from mavplan.cli.common import (
+    STARTED,
+    check_direction,
+    check_number,
+    link_options,
+    mission_options,
+)
 from mavplan.cli.plan import load_scenario, plan_options, plan_scenario, summary, write_outputs
 from mavplan.errors import InputError
 
@@ -63,14 +68,13 @@ def _sim_wind(args: argparse.Namespace):
     from mavplan.wind import Wind
 
     speed, from_deg = args.wind_speed_m_s, args.wind_from_deg
+    check_number("wind-speed-m-s", speed, "a speed in m/s", zero=True)
+    check_direction("wind-from-deg", from_deg)
+    check_number("wind-gust-m-s", args.wind_gust_m_s, "a speed in m/s", zero=True)
     if speed is None and from_deg is None:
         return None
     if speed is None or from_deg is None:
         raise InputError("give --wind-speed-m-s and --wind-from-deg together")
-    if not (math.isfinite(speed) and speed >= 0.0):
-        raise InputError(f"--wind-speed-m-s must be a number >= 0 (m/s), got {speed:g}")
-    if not math.isfinite(from_deg):
-        raise InputError(f"--wind-from-deg must be a compass direction, degrees, got {from_deg:g}")
     return Wind(speed, from_deg % 360.0)
 
 
