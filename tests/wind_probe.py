@@ -112,8 +112,9 @@ class Probe:
             self.pump()
 
     # ------------------------------------------------------------------ sending
-    def command(self, command: int, *params: float, wall_timeout_s: float = 10.0) -> int:
-        """COMMAND_LONG, resent each second until acknowledged: its MAV_RESULT."""
+    def command(self, command: int, *params: float, wall_timeout_s: float = 30.0) -> int:
+        """COMMAND_LONG, resent each wall second until acknowledged: its MAV_RESULT (a real
+        PX4 SIH on two loaded cores once left an arm unanswered for 10 s)."""
         p = [*params, *([0.0] * (7 - len(params)))]
         self._acks.pop(command, None)
         deadline = time.monotonic() + wall_timeout_s
