@@ -435,9 +435,9 @@ def _air(wind: Wind | None, gust_m_s: float, seed: int, vehicle: str) -> Air | N
     """The moving air of a ``vehicle`` given ``wind`` and ``gust_m_s``, or None for still
     air; InputError on a bad value."""
     if wind is not None:
-        wind.validate("--wind")
+        wind.validate("wind")
     if not (is_number(gust_m_s) and math.isfinite(gust_m_s) and gust_m_s >= 0.0):
-        raise InputError(f"--wind-gust-m-s must be a number >= 0 (m/s), got {gust_m_s!r}")
+        raise InputError(f"gust_m_s must be a number >= 0 (m/s), got {gust_m_s!r}")
     if wind is None and gust_m_s == 0.0:
         return None
     return Air(wind or CALM, float(gust_m_s), seed, vehicle)
