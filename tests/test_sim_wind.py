@@ -274,7 +274,8 @@ def test_px4_plane_sends_wind_cov_once_its_airspeed_fusion_runs_with_the_wind_ne
     pos = np.array(rec.position)
     first = cov[0, 0]
     before = pos[pos[:, 0] <= first]
-    assert np.hypot(before[-1, 4], before[-1, 5]) > 8.0  # only once it flies fast enough
+    # only once it flies fast enough: the position before it is at most 0.25 s older
+    assert np.hypot(before[-1, 4], before[-1, 5]) > 7.0
     assert np.all(before[:-5, 3] < 1.0)  # it has just left the ground
     high = cov[cov[:, 0] > pos[pos[:, 3] > 70.0, 0][0]]  # above 60 m SITL's wind is in full
     assert high[-1, 1:] == pytest.approx([-8.0 / math.sqrt(2)] * 2, abs=0.05)
