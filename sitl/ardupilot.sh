@@ -14,6 +14,8 @@
 # -I N: MAVLink on tcp 127.0.0.1:5760+10N (mavplan --connect tcpout://127.0.0.1:5760). --home
 # takes an optional fourth value, the heading in degrees (a plane takes off along it).
 # --workdir DIR keeps eeprom.bin and logs/*.BIN there; the default is a new temporary folder.
+# --defaults FILE loads one more parameter file after those (repeatable), e.g. SITL's own wind:
+# SIM_WIND_SPD 5, SIM_WIND_DIR 45 (the direction it blows from), SIM_WIND_TURB 0.
 # Ctrl-C stops it.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -21,7 +23,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 
 usage() {
     echo "usage: $0 copter|plane|plane-jet (--mission FILE|--home LAT,LON,ALT[,HDG])" \
-        "[--speedup N] [--instance N] [--workdir DIR] [--sim-vehicle]" >&2
+        "[--speedup N] [--instance N] [--workdir DIR] [--defaults FILE]... [--sim-vehicle]" >&2
     exit 2
 }
 [ $# -ge 1 ] || usage
@@ -34,7 +36,7 @@ plane-jet) program=arduplane model=plane-jet frame=plane-jet
     defaults="models/plane.parm default_params/plane-jet.parm" ;;
 *) usage ;;
 esac
-home="" speedup=1 instance=0 work="" via_sim_vehicle=0
+home="" speedup=1 instance=0 work="" via_sim_vehicle=0 extra_defaults=()
 while [ $# -gt 0 ]; do
     case "$1" in
     --mission) [ $# -ge 2 ] || usage; home="$(mission_home "$2")" || exit 2; shift 2 ;;
@@ -42,6 +44,12 @@ while [ $# -gt 0 ]; do
     --speedup) [ $# -ge 2 ] || usage; speedup="$2"; shift 2 ;;
     --instance) [ $# -ge 2 ] || usage; instance="$2"; shift 2 ;;
     --workdir) [ $# -ge 2 ] || usage; work="$2"; shift 2 ;;
+    --defaults)
+        [ $# -ge 2 ] || usage
+        # SITL hangs on a missing defaults file (PANIC), and runs from the working directory
+        [ -f "$2" ] || { echo "error: no parameter file $2 (--defaults)" >&2; exit 2; }
+        extra_defaults+=("$(cd "$(dirname "$2")" && pwd)/$(basename "$2")")
+        shift 2 ;;
     --sim-vehicle) via_sim_vehicle=1; shift ;;
     *) usage ;;
     esac
@@ -71,6 +79,7 @@ for f in $defaults; do
     files+=("$params/$f")
 done
 [ -f "$here/ardupilot/$vehicle.parm" ] && files+=("$here/ardupilot/$vehicle.parm")
+files+=("${extra_defaults[@]}")
 
 read -r lat lon alt heading <<<"$home"
 location="$lat,$lon,$alt,${heading:-0}"
@@ -85,6 +94,7 @@ if [ "$via_sim_vehicle" = 1 ]; then
     [ -f "$sim_vehicle" ] || { echo "error: no $sim_vehicle (needs a checkout)" >&2; exit 2; }
     extra=()
     [ -f "$here/ardupilot/$vehicle.parm" ] && extra+=(--add-param-file="$here/ardupilot/$vehicle.parm")
+    for f in "${extra_defaults[@]}"; do extra+=(--add-param-file="$f"); done
     exec python3 "$sim_vehicle" -v "${program#ardu}" -f "$frame" --no-rebuild --no-mavproxy -w \
         -I "$instance" --custom-location="$location" --speedup "$speedup" "${extra[@]}"
 fi

@@ -17,7 +17,7 @@ import socket
 import subprocess
 import tempfile
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -223,11 +223,15 @@ def autopilot(
     speedup: float = 5.0,
     heading_deg: float = 0.0,
     ready: bool = True,
+    defaults: Sequence[Path] = (),
 ) -> Iterator[Autopilot]:
     """Start the real autopilot ``name`` (a key of BUILDS) at ``home`` (lat, lon in degrees, alt
     m AMSL) through its ``sitl/`` launcher, wait until it is ready (unless ``ready`` is False:
-    then only until its MAVLink port is open), yield it, and stop it."""
+    then only until its MAVLink port is open), yield it, and stop it. ``defaults``: parameter
+    files an ArduPilot build loads after its own (``ardupilot.sh --defaults``), as SIM_WIND_*."""
     launcher, first_args, _, env_name = BUILDS[name]
+    if defaults and launcher != "ardupilot.sh":
+        raise ValueError(f"{name}: only ArduPilot builds take extra defaults files")
     build = build_dir(name)
     sends_to_gcs = gcs_port(exclusive=False) if name.startswith("px4") else contextlib.nullcontext()
     with (
@@ -252,6 +256,7 @@ def autopilot(
             *("--speedup", f"{speedup:g}"),
             *("--instance", str(instance)),
             *("--workdir", str(work)),
+            *(arg for f in defaults for arg in ("--defaults", str(f))),
         ]
         with output.open("w") as out:
             process = subprocess.Popen(

@@ -59,6 +59,12 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
             {},
             "--instance must be a number",
         ),
+        (
+            "ardupilot.sh",
+            ["copter", "--home", "1,2,3", "--defaults", "/nonexistent/wind.parm"],
+            {"ARDUPILOT_DIR": "/nonexistent"},
+            "no parameter file /nonexistent/wind.parm (--defaults)",
+        ),
         ("px4_sih.sh", ["--home", "1,2,3"], {}, "set PX4_AUTOPILOT_DIR"),
         (
             "px4_sih.sh",
@@ -91,6 +97,32 @@ def test_each_real_build_starts_through_its_launcher_at_the_home_asked_for(name)
         assert math.isclose(lon, HOME[1], abs_tol=1e-5)
         assert abs(alt - HOME[2]) < 2.0
     assert ap.process.poll() is not None
+
+
+@pytest.mark.sitl
+def test_ardupilot_launcher_loads_an_extra_defaults_file_after_the_vehicles(tmp_path, monkeypatch):
+    """``--defaults FILE`` (a relative path: SITL runs in its own working directory) sets
+    SITL's own wind, as a user blows it for a flight in wind; the vehicle's files still load."""
+    (tmp_path / "wind.parm").write_text("SIM_WIND_SPD 5\nSIM_WIND_DIR 45\nSIM_WIND_TURB 0\n")
+    monkeypatch.chdir(tmp_path)
+    with sitl.autopilot("arducopter", HOME, defaults=[Path("wind.parm")]) as ap:
+        conn = mavutil.mavlink_connection(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}")
+        try:
+            conn.wait_heartbeat(timeout=30)
+            names = ("SIM_WIND_SPD", "SIM_WIND_DIR", "SIM_WIND_TURB", "WPNAV_ACCEL")
+            values = {}
+            for name in names:
+                conn.param_fetch_one(name)
+                while name not in values:
+                    msg = conn.recv_match(type="PARAM_VALUE", blocking=True, timeout=10)
+                    assert msg is not None, f"no PARAM_VALUE for {name}"
+                    if msg.param_id in names:
+                        values[msg.param_id] = msg.param_value
+        finally:
+            conn.close()
+    # WPNAV_ACCEL 500 comes from sitl/ardupilot/copter.parm (ArduCopter's default is 250)
+    assert values == {"SIM_WIND_SPD": 5.0, "SIM_WIND_DIR": 45.0, "SIM_WIND_TURB": 0.0,
+                      "WPNAV_ACCEL": 500.0}  # fmt: skip
 
 
 def _free_instance() -> int:
