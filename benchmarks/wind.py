@@ -72,15 +72,15 @@ K_GROUPS = ("greedy", ALGORITHM_1, "strip", "zigzag")
 # =================================================================== section k
 
 K_NOTE = (
-    "So the wind-aware plan does not always beat the still-air plan cut short. Greedy's "
-    "losses are mostly with a tailwind (225°), where the still-air plan fits T nearly "
-    "whole: in a wind greedy runs Algorithm 1 as written, which collects about one "
-    "sensor fewer than the fast greedy in still air (the calm rows: 26.2 against 27.3); "
-    "against the still-air Algorithm 1 it loses by at most one sensor. The sweeps in "
-    "wind (the same pattern, bisected on flight time) lose to the cut-short still-air "
-    "sweep by up to 4. A planner that also prices the cut-short still-air plan (a "
-    "prefix scan with `LegTimer.path_time`) and keeps the better would meet the target "
-    "by construction."
+    "The run of 2026-12-22 02:57 (commit f513fee) predates greedy's wind form of commit "
+    "346a961: then greedy in a wind ran Algorithm 1 alone and collected less than the "
+    "still-air plan cut short in 30 of 240 layout-winds, mostly with a tailwind (225°), "
+    "where the still-air plan fits T nearly whole. `greedy --solver fast` now keeps the "
+    "best of Algorithm 1 priced in time, the fast greedy fitted to the wind and the "
+    "still-air plan cut short, so it never collects less than that by construction; the "
+    "sweeps in wind (the same pattern, bisected on flight time) still lose to the cut-short "
+    "still-air sweep by up to 4. Rerun this section (about an hour on 2 cores) for the "
+    "current numbers."
 )
 """What section k's table showed (its run of 2026-12-22; see RESULTS.md)."""
 
@@ -125,7 +125,7 @@ class KRow:
 
 def _still_plans(sc: Scenario) -> dict[str, Plan]:
     """Each K row group's still-air plan: the method's own, and for ``algorithm 1`` the paper's
-    Algorithm 1 as written with (P4) by Clarabel, the algorithm greedy runs in a wind."""
+    Algorithm 1 as written with (P4) by Clarabel, which greedy prices in time in a wind."""
     plans = {m: plan(sc, m, margin_m=0) for m in K_METHODS}
     plans[ALGORITHM_1] = plan_greedy(sc, solver="fast")
     return plans
@@ -226,8 +226,8 @@ def section_k(layouts: int, workers: int) -> None:
             "(`geometry.first_entries`). K columns are means over the layouts; the "
             "route runs north-east, so wind from 45° is a headwind along it and 225° a tailwind. "
             f"*{ALGORITHM_1}*: the same wind-aware greedy plans against the still-air plans of "
-            "the paper's Algorithm 1 as written (`greedy.plan_greedy`), the algorithm greedy runs "
-            "in a wind; in still air `mavplan plan` runs the repaired fast greedy instead.",
+            "the paper's Algorithm 1 as written (`greedy.plan_greedy`), which greedy prices in "
+            "time in a wind; in still air `mavplan plan` runs the repaired fast greedy instead.",
             table(header, out),
             verdict + f" Planned in {workers} processes; {load_average(load_before)}.",
             K_NOTE,
@@ -240,13 +240,13 @@ def section_k(layouts: int, workers: int) -> None:
 
 SPEED_NOTE = (
     "Issue 18's target, planning time in wind within 2x of still air for the same "
-    "method, holds for the sweeps (0.8-1.3x) and, like for like, for Algorithm 1 with "
-    "Clarabel's (P4) (0.3-0.6x: fewer sensors fit in a wind, so it runs fewer rounds). "
-    "It does not hold for `greedy --solver fast` (8-15x), which in a wind is a "
-    "different algorithm, Algorithm 1 as written, not the incremental fast greedy; nor "
-    "quite for the cvxpy reference (2.0-4.0x: each (P4) in a wind is a larger cone "
-    "program). Timed on a shared, loaded machine (load average above): "
-    "the ratios matter more than the seconds."
+    "method, holds for the sweeps (1.0-1.2x) and, like for like, for Algorithm 1 with "
+    "Clarabel's (P4) (0.5-1.2x: fewer sensors fit in a wind, so it runs fewer rounds). "
+    "It does not hold for `greedy --solver fast` (10-14x): in a wind it keeps the best of "
+    "Algorithm 1 priced in time, the fast greedy fitted to the wind and its still-air plan "
+    "cut short, not the incremental fast greedy alone; nor for the cvxpy reference "
+    "(2.5-4.0x: each (P4) in a wind is a larger cone program). Timed on a shared machine "
+    "(load average above): the ratios matter more than the seconds."
 )
 """What section speed's table showed (its run of 2026-12-22)."""
 
@@ -308,7 +308,8 @@ def section_speed(repeats: int) -> None:
             f"the paper's density for the cvxpy reference; the median of up to {repeats} runs in "
             f"this process after a warm-up (while under {REPEAT_BUDGET_S:g} s in all). "
             "`greedy --solver fast` is the incremental fast greedy in still air and, in a wind, "
-            "Algorithm 1 as written with (P4) as the wind's SOCP by Clarabel; the row "
+            "the best of Algorithm 1 as written with (P4) as the wind's SOCP by Clarabel, the "
+            "fast greedy fitted to the wind and its still-air plan cut short; the row "
             "*Algorithm 1, (P4) by Clarabel* runs that same algorithm in "
             "still air too (`greedy.plan_greedy(solver='fast')`), the like-for-like baseline.",
             table(header, rows),
