@@ -98,7 +98,14 @@ port=$((14540 + instance))
 echo "PX4 SIH $vehicle (instance $instance) at $lat, $lon, $alt m${yaw:+, heading $heading}," \
     "speed factor $speedup" \
     "(working dir $work)"
-env PX4_SYS_AUTOSTART=$autostart PX4_SIMULATOR=sihsim PX4_SIM_MODEL=$model \
+# Our parameters go in as PX4_PARAM_NAME=VALUE, which PX4's start-up script sets before it starts
+# the simulator: changed once PX4 runs, one of them can meet PX4's storing of the one before, and
+# PX4 SITL then freezes for good (mavplan/vehicle/speed.py, PX4_PARAM_SAVE_S).
+ours=()
+while read -r name value; do
+    ours+=("PX4_PARAM_$name=$value")
+done < <(grep -v '^\s*\(#\|$\)' "$here/px4/speed.params")
+env "${ours[@]}" PX4_SYS_AUTOSTART=$autostart PX4_SIMULATOR=sihsim PX4_SIM_MODEL=$model \
     PX4_SIM_SPEED_FACTOR="$speedup" PX4_HOME_LAT="$lat" PX4_HOME_LON="$lon" PX4_HOME_ALT="$alt" \
     "${yaw[@]}" bin/px4 -i "$instance" -d "$build/etc" >px4.log 2>&1 &
 px4_pid=$!
@@ -111,7 +118,10 @@ for _ in $(seq 100); do
     kill -0 "$px4_pid" 2>/dev/null || { echo "error: px4 exited, see $work/px4.log" >&2; exit 1; }
     sleep 0.1
 done
-grep -v '^\s*\(#\|$\)' "$here/px4/speed.params" | while read -r name value; do
+# A PX4 whose start-up script does not read PX4_PARAM_* (before 1.14) gets them set now.
+for kv in "${ours[@]}"; do
+    name="${kv#PX4_PARAM_}" value="${name#*=}" name="${name%%=*}"
+    param compare "$name" "$value" >/dev/null 2>&1 && continue
     param set "$name" "$value" >/dev/null || echo "warning: this PX4 has no parameter $name" >&2
 done
 echo "ready: mavplan fly MISSION --connect udpin://0.0.0.0:$port --plan PLAN.json -o flight.jsonl"

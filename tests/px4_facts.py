@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 
 from mavplan.vehicle.link import Link
+from mavplan.vehicle.speed import set_param
 from mavplan.vehicle.upload import RawItem
 
 HOME = (47.3977, 8.5456, 488.0)
@@ -143,17 +144,16 @@ def param_facts(url: str) -> ParamFacts:
         async with Link(url) as link:
             p = link.param
             kept = {n: await p.get_param_float(n) for n in ("MPC_XY_VEL_MAX", "MPC_XY_CRUISE")}
-            await p.set_param_float("MPC_XY_VEL_MAX", 25.0)
-            await p.set_param_float("MPC_XY_CRUISE", 2.0)
+            # through mavplan's own set_param, which lets PX4 store each change before the next
             facts = ParamFacts(
-                await p.get_param_float("MPC_XY_VEL_MAX"),
-                await p.get_param_float("MPC_XY_CRUISE"),
+                await set_param(link, "MPC_XY_VEL_MAX", 25.0),
+                await set_param(link, "MPC_XY_CRUISE", 2.0),
                 await result_of(p.get_param_int("MPC_XY_VEL_MAX")),
                 await result_of(p.get_param_float("MAV_SYS_ID")),
                 {n: await p.get_param_float(n) for n in PX4_PARAM_FACTS.defaults},
             )
             for name, value in kept.items():
-                await p.set_param_float(name, value)
+                await set_param(link, name, value)
             return facts
 
     return _run(main)

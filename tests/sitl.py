@@ -4,7 +4,8 @@
 (``ardupilot/bin/arducopter``, ``ardupilot/bin/arduplane``, ``px4/bin/px4`` with ``px4/etc``);
 ``.ci/run`` sets it when that folder exists. Each autopilot runs in its own temporary working
 directory, in its own process group, on an instance number whose ports are free and which no
-other test process holds (a lock file per instance), and is stopped by its process group.
+other test process holds (a lock file per instance), and is stopped by its process group. When
+the code using it fails, its logs (PX4's own ``px4.log`` too) are kept: the error names where.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -211,8 +213,9 @@ def _wait_ready(ap: Autopilot, deadline: float) -> None:
 
 
 def _wait_launcher(ap: Autopilot, deadline: float) -> None:
-    """Until the launcher prints its "ready" line: px4_sih.sh sets sitl/px4/speed.params only
-    once PX4 answers, after its MAVLink is up, so a speed set before then would be overwritten."""
+    """Until the launcher prints its "ready" line: px4_sih.sh checks sitl/px4/speed.params (and
+    sets those an older PX4 did not take at its start) only once PX4 answers, after its MAVLink
+    is up, so a speed set before then could be overwritten."""
     while not any(line.startswith("ready") for line in ap.output.read_text().splitlines()):
         if ap.process.poll() is not None or time.monotonic() > deadline:
             raise RuntimeError(f"{ap.name}: its launcher never said ready:\n{_tail(ap.output)}")
@@ -286,5 +289,18 @@ def autopilot(
                 _wait_ready(ap, deadline)
                 _wait_launcher(ap, deadline)
             yield ap
+        except Exception as exc:
+            ap.stop()
+            exc.add_note(f"{name}'s own logs are kept in {_keep_logs(ap)}")
+            raise
         finally:
             ap.stop()
+
+
+def _keep_logs(ap: Autopilot) -> Path:
+    """A new folder beside the working directory (which is deleted) holding copies of its
+    ``*.log`` files: the launcher's output and, for PX4, PX4's own ``px4.log``."""
+    kept = Path(tempfile.mkdtemp(prefix=f"{ap.name}-logs-"))
+    for log in ap.workdir.glob("*.log"):
+        shutil.copy(log, kept)
+    return kept

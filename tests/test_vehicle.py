@@ -23,7 +23,13 @@ from mavplan.errors import InputError, LinkError
 from mavplan.sim import SimVehicle
 from mavplan.vehicle import flight, upload
 from mavplan.vehicle.link import Link, check_url
-from mavplan.vehicle.speed import SpeedParam, SpeedSetting, speed_params
+from mavplan.vehicle.speed import (
+    PX4_PARAM_SAVE_S,
+    SpeedParam,
+    SpeedSetting,
+    set_param,
+    speed_params,
+)
 from mavplan.vehicle.upload import RawItem, compare, expected_back
 
 
@@ -211,6 +217,25 @@ def test_the_builtin_px4_hands_a_mission_back_as_real_px4_stores_it(builtin_px4)
 
 def test_the_builtin_px4_answers_parameter_requests_as_real_px4(builtin_px4):
     assert px4_facts.param_facts(builtin_px4) == px4_facts.PX4_PARAM_FACTS
+
+
+def test_a_px4_parameter_change_is_given_px4_param_save_s_of_the_vehicles_time():
+    """PX4 SITL froze for good when a parameter change met its storing of the one before:
+    set_param returns from a change only once PX4_PARAM_SAVE_S of the vehicle's own clock have
+    passed, so that the next change comes after PX4 has stored this one."""
+    port = free_udp_port()
+    url = f"udpout://127.0.0.1:{port}"
+    with SimVehicle(autopilot="px4", url=url, speedup=10, home=px4_facts.HOME) as sim:
+
+        async def main() -> tuple[float, float]:
+            async with Link(f"udpin://127.0.0.1:{port}") as link:
+                start = sim.fc.t
+                kept = await set_param(link, "MPC_XY_CRUISE", 7.0)
+                return kept, sim.fc.t - start
+
+        kept, vehicle_s = asyncio.run(main())
+    assert kept == 7.0
+    assert vehicle_s >= PX4_PARAM_SAVE_S
 
 
 def test_the_builtin_px4_refuses_the_missions_real_px4_refuses(builtin_px4):

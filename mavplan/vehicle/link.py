@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import math
 from typing import TYPE_CHECKING, Any
 
 from mavplan.errors import InputError, LinkError
 
 if TYPE_CHECKING:
+    from collections.abc import AsyncIterator
+
     from mavplan.mission import Firmware, VehicleKind
 
 SCHEMES = ("udpin", "udpout", "tcpin", "tcpout", "serial", "serial_flowcontrol")
@@ -148,27 +151,50 @@ class Link:
         if self.firmware == "ardupilot":
             await self._wait_booted()
 
-    async def _wait_booted(self) -> None:
+    async def _heartbeats(self) -> AsyncIterator[dict[str, Any]]:
+        """The vehicle's HEARTBEAT fields (a dict), one as each comes; LinkError when none comes
+        for ``timeout_s``."""
         import json
 
         stream = self.mavlink_direct.subscribe_message("HEARTBEAT")
         target = await self.system.get_system_id()
-
-        async def booted() -> None:
-            async for m in stream:
-                if m.system_id == target and json.loads(m.fields_json)["system_status"] != (
-                    MAV_STATE_BOOT
-                ):
-                    return
-
         try:
-            await asyncio.wait_for(booted(), self.timeout_s)
-        except TimeoutError:
+            while True:
+                try:
+                    m = await asyncio.wait_for(anext(stream), self.timeout_s)
+                except TimeoutError:
+                    raise LinkError(
+                        f"no heartbeat from {self.name} on {self.url} for {self.timeout_s:g} s"
+                    ) from None
+                if m.system_id == target:
+                    yield json.loads(m.fields_json)
+        finally:
+            await stream.aclose()
+
+    async def _wait_booted(self) -> None:
+        beats = self._heartbeats()
+        try:
+            async with asyncio.timeout(self.timeout_s):
+                async for beat in beats:
+                    if beat["system_status"] != MAV_STATE_BOOT:
+                        return
+        except (TimeoutError, LinkError):
             raise LinkError(
                 f"ArduPilot on {self.url} was still initialising after {self.timeout_s:g} s"
             ) from None
         finally:
-            await stream.aclose()
+            await beats.aclose()
+
+    async def wait_vehicle_seconds(self, seconds: float) -> None:
+        """Wait until at least ``seconds`` of the vehicle's own time have passed, counted in its
+        heartbeats (one a second of its clock, which a sped-up SITL runs fast): the first may
+        come at once, each next one a vehicle second later. LinkError when they stop."""
+        beats = self._heartbeats()
+        try:
+            for _ in range(math.ceil(seconds) + 1):
+                await anext(beats)
+        finally:
+            await beats.aclose()
 
     @contextlib.contextmanager
     def mission_upload_timeouts(self):

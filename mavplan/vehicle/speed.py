@@ -27,8 +27,10 @@ previous leg's) and PX4 clamps it, so either would fly the leg off the plan's gr
 
 Each parameter is set in its own MAVLink type, found by reading it first (ArduPlane 4.7:
 ``AIRSPEED_MAX`` INT16, ``AIRSPEED_CRUISE`` REAL32); an integer parameter gets the whole number
-at or below the cap. The values the vehicle keeps are read back after setting, so a firmware
-that clamps is reported truthfully.
+at or below the cap; one that holds its value already is left alone. The values the vehicle
+keeps are read back after setting, so a firmware that clamps is reported truthfully. PX4 is
+given time to store each change before the next (``PX4_PARAM_SAVE_S``): a change that meets its
+storing froze PX4 SITL.
 
 ArduCopter does not store a waypoint's acceptance radius (NAV_WAYPOINT param2): it uses
 ``WPNAV_RADIUS`` (cm, 5..1000) for every waypoint, which ``apply_acceptance_radius`` sets.
@@ -185,31 +187,48 @@ class SpeedSetting:
 PARAM_ATTEMPTS = 3
 """Set-and-read attempts per parameter when MAVSDK times out (it retries each message too): on a
 lossy link, or a sped-up SITL on a busy machine, one attempt can lose every answer."""
+PX4_PARAM_SAVE_S = 3.0
+"""Seconds of PX4's own clock let pass after changing one of its parameters, before anything
+else is changed. PX4 writes its parameters to storage 0.3 s after a change (2 s after its
+previous write, if that is later: ``src/lib/parameters/autosave.cpp``) and then checks the file
+against memory; a change arriving while it writes fails the check, and PX4 sleeps 10 ms before
+writing again (``param_save_default``). In SITL that sleep is in lockstep time, which the
+simulator advances only once the writing work queue is done: PX4 froze for good (PX4 SIH,
+``verify: 'MPC_XY_CRUISE' invalid BSON value`` its last words, no MAVLink sent after)."""
 
 
-async def _set_and_read(link: Link, name: str, value: float) -> float:
+async def _read_param(link: Link, name: str) -> tuple[float, bool]:
+    """The parameter's value and whether it is an integer one (read in its own type)."""
     from mavsdk.plugins.param import ParamError
 
     try:
-        await link.param.get_param_float(name)
+        return await link.param.get_param_float(name), False
     except ParamError as exc:
         if exc.result.name != "WRONG_TYPE":
             raise
-        await link.param.set_param_int(name, math.floor(value + 1e-9))
-        return float(await link.param.get_param_int(name))
-    await link.param.set_param_float(name, value)
-    return float(await link.param.get_param_float(name))
+    return float(await link.param.get_param_int(name)), True
 
 
 async def set_param(link: Link, name: str, value: float) -> float:
-    """Set the parameter ``name`` in its own type (an integer one to ``floor(value)``) and return
-    the value the vehicle reports back, trying again after a timeout; UploadError when it
-    refuses."""
+    """Set the parameter ``name`` in its own type (an integer one to ``floor(value)``) unless it
+    holds that already, and return the value the vehicle reports back, trying again after a
+    timeout; UploadError when it refuses. A PX4 is then given PX4_PARAM_SAVE_S to store it."""
     from mavsdk.plugins.param import ParamError
 
+    changed = False
     for attempt in range(1, PARAM_ATTEMPTS + 1):
         try:
-            return await _set_and_read(link, name, value)
+            kept, is_int = await _read_param(link, name)
+            target = float(math.floor(value + 1e-9)) if is_int else value
+            if kept == target or (not is_int and math.isclose(kept, target, rel_tol=1e-6)):
+                break
+            changed = True
+            if is_int:
+                await link.param.set_param_int(name, int(target))
+            else:
+                await link.param.set_param_float(name, target)
+            kept = (await _read_param(link, name))[0]
+            break
         except ParamError as exc:
             if exc.result.name != "TIMEOUT" or attempt == PARAM_ATTEMPTS:
                 tries = f" after {attempt} attempts" if attempt > 1 else ""
@@ -217,7 +236,9 @@ async def set_param(link: Link, name: str, value: float) -> float:
                 raise UploadError(
                     f"{link.name} did not take {name} = {value:g}{tries}: {result}"
                 ) from None
-    raise AssertionError("unreachable")
+    if changed and link.firmware == "px4":
+        await link.wait_vehicle_seconds(PX4_PARAM_SAVE_S)
+    return kept
 
 
 async def air_density_ratio(link: Link, home_alt_m: float, climb_m: float) -> float:
