@@ -67,10 +67,10 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
         return plan_fast_greedy(scenario, **options)
     if solver == "fast":
         return _plan_fast_greedy_in_wind(scenario, **options)
-    if solver in ("fast", "cvxpy"):
+    if solver == "cvxpy":
         from mavplan.planning.greedy import plan_greedy
 
-        return plan_greedy(scenario, solver=solver, **options)
+        return plan_greedy(scenario, solver="cvxpy", **options)
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
