@@ -9,9 +9,17 @@
 
   - ArduPilot: ``POS`` (the AHRS/EKF position: Lat, Lng, RelHomeAlt), the horizontal velocity
     VN, VE of ``XKF1`` from the primary EKF3 core (``XKF4.PI``), the current mission item from
-    ``MISE`` (mission items as they start; NAV commands only, as MISSION_CURRENT counts them).
+    ``MISE`` (mission items as they start; NAV commands only, as MISSION_CURRENT counts them),
+    the wind estimate VWN, VWE of that core's ``XKF2`` (the air's velocity, as WIND reports it).
   - PX4: ``vehicle_global_position`` (lat, lon), ``vehicle_local_position`` (vx, vy; z against
-    ``home_position.z`` for the altitude above home), ``mission_result.seq_current``.
+    ``home_position.z`` for the altitude above home), ``mission_result.seq_current``, the wind
+    estimate ``wind`` (windspeed_north, windspeed_east: what WIND_COV reports).
+
+Each sample carries the autopilot's latest wind estimate (ArduPilot's WIND: the direction it
+blows from and its speed; PX4's WIND_COV: the air's velocity north and east) and the airspeed it
+implies, ``|ground velocity − wind|`` (horizontal, true airspeed), or none before the first
+estimate. An estimate of exactly zero is none: ArduPilot reports 0 while its EKF estimates no
+wind (on the ground, and always on a copter without drag fusion, EK3_DRAG_BCOEF_X/Y = 0).
 
 Times are the vehicle's own boot clock in seconds (``GLOBAL_POSITION_INT.time_boot_ms``;
 ``TimeUS``, ``timestamp`` in µs), so a sped-up simulator gives vehicle time. An on-board log that
@@ -39,6 +47,7 @@ import numpy as np
 
 from mavplan.errors import InputError
 from mavplan.ioutil import is_number
+from mavplan.wind import Wind
 
 GAP_FACTOR = 5.0
 """A pause between position samples longer than this many times their median interval is a hole
@@ -51,12 +60,38 @@ PX4_ARMING_STATE_ARMED = 2
 """vehicle_status.arming_state when armed."""
 
 
+def estimate(east_m_s: float, north_m_s: float) -> Wind | None:
+    """The wind estimate whose air moves at (east, north) m/s; None when the autopilot estimates
+    none (exactly zero, see module doc) or the values are unreadable."""
+    if not (math.isfinite(east_m_s) and math.isfinite(north_m_s)) or east_m_s == north_m_s == 0:
+        return None
+    return Wind.from_velocity(float(east_m_s), float(north_m_s))
+
+
+def wind_of_message(kind: str, msg: Any) -> Wind | None:
+    """The wind estimate in an ArduPilot WIND or PX4 WIND_COV message (pymavlink object or a
+    dict of its fields), None when the autopilot estimates none (exactly zero)."""
+    get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
+    if kind == "WIND":
+        speed, towards = float(get("speed")), math.radians(get("direction") + 180.0)
+        east, north = speed * math.sin(towards), speed * math.cos(towards)
+    else:  # WIND_COV: NED
+        east, north = float(get("wind_y")), float(get("wind_x"))
+    return estimate(east, north)
+
+
+WIND_FIELDS = ("wind_speed_m_s", "wind_from_deg", "airspeed_m_s")
+"""The optional fields of a sample that carries a wind estimate (logs before them lack them)."""
+
+
 @dataclass(frozen=True)
 class FlightSample:
     """One position sample: one line of a JSONL flight log.
 
     ``t_s`` is vehicle time (s), ``rel_alt_m`` the altitude above home (m), ``ground_speed_m_s``
-    the horizontal speed (m/s) and ``item`` the current mission item (None when unknown).
+    the horizontal speed (m/s) and ``item`` the current mission item (None when unknown). With
+    a wind estimate (see module doc): its speed (m/s), the compass direction it blows from (°)
+    and the airspeed it implies (m/s); all three None without one.
     """
 
     t_s: float
@@ -65,10 +100,24 @@ class FlightSample:
     rel_alt_m: float
     ground_speed_m_s: float
     item: int | None = None
+    wind_speed_m_s: float | None = None
+    wind_from_deg: float | None = None
+    airspeed_m_s: float | None = None
+
+    @property
+    def wind(self) -> Wind | None:
+        """The wind estimate the sample carries, if any."""
+        if self.wind_speed_m_s is None or self.wind_from_deg is None:
+            return None
+        return Wind(self.wind_speed_m_s, self.wind_from_deg)
 
     def to_json(self) -> str:
-        """The sample as one JSON line (no newline)."""
-        return json.dumps(asdict(self), allow_nan=False, separators=(",", ":"))
+        """The sample as one JSON line (no newline); without wind fields when it has none."""
+        doc = asdict(self)
+        if self.wind is None:
+            for k in WIND_FIELDS:
+                del doc[k]
+        return json.dumps(doc, allow_nan=False, separators=(",", ":"))
 
     @classmethod
     def from_json(cls, line: str) -> FlightSample:
@@ -78,33 +127,65 @@ class FlightSample:
         except json.JSONDecodeError as exc:
             raise ValueError(f"not JSON ({exc.msg} at column {exc.colno})") from None
         names = [f.name for f in fields(cls)]
+        required = names[:5]
         if not isinstance(doc, dict):
-            raise ValueError(f"expected a JSON object with {', '.join(names)}")
-        missing = [k for k in names[:-1] if k not in doc]
+            raise ValueError(f"expected a JSON object with {', '.join(required)}")
+        missing = [k for k in required if k not in doc]
         if missing:
             raise ValueError(f"missing {', '.join(missing)}")
         unknown = [k for k in doc if k not in names]
         if unknown:
             raise ValueError(f"unknown field {unknown[0]!r} (a sample has {', '.join(names)})")
-        for k in names[:-1]:
+        for k in required + [k for k in WIND_FIELDS if doc.get(k) is not None]:
             if not (is_number(doc[k]) and math.isfinite(doc[k])):
                 raise ValueError(f"{k} must be a finite number, got {json.dumps(doc[k])}")
         item = doc.get("item")
         if item is not None and not (isinstance(item, int) and not isinstance(item, bool)):
             raise ValueError(f"item must be an integer or null, got {json.dumps(item)}")
+        given = [k for k in WIND_FIELDS if doc.get(k) is not None]
+        if given and len(given) < len(WIND_FIELDS):
+            raise ValueError(f"{', '.join(WIND_FIELDS)} come together; only {', '.join(given)}")
         return cls(**doc)
 
     @classmethod
-    def from_global_position_int(cls, msg: Any, item: int | None) -> FlightSample:
-        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields)."""
+    def at(
+        cls,
+        t_s: float,
+        lat_deg: float,
+        lon_deg: float,
+        rel_alt_m: float,
+        velocity_en_m_s: tuple[float, float],
+        item: int | None,
+        wind: Wind | None,
+    ) -> FlightSample:
+        """A sample from the horizontal ground velocity (east, north) m/s and the wind estimate
+        (or None) at that time: its ground speed and the airspeed the two imply."""
+        e, n = velocity_en_m_s
+        extra: dict[str, float] = {}
+        if wind is not None:
+            we, wn = wind.velocity_m_s
+            extra = {
+                "wind_speed_m_s": round(float(wind.speed_m_s), 3),
+                "wind_from_deg": round(float(wind.from_deg), 2),
+                "airspeed_m_s": round(math.hypot(e - we, n - wn), 3),
+            }
+        return cls(t_s, lat_deg, lon_deg, rel_alt_m, math.hypot(e, n), item, **extra)
+
+    @classmethod
+    def from_global_position_int(
+        cls, msg: Any, item: int | None, wind: Wind | None = None
+    ) -> FlightSample:
+        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields) and the
+        latest wind estimate (None: none yet)."""
         get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
-        return cls(
-            t_s=get("time_boot_ms") / 1000.0,
-            lat_deg=get("lat") / 1e7,
-            lon_deg=get("lon") / 1e7,
-            rel_alt_m=get("relative_alt") / 1000.0,
-            ground_speed_m_s=math.hypot(get("vx"), get("vy")) / 100.0,
-            item=item,
+        return cls.at(
+            get("time_boot_ms") / 1000.0,
+            get("lat") / 1e7,
+            get("lon") / 1e7,
+            get("relative_alt") / 1000.0,
+            (get("vy") / 100.0, get("vx") / 100.0),
+            item,
+            wind,
         )
 
 
@@ -119,6 +200,11 @@ class Track:
     ground_speed_m_s: np.ndarray
     item: np.ndarray
     """Current mission item per sample, −1 when unknown."""
+    wind_m_s: np.ndarray
+    """The wind estimate per sample as the air's velocity (east, north), shape (M, 2), m/s;
+    NaN rows where the log has none."""
+    airspeed_m_s: np.ndarray
+    """The airspeed the estimate implies per sample (m/s), NaN where there is none."""
     source: str = ""
     format: str = "jsonl"
     warnings: tuple[str, ...] = ()
@@ -139,6 +225,9 @@ class Track:
             return np.array([getattr(s, name) for s in kept], float)
 
         items = np.array([-1 if s.item is None else s.item for s in kept], int)
+        winds = [s.wind for s in kept]
+        wind = np.array([[math.nan] * 2 if w is None else w.velocity_m_s for w in winds], float)
+        airspeed = np.array([math.nan if s.airspeed_m_s is None else s.airspeed_m_s for s in kept])
         return cls(
             col("t_s"),
             col("lat_deg"),
@@ -146,9 +235,16 @@ class Track:
             col("rel_alt_m"),
             col("ground_speed_m_s"),
             items,
+            wind.reshape(-1, 2),
+            airspeed,
             source,
             fmt,
         )
+
+    @property
+    def has_wind(self) -> bool:
+        """Whether any sample carries a wind estimate."""
+        return bool(np.isfinite(self.wind_m_s[:, 0]).any())
 
 
 # --------------------------------------------------------------------------- our JSONL, a .tlog
@@ -179,7 +275,8 @@ def read_jsonl(path: str | Path) -> Track:
 
 
 def read_tlog(path: str | Path) -> Track:
-    """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item) from a MAVLink .tlog.
+    """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item, WIND or WIND_COV for the
+    wind estimate) from a MAVLink .tlog.
 
     Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
     also holds a ground station's own traffic or a second vehicle is read for one vehicle.
@@ -194,20 +291,26 @@ def read_tlog(path: str | Path) -> Track:
     samples: list[FlightSample] = []
     source: tuple[int, int] | None = None
     item: int | None = None
+    wind: Wind | None = None
+    kinds = ["GLOBAL_POSITION_INT", "MISSION_CURRENT", "WIND", "WIND_COV"]
     try:
         while True:
-            msg = mlog.recv_match(type=["GLOBAL_POSITION_INT", "MISSION_CURRENT"])
+            msg = mlog.recv_match(type=kinds)
             if msg is None:
                 break
             sender = (msg.get_srcSystem(), msg.get_srcComponent())
-            if msg.get_type() == "MISSION_CURRENT":
+            kind = msg.get_type()
+            if kind != "GLOBAL_POSITION_INT":
                 if source is None or sender == source:
-                    item = int(msg.seq)
+                    if kind == "MISSION_CURRENT":
+                        item = int(msg.seq)
+                    else:
+                        wind = wind_of_message(kind, msg)
                 continue
             if source is None:
                 source = sender
             if sender == source:
-                samples.append(FlightSample.from_global_position_int(msg, item))
+                samples.append(FlightSample.from_global_position_int(msg, item, wind))
     finally:
         mlog.close()
     return Track.from_samples(samples, str(path), "tlog")
@@ -294,6 +397,8 @@ def read_dataflash(path: str | Path) -> Track:
     samples: list[FlightSample] = []
     armed, primary, item = True, 0, None
     velocity: tuple[float, float] | None = None
+    wind: Wind | None = None
+    kinds = ["POS", "XKF1", "XKF2", "XKF4", "MISE", "ARM"]
     with _quiet():
         try:
             log = DFReader.DFReader_binary(str(path))
@@ -302,25 +407,22 @@ def read_dataflash(path: str | Path) -> Track:
         if "POS" not in log.name_to_id:
             raise InputError(f"{path}: not an ArduPilot dataflash log with positions (no POS)")
         try:
-            while (msg := log.recv_match(type=["POS", "XKF1", "XKF4", "MISE", "ARM"])) is not None:
+            while (msg := log.recv_match(type=kinds)) is not None:
                 kind = msg.get_type()
                 if kind == "XKF4":
                     primary = msg.PI
                 elif kind == "XKF1" and primary == msg.C:
-                    velocity = (msg.VN, msg.VE)
+                    velocity = (msg.VE, msg.VN)
+                elif kind == "XKF2" and primary == msg.C:
+                    wind = estimate(msg.VWE, msg.VWN)
                 elif kind == "MISE" and msg.CId < MAV_CMD_NAV_LAST:
                     item = int(msg.CNum)
                 elif kind == "ARM":
                     armed = bool(msg.ArmState)
                 elif kind == "POS" and velocity is not None:
                     samples.append(
-                        FlightSample(
-                            msg.TimeUS / 1e6,
-                            msg.Lat,
-                            msg.Lng,
-                            msg.RelHomeAlt,
-                            math.hypot(*velocity),
-                            item,
+                        FlightSample.at(
+                            msg.TimeUS / 1e6, msg.Lat, msg.Lng, msg.RelHomeAlt, velocity, item, wind
                         )
                     )
         finally:
@@ -352,6 +454,7 @@ def read_ulog(path: str | Path) -> Track:
         "home_position",
         "mission_result",
         "vehicle_status",
+        "wind",
     ]
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # pyulog prints what it skips
@@ -367,14 +470,16 @@ def read_ulog(path: str | Path) -> Track:
     vx, vy, z = (_latest(log, "vehicle_local_position", f, t, math.nan) for f in ("vx", "vy", "z"))
     home_z = _latest(log, "home_position", "z", t, 0.0)
     item = _latest(log, "mission_result", "seq_current", t, -1)
+    wn, we = (_latest(log, "wind", f, t, math.nan) for f in ("windspeed_north", "windspeed_east"))
     samples = [
-        FlightSample(
+        FlightSample.at(
             t[k] / 1e6,
             lat[k],
             lon[k],
             -(z[k] - home_z[k]),
-            math.hypot(vx[k], vy[k]),
+            (vy[k], vx[k]),
             None if item[k] < 0 else int(item[k]),
+            estimate(we[k], wn[k]),
         )
         for k in np.flatnonzero(np.isfinite(z)).tolist()
     ]

@@ -38,6 +38,16 @@ def segment_distances(
     return np.linalg.norm(pts - closest, axis=1), t
 
 
+def point_segment_distances(polyline: ArrayLike, point: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Distance from ``point`` to each segment of ``polyline`` (M-1 of them) and the parameter
+    u ∈ [0, 1] of the closest point on each."""
+    p = np.asarray(polyline, float).reshape(-1, 2)
+    a, ab = p[:-1], np.diff(p, axis=0)
+    dd = np.einsum("ij,ij->i", ab, ab)
+    u = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    return np.hypot(*(a + u[:, None] * ab - point).T), u
+
+
 def polyline_distances(polyline: ArrayLike, points: ArrayLike) -> np.ndarray:
     """Shortest distance from each point to the polyline, metres."""
     p = np.asarray(polyline, float).reshape(-1, 2)

@@ -208,8 +208,12 @@ def save_report_figure(
     plan: Plan, flown_xy: ArrayLike, report: Mapping[str, Any], path: str | Path
 ) -> Path:
     """A flight over its plan: disks (sensors filled when the flight entered them), the planned
-    path, the flown track, and the missed disks outlined in red."""
+    path, the flown track, the missed disks outlined in red, and the planned (``draw_scenario``)
+    and estimated winds as arrows, both said in the title."""
     from matplotlib.patches import Circle
+
+    from mavplan.report import describe_wind, wind_summary
+    from mavplan.wind import Wind
 
     sc = plan.scenario
     fig = new_figure(6.4, 6.4)
@@ -221,10 +225,15 @@ def save_report_figure(
     draw_path(ax, plan.waypoints_m, color="tab:blue", lw=3.5, alpha=0.45, label="planned path")
     draw_path(ax, flown_xy, color="tab:red", lw=1.0, label="flown track")
     t = report["flight_time_s"]  # None: never departed
+    estimated = report.get("wind_estimated")
+    if estimated is not None and estimated["speed_m_s"] > 0:
+        w = Wind(**estimated)
+        draw_wind(ax, w.velocity_m_s, f"estimated {describe_wind(w)}", corner=(0.36, 0.92))
+    winds = wind_summary(report)
     ax.set_title(
         f"flown: K = {report['k_flown']} of {report['k_planned']} planned ({sc.n} SNs), "
         f"{'never departed' if t is None else f'{t:.0f} s'} (T = {sc.uav.flight_time_s:g} s), "
-        f"max {report['max_ground_speed_m_s']:.1f} m/s",
+        f"max {report['max_ground_speed_m_s']:.1f} m/s" + (f"\nwind {winds}" if winds else ""),
         fontsize=9,
     )
     # below the axes: a flight covers the whole area, so any corner would hide part of it

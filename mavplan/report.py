@@ -21,6 +21,13 @@ A fixed wing flying a plan with a turn radius takes off behind q0 and climbs out
 ``PASS_RADIUS_M`` (interpolated between samples) and is reported apart (``takeoff_s``,
 ``takeoff_max_ground_speed_m_s``); flight time, speeds and length are then the *legs'*, from that
 pass to arrival, the part of the flight the plan's T and V_max promise.
+
+Wind: the plan's (``wind_planned``, still air when the scenario has none) against the autopilot's
+estimate in the log (``wind_estimated``: the mean of its samples' estimates over the legs; null
+when the log has none), the airspeed flown (``max_airspeed_m_s``, ``mean_airspeed_m_s``: ground
+velocity − wind estimate, the samples' ``airspeed_m_s``), and the flight time against the time
+the plan predicted in its wind (``predicted_flight_s``, ``Plan.duration_s``) and against what the
+plan's own timing (``LegTimer``) makes of it in the estimated wind (``predicted_in_estimate_s``).
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ import numpy as np
 from mavplan import geometry
 from mavplan.flightlog import Track
 from mavplan.planning.result import Plan
+from mavplan.wind import Wind
 
 STATION_RADIUS_M = 3.0
 """Horizontal distance within which the vehicle counts as at its start or at the plan's end."""
@@ -137,6 +145,30 @@ def _mse_of(plan: Plan, ids: list[str]) -> float | None:
     return None if math.isinf(value) else value
 
 
+def _wind_report(track: Track, plan: Plan, window: slice) -> dict[str, Any]:
+    """The report's wind keys (see module doc) over the samples ``window`` of the legs."""
+    sc = plan.scenario
+    w = track.wind_m_s[window]
+    w = w[np.isfinite(w[:, 0])]
+    air = track.airspeed_m_s[window]
+    air = air[np.isfinite(air)]
+    estimated = Wind.from_velocity(*map(float, w.mean(axis=0))) if len(w) else None
+    predicted = None
+    if estimated is not None and estimated.speed_m_s < sc.uav.airspeed_max_m_s:
+        timer = replace(sc, wind=estimated).leg_timer()
+        predicted = round(timer.path_time(plan.waypoints_m), 3)
+    return {
+        "wind_planned": sc.wind.to_json(),
+        "wind_estimated": None
+        if estimated is None
+        else {k: round(v, 3) for k, v in estimated.to_json().items()},
+        "max_airspeed_m_s": round(float(air.max()), 3) if len(air) else None,
+        "mean_airspeed_m_s": round(float(air.mean()), 3) if len(air) else None,
+        "predicted_flight_s": round(plan.duration_s, 3),
+        "predicted_in_estimate_s": predicted,
+    }
+
+
 def _speed_tol_m_s(plan: Plan) -> float:
     v = plan.scenario.uav.v_max_m_s
     return SPEED_TOL_M_S if plan.poses is None else max(SPEED_TOL_M_S, FIXED_WING_SPEED_RTOL * v)
@@ -146,10 +178,7 @@ def first_pass_s(t_s: np.ndarray, xy: np.ndarray, point: np.ndarray) -> float | 
     """The time of the track's first closest pass of ``point`` within PASS_RADIUS_M (on the
     segment where it is closest, not still closing in), interpolated; None when it never
     passes that close."""
-    a, ab = xy[:-1], np.diff(xy, axis=0)
-    dd = np.einsum("ij,ij->i", ab, ab)
-    u = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    d = np.hypot(*(a + u[:, None] * ab - point).T)
+    d, u = geometry.point_segment_distances(xy, point)
     hits = np.flatnonzero((d <= PASS_RADIUS_M) & (u < 1.0))
     if not len(hits):
         return None
@@ -232,6 +261,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         "flown_length_m": round(flown_len, 3),
         "max_rel_alt_m": round(float(track.rel_alt_m.max()), 3),
         "log_duration_s": round(float(track.t_s[-1] - track.t_s[0]), 3),
+        **_wind_report(track, plan, window),
         "warnings": list(track.warnings),
     }
 
@@ -260,6 +290,37 @@ def _mean_speed(r: dict[str, Any]) -> str:
     return "-" if v is None else f"{v:.2f}"
 
 
+def describe_wind(w: Wind) -> str:
+    """``w`` as "5.3 m/s from 46°" (the estimate's own precision is no more)."""
+    return Wind(round(w.speed_m_s, 1), round(w.from_deg) % 360).describe()
+
+
+def wind_summary(r: dict[str, Any]) -> str | None:
+    """Planned against estimated wind; None when the plan is for still air and the log holds no
+    estimate (a flight of before the wind)."""
+    planned, est = Wind(**r["wind_planned"]), r["wind_estimated"]
+    if planned.calm and est is None:
+        return None
+    said = "none in the log" if est is None else f"{describe_wind(Wind(**est))} (the autopilot's)"
+    return f"planned {planned.describe()}, estimated {said}"
+
+
+def _airspeed_line(r: dict[str, Any]) -> str | None:
+    if r["max_airspeed_m_s"] is None:
+        return None
+    return (
+        f"max {r['max_airspeed_m_s']:.2f} m/s, mean {r['mean_airspeed_m_s']:.2f} m/s "
+        "(ground velocity − wind estimate)"
+    )
+
+
+def _predicted(r: dict[str, Any]) -> str:
+    """The flight time against the plan's prediction (and in the estimated wind)."""
+    t, p, q = r["flight_time_s"], r["predicted_flight_s"], r["predicted_in_estimate_s"]
+    text = f"; predicted {p:.1f} s ({t / p - 1:+.0%})" if p > 0 else ""
+    return text + ("" if q is None else f", {q:.1f} s in the estimated wind")
+
+
 def summary(report: dict[str, Any]) -> str:
     """A few lines for the terminal."""
     r = report
@@ -276,11 +337,17 @@ def summary(report: dict[str, Any]) -> str:
             f"{r['flight_time_s']:.1f} s of T = {r['flight_time_budget_s']:g} s"
             + ("" if r["reached_end"] else " (never reached the end point)")
             + _takeoff_note(r)
+            + _predicted(r)
             if r["departed"]
             else _never_departed(r)
         ),
         "MSE        " + ("inf" if r["mse"] is None else f"{r['mse']:.6g}"),
     ]
+    wind, air = wind_summary(r), _airspeed_line(r)
+    if air:
+        lines.insert(3, f"airspeed   {air}")
+    if wind:
+        lines.insert(3, f"wind       {wind}")
     if r["extra"]:
         lines.insert(2, f"extra      {', '.join(r['extra'])} (entered, not planned)")
     lines += [f"warning    {w}" for w in r["warnings"]]
@@ -301,9 +368,13 @@ def _html(report: dict[str, Any], png: bytes) -> str:
             f"{r['max_ground_speed_m_s']:.2f} / "
             f"{_mean_speed(r)} m/s (V_max {r['v_max_m_s']:g} m/s)",
         ),
+        *((("wind", w),) if (w := wind_summary(r)) else ()),
+        *((("airspeed", a),) if (a := _airspeed_line(r)) else ()),
         (
             "flight time",
-            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)" + _takeoff_note(r)
+            f"{r['flight_time_s']:.1f} s (T = {r['flight_time_budget_s']:g} s)"
+            + _takeoff_note(r)
+            + _predicted(r)
             if r["departed"]
             else _never_departed(r),
         ),

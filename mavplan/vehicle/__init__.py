@@ -28,6 +28,7 @@ from mavplan.vehicle.speed import (
 from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
 from mavplan.vehicle.tracking import tracking_note
 from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
+from mavplan.vehicle.windwatch import WindWatch
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
@@ -236,8 +237,9 @@ def fly(
     rate_hz: float = DEFAULT_RATE_HZ,
 ) -> FlightResult:
     """Upload ``mission`` (speed capped at the plan's V_max), arm, take off, fly it and log the
-    flight to ``out`` until it has landed or is loitering at the end. Ctrl-C stops and keeps
-    the log (``end`` is then "interrupted")."""
+    flight to ``out`` until it has landed or is loitering at the end, warning when the wind the
+    autopilot estimates breaks the plan's T or V_max (``WindWatch``; the lines said are in
+    ``log.wind_notes``). Ctrl-C stops and keeps the log (``end`` is then "interrupted")."""
     from mavplan.vehicle.flight import operate, standing_note
 
     check_writable(out)
@@ -258,8 +260,9 @@ def fly(
                 say(f"warning: {note}")
                 result.notes.append(note)
             stop = asyncio.Event()
+            watch = WindWatch(plan, _fixed_wing_airspeeds(plan, result.upload))
             logger = asyncio.create_task(
-                record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log)
+                record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log, watch=watch)
             )
             flight = asyncio.create_task(operate(link, mission))
             try:
@@ -275,7 +278,8 @@ def fly(
 
     with contextlib.suppress(KeyboardInterrupt):
         asyncio.run(main())
-    if result.upload is not None and result.upload.vehicle == "fixedwing":
+    fixed_wing = result.upload is not None and result.upload.vehicle == "fixedwing"
+    if fixed_wing and plan.scenario.wind.calm:  # in a planned wind each leg has its own airspeed
         note = held_speed_note(out, uav.v_max_m_s, result.upload.speed.effective_m_s)
         if note and result.end != "interrupted":
             say(f"warning: {note}")
@@ -283,25 +287,43 @@ def fly(
     return result
 
 
+def _fixed_wing_airspeeds(plan: Plan, upload: UploadResult):
+    """The true airspeed a fixed wing flies each segment of the plan at: in a plan made for a
+    wind, the one planned for it (``Plan.leg_airspeeds_m_s``, what its mission's airspeed items
+    ask for); in still air, the one its speed parameters were set to. None for a multirotor."""
+    import numpy as np
+
+    if upload.vehicle != "fixedwing":
+        return None
+    if not plan.scenario.wind.calm:
+        return plan.leg_airspeeds_m_s
+    return np.full(len(plan.waypoints_m) - 1, upload.speed.effective_m_s)
+
+
 HELD_FRACTION = 0.95
 """A fixed wing holding less than this fraction of its set speed is said not to hold it."""
 
 
 def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> str | None:
-    """When a fixed wing's logged ground speed (its median over the samples above half the set
-    speed ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold
-    V_max and what to plan for instead; None otherwise."""
+    """When a fixed wing's logged speed (its median over the samples above half the set speed
+    ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold V_max and
+    what to plan for instead; None otherwise. The speed is the airspeed where the log has the
+    autopilot's wind estimate (in wind the ground speed is not what the aircraft holds), the
+    ground speed elsewhere."""
     import numpy as np
 
     from mavplan.flightlog import read_flight
 
-    speeds = read_flight(log_path).ground_speed_m_s
+    track = read_flight(log_path)
+    speeds, what = track.ground_speed_m_s, "median in flight"
+    if track.has_wind:
+        speeds, what = track.airspeed_m_s[np.isfinite(track.airspeed_m_s)], "median airspeed"
     flying = speeds[speeds > 0.5 * set_m_s]
     if not len(flying) or np.median(flying) >= HELD_FRACTION * set_m_s:
         return None
     held = float(np.median(flying))
     return (
-        f"the aircraft held {held:.1f} m/s (median in flight), not the {set_m_s:.1f} m/s it "
+        f"the aircraft held {held:.1f} m/s ({what}), not the {set_m_s:.1f} m/s it "
         f"was set to: it cannot hold V_max = {v_max_m_s:g} m/s and the flight took about "
         f"{v_max_m_s / held - 1:.0%} longer than planned; plan at the speed it holds "
         f"(uav.v_max_m_s: {math.floor(held):d})"

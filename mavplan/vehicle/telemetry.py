@@ -7,6 +7,12 @@ after its rate is requested (``Telemetry.set_rate_position``). Samples before th
 home position are not logged: ArduPilot sends positions about 0°N 0°E until its EKF has an
 origin (ArduCopter exactly 0, 0; ArduPlane drifting near it). Each line is written and flushed
 on its own: a killed logger leaves every line it wrote.
+
+Each sample carries the autopilot's latest wind estimate: ArduPilot's WIND (#168, ardupilotmega)
+or PX4's WIND_COV (#231), asked for at WIND_RATE_HZ and taken whole through MavlinkDirect, whose
+message set holds both. MAVSDK's own ``Telemetry.subscribe_wind`` reads only WIND_COV, so it
+never reports ArduPilot's estimate. A second MAVLink connection (pymavlink) beside MAVSDK's is
+not an option: a TCP or serial link has one end, which MAVSDK holds.
 """
 
 from __future__ import annotations
@@ -20,15 +26,20 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from mavplan.errors import InputError, LinkError
-from mavplan.flightlog import FlightSample
+from mavplan.flightlog import FlightSample, wind_of_message
 from mavplan.progress import ProgressLine, say
 from mavplan.report import Coverage
 
 if TYPE_CHECKING:
     from mavplan.planning.result import Plan
     from mavplan.vehicle.link import Link
+    from mavplan.vehicle.windwatch import WindWatch
+    from mavplan.wind import Wind
 
 DEFAULT_RATE_HZ = 10.0
+WIND_RATE_HZ = 2.0
+WIND_MESSAGES = {"ardupilot": ("WIND", 168), "px4": ("WIND_COV", 231)}
+"""Each firmware's wind estimate message: name and id."""
 STALL_TIMEOUT_S = 10.0
 """Wall-clock seconds without a position sample after which the link counts as lost."""
 
@@ -79,6 +90,8 @@ class LogResult:
     samples: int = 0
     entries: dict[str, float] = field(default_factory=dict)
     reached_end: bool = False
+    wind_notes: list[str] = field(default_factory=list)
+    """What the wind check said during the flight (warnings and notes), in order."""
 
 
 class _MissionItem:
@@ -106,6 +119,38 @@ class _Home:
                 return
 
 
+class _WindEstimate:
+    """The autopilot's latest wind estimate (None before the first, or while it has none)."""
+
+    def __init__(self) -> None:
+        self.latest: Wind | None = None
+
+    async def follow(self, link: Link) -> None:
+        import json
+
+        from mavplan.vehicle.flight import MAV_CMD_SET_MESSAGE_INTERVAL, command_long
+
+        name, msg_id = WIND_MESSAGES[link.firmware]
+        stream = link.mavlink_direct.subscribe_message(name)
+        target = await link.system.get_system_id()
+        try:
+            try:
+                result = await command_long(
+                    link, MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / WIND_RATE_HZ
+                )
+                refusal = f"MAV_RESULT {result}" if result != 0 else None
+            except LinkError as exc:
+                refusal = str(exc)
+            if refusal:
+                say(f"note: {link.name} does not send {name} ({refusal}): no wind estimate logged")
+                return
+            async for m in stream:
+                if m.system_id == target:
+                    self.latest = wind_of_message(name, json.loads(m.fields_json))
+        finally:
+            await stream.aclose()
+
+
 async def record(
     link: Link,
     plan: Plan,
@@ -115,10 +160,12 @@ async def record(
     rate_hz: float = DEFAULT_RATE_HZ,
     stall_timeout_s: float = STALL_TIMEOUT_S,
     result: LogResult | None = None,
+    watch: WindWatch | None = None,
 ) -> LogResult:
     """Log positions to ``out`` until ``stop`` is set (or the task is cancelled, e.g. by Ctrl-C),
-    printing each disk entry of ``plan`` as it happens. LinkError when the stream stalls.
-    ``result``, when given, is filled in even if the task is cancelled."""
+    printing each disk entry of ``plan`` as it happens, and what ``watch`` says of the wind.
+    LinkError when the stream stalls. ``result``, when given, is filled in even if the task is
+    cancelled."""
     from mavsdk.plugins.telemetry import TelemetryError
 
     log = FlightLog(out)
@@ -129,9 +176,10 @@ async def record(
         say(f"warning: {link.name} refused a {rate_hz:g} Hz position rate: {exc.result.name}")
     frame = plan.scenario.frame()
     coverage = Coverage(plan)
-    item, home = _MissionItem(), _Home()
+    item, home, wind = _MissionItem(), _Home(), _WindEstimate()
     follower = asyncio.create_task(item.follow(link))
     home_follower = asyncio.create_task(home.follow(link))
+    wind_follower = asyncio.create_task(wind.follow(link))
     stream = link.mavlink_direct.subscribe_message("GLOBAL_POSITION_INT")
     stopped = asyncio.ensure_future((stop or asyncio.Event()).wait())
     nxt: asyncio.Future | None = None
@@ -152,13 +200,20 @@ async def record(
                 if not home.known:
                     continue
                 sample = FlightSample.from_global_position_int(
-                    json.loads(nxt.result().fields_json), item.current
+                    json.loads(nxt.result().fields_json), item.current, wind.latest
                 )
                 log.write(sample)
                 x, y = frame.to_enu(sample.lat_deg, sample.lon_deg)
                 for sid, t in coverage.update(sample.t_s, float(x), float(y)):
                     tag = "" if sid in plan.visited else " (not planned)"
                     say(f"entered SN {sid} at t={t:.1f} s — {len(coverage.entries)}/{plan.k}{tag}")
+                departed = coverage.t_departure is not None and not coverage.done
+                if watch is not None and departed:
+                    since = coverage.since_departure(sample.t_s)
+                    line = watch.update(sample.t_s, (float(x), float(y)), since, wind.latest)
+                    if line:
+                        say(line)
+                        result.wind_notes.append(line)
                 fraction = (item.current or 0) / item.total if item.total else 0.0
                 bar(
                     fraction,
@@ -167,7 +222,7 @@ async def record(
                     f"{sample.ground_speed_m_s:.1f} m/s  alt {sample.rel_alt_m:.0f} m",
                 )
     finally:
-        for task in (stopped, follower, home_follower, nxt):
+        for task in (stopped, follower, home_follower, wind_follower, nxt):
             if task is not None and not task.done():
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
