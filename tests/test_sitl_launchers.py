@@ -88,6 +88,13 @@ def run_launcher(script: str, *args: str, **env: str) -> subprocess.CompletedPro
         ("builtin.sh", ["--home", "1,2,3", "--instance", "-1"], {}, "--instance must be a number"),
         ("builtin.sh", ["--mission", "x.txt"], {}, "unknown mission file extension '.txt'"),
         ("builtin.sh", ["--home", "47.38,8.52,488,400"], {}, "compass degrees 0..360"),
+        (
+            "builtin.sh",
+            ["--home", "1,2,3", "--wind-speed-m-s", "-1", "--wind-from-deg", "45"],
+            {},
+            "--wind-speed-m-s must be a speed in m/s >= 0",
+        ),
+        ("builtin.sh", ["--home", "1,2,3", "--wind-gust-m-s"], {}, "usage"),
     ],
 )
 def test_a_launcher_refuses_a_bad_setup_with_the_reason(script, args, env, says):

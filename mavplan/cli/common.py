@@ -29,6 +29,13 @@ def check_number(
         raise InputError(f"--{flag} must be {unit} {bound}, got {value:g}")
 
 
+def check_direction(flag: str, value: float | None) -> None:
+    """InputError naming ``--flag`` unless ``value`` (None: not given) is a finite compass
+    direction in degrees."""
+    if value is not None and not math.isfinite(value):
+        raise InputError(f"--{flag} must be a compass direction in degrees, got {value:g}")
+
+
 def mission_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--firmware",

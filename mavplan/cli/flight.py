@@ -7,7 +7,13 @@ import argparse
 import time
 from pathlib import Path
 
-from mavplan.cli.common import STARTED, link_options, mission_options
+from mavplan.cli.common import (
+    STARTED,
+    check_direction,
+    check_number,
+    link_options,
+    mission_options,
+)
 from mavplan.cli.plan import load_scenario, plan_options, plan_scenario, summary, write_outputs
 from mavplan.errors import InputError
 
@@ -38,6 +44,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
         seed=args.seed,
         on_text=show,
         gcs_url=gcs_url,
+        wind=_sim_wind(args),
+        gust_m_s=args.wind_gust_m_s,
     )
     o = sim.origin
     links = args.url if gcs_url is None else f"{args.url} and {gcs_url}"
@@ -46,13 +54,35 @@ def cmd_sim(args: argparse.Namespace) -> int:
             print(
                 f"mavplan sim: {args.autopilot} {args.vehicle} at {o.lat_deg:.6f},"
                 f"{o.lon_deg:.6f},{o.alt_m:g} heading {heading:g}{source} on {links}, "
-                f"speedup {args.speedup:g}, loss {args.loss:g} (Ctrl-C stops)",
+                f"speedup {args.speedup:g}, loss {args.loss:g}{_air_text(args)} (Ctrl-C stops)",
                 flush=True,
             )
             sim.join()
         except KeyboardInterrupt:
             print("mavplan sim: stopped", flush=True)
     return 0
+
+
+def _sim_wind(args: argparse.Namespace):
+    """The Wind of ``sim --wind-speed-m-s --wind-from-deg`` (both or neither), or None."""
+    from mavplan.wind import Wind
+
+    speed, from_deg = args.wind_speed_m_s, args.wind_from_deg
+    check_number("wind-speed-m-s", speed, "a speed in m/s", zero=True)
+    check_direction("wind-from-deg", from_deg)
+    check_number("wind-gust-m-s", args.wind_gust_m_s, "a speed in m/s", zero=True)
+    if speed is None and from_deg is None:
+        return None
+    if speed is None or from_deg is None:
+        raise InputError("give --wind-speed-m-s and --wind-from-deg together")
+    return Wind(speed, from_deg % 360.0)
+
+
+def _air_text(args: argparse.Namespace) -> str:
+    """How the air blows, for the start line ("" in still air)."""
+    wind = _sim_wind(args)
+    text = "" if wind is None else f", wind {wind.describe()}"
+    return text + (f", gusts σ {args.wind_gust_m_s:g} m/s" if args.wind_gust_m_s else "")
 
 
 def _mission_home(path: Path) -> tuple[tuple[float, float, float], float, str]:
@@ -231,7 +261,30 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "(default udpout://127.0.0.1:14550; none: no second link)",
     )
     sm.add_argument(
-        "--seed", type=int, default=0, help="seed of the packet-loss generator (default 0)"
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the packet-loss and turbulence generators (default 0)",
+    )
+    sm.add_argument(
+        "--wind-speed-m-s",
+        type=float,
+        metavar="S",
+        help="steady wind, m/s, as SITL's SIM_WIND_SPD (weaker below 60 m, as there); with "
+        "--wind-from-deg",
+    )
+    sm.add_argument(
+        "--wind-from-deg",
+        type=float,
+        metavar="D",
+        help="compass direction the wind blows from, degrees (SIM_WIND_DIR)",
+    )
+    sm.add_argument(
+        "--wind-gust-m-s",
+        type=float,
+        default=0.0,
+        metavar="G",
+        help="turbulence as SITL's SIM_WIND_TURB: standard deviation, m/s (default 0)",
     )
     sm.set_defaults(func=cmd_sim)
 

@@ -9,7 +9,7 @@ import math
 import time
 from pathlib import Path
 
-from mavplan.cli.common import STARTED, check_number, mission_options, profile
+from mavplan.cli.common import STARTED, check_direction, check_number, mission_options, profile
 from mavplan.errors import InputError
 
 
@@ -68,10 +68,7 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
         at_most=scenario.EXTENT_M,
     )
     check_number("wind-speed-m-s", args.wind_speed_m_s, "a speed in m/s", zero=True)
-    if args.wind_from_deg is not None and not math.isfinite(args.wind_from_deg):
-        raise InputError(
-            f"--wind-from-deg must be a compass direction in degrees, got {args.wind_from_deg:g}"
-        )
+    check_direction("wind-from-deg", args.wind_from_deg)
     sc = scenario.load(args.scenario)
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle

@@ -15,6 +15,8 @@ The flight controller (simulated time, local ENU metres)
     land_detector.py  landed state and the disarms after it
     tasks.py          the primitive tasks; airframes.py how a multirotor and a fixed wing fly them
     dynamics.py       point-mass models and guidance laws
+    air.py            the wind and gusts it flies in, as ArduPilot SITL blows them
+    wind_estimate.py  the autopilot's own wind estimate (WIND, WIND_COV)
 The firmware's face
     autopilots.py     Flavour: modes, speeds, navigation and text quirks of each firmware
     param_tables.py   each firmware's parameters; params.py the store and its wire encoding

@@ -63,20 +63,20 @@ class MultirotorPilot(Pilot):
 
     def idle(self, lim: Limits, dt: float) -> None:
         """Armed on the ground, not flying."""
-        dyn.step_multirotor(self.fc.s, 0.0, 0.0, 0.0, lim.accel_m_s2, dt)
+        dyn.step_multirotor(self.fc.s, 0.0, 0.0, 0.0, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
 
     def fly_takeoff(self, t: Task, lim: Limits, dt: float) -> bool:
         s = self.fc.s
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
         vz = dyn.vertical_speed(s.z, t.target[2], lim.takeoff_m_s, lim.sink_m_s)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt)
+        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
         return self._takeoff_done(t)
 
     def fly_climb(self, t: Task, lim: Limits, dt: float) -> bool:
         s = self.fc.s
         vz = dyn.vertical_speed(s.z, t.target[2], lim.climb_m_s, lim.sink_m_s)
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt)
+        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
         return self._climb_done(t)
 
     def fly_goto(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -91,7 +91,9 @@ class MultirotorPilot(Pilot):
         else:
             speed = dyn.braking_speed(d, 0.0, lim.accel_m_s2)
         speed = min(cruise, speed)
-        dyn.step_multirotor(s, ux * speed, uy * speed, vz, lim.accel_m_s2, dt)
+        dyn.step_multirotor(
+            s, ux * speed, uy * speed, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s
+        )
         return self._goto_done(t)
 
     def fly_hold(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -99,7 +101,7 @@ class MultirotorPilot(Pilot):
         tx, ty, tz = t.target
         vz = dyn.vertical_speed(s.z, tz, lim.climb_m_s, lim.sink_m_s)
         vx, vy = self._hold_velocity(tx, ty, lim)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt)
+        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
         return self.fc.t >= t.until
 
     def fly_land(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -107,7 +109,7 @@ class MultirotorPilot(Pilot):
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
         height = s.z - self.fc.home[2]
         vz = -(lim.sink_m_s if height > lim.land_slow_below_m else lim.land_m_s)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt)
+        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
         return s.on_ground
 
     def _hold_velocity(self, tx: float, ty: float, lim: Limits) -> tuple[float, float]:
@@ -174,7 +176,7 @@ class FixedWingPilot(Pilot):
             return s.ground_speed < STOPPED_M_S
         d = math.hypot(tx - s.x, ty - s.y)
         bearing = math.atan2(ty - s.y, tx - s.x)
-        error = abs((bearing - s.course + math.pi) % (2 * math.pi) - math.pi)
+        error = abs((bearing - s.track + math.pi) % (2 * math.pi) - math.pi)
         if d < 2 * lim.turn_radius_m and (error > math.pi / 2 or d < 1.0):
             accel, vz = 0.0, -lim.sink_m_s  # over or past the point: put it down
         else:

@@ -264,6 +264,13 @@ class Flavour:
                 requested_m_s *= tas_per_eas
         return min(max(requested_m_s, lim.min_m_s), lim.max_m_s)
 
+    @property
+    def multirotor_airspeed_max_m_s(self) -> float:
+        """A multirotor's top airspeed, its tilt limit against its drag: ArduCopter SITL's quad
+        (ANGLE_MAX 30°) 10.3 m/s, PX4 SIH's (MPC_TILTMAX_AIR 45°, SIH_KDV 1 N per m/s on
+        1 kg) 10.1 m/s, both measured at full tilt in still air."""
+        return 10.1 if self.autopilot == "px4" else 10.3
+
     # ----------------------------------------------------------------- navigation
     def acceptance_radius_m(self, p, item_param2: float) -> float:
         """Horizontal distance at which a waypoint counts as reached (a fixed wing's own

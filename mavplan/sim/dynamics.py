@@ -1,9 +1,13 @@
 """Point-mass flight models in the local ENU frame (x east, y north, z up; metres, seconds).
 
-A multirotor follows a commanded velocity with bounded horizontal and vertical acceleration.
-A fixed wing flies at a commanded airspeed (no wind, so ground speed) and turns towards the
-commanded course at a rate limited by its bank angle. The guidance helpers turn a target
-point into such a velocity command. Everything here is pure and deterministic.
+A multirotor follows a commanded ground velocity with bounded horizontal and vertical
+acceleration; in wind it reaches only the ground velocities its airspeed limit allows
+(``reachable``), and a change of the wind it is carried by moves it until its controller
+catches up. A fixed wing flies at a commanded airspeed along its heading, its ground velocity
+that plus the wind, and turns its heading at a rate limited by its bank angle; guidance steers
+its ground track (``State.crab`` is the angle from heading to track). The guidance helpers turn
+a target point into such a command. Everything here is pure and deterministic; in still air
+the wind terms are exact zeros.
 """
 
 from __future__ import annotations
@@ -22,7 +26,9 @@ SETTLE_GAIN_1_S = 1.0
 
 @dataclass
 class State:
-    """Kinematic state: position (m), velocity (m/s), course (rad, math angle from east)."""
+    """Kinematic state: position (m), ground velocity (m/s), course (rad, math angle from east:
+    a multirotor's direction of motion, a fixed wing's heading), the wind it is carried by
+    (m/s) and a fixed wing's crab angle from heading to ground track (rad, > 0 to the left)."""
 
     x: float = 0.0
     y: float = 0.0
@@ -32,10 +38,54 @@ class State:
     vz: float = 0.0
     course: float = math.pi / 2
     on_ground: bool = True
+    wx: float = 0.0
+    wy: float = 0.0
+    crab: float = 0.0
 
     @property
     def ground_speed(self) -> float:
         return math.hypot(self.vx, self.vy)
+
+    @property
+    def airspeed(self) -> float:
+        """Speed through the air it is carried by (m/s)."""
+        return math.hypot(self.vx - self.wx, self.vy - self.wy)
+
+    @property
+    def track(self) -> float:
+        """Direction of the ground velocity (rad, math angle from east)."""
+        return self.course + self.crab
+
+
+def reachable(
+    vx: float, vy: float, wind: tuple[float, float], airspeed_max: float
+) -> tuple[float, float]:
+    """The ground velocity (m/s) along (vx, vy), no faster than it, that an airspeed of at most
+    ``airspeed_max`` makes good in ``wind`` (east, north m/s): the command itself when it is
+    within reach, else the fastest along its direction; against a wind too strong for any,
+    the reachable velocity nearest the command (it drifts)."""
+    speed = math.hypot(vx, vy)
+    wx, wy = wind
+    off = math.hypot(vx - wx, vy - wy)
+    if off <= airspeed_max:
+        return vx, vy
+    if speed > 0.0:
+        ux, uy = vx / speed, vy / speed
+        along = ux * wx + uy * wy
+        disc = airspeed_max**2 - (wx * wx + wy * wy) + along * along
+        reach = along + math.sqrt(disc) if disc >= 0.0 else -1.0
+        if reach >= 0.0:
+            return ux * reach, uy * reach
+    k = airspeed_max / off
+    return wx + k * (vx - wx), wy + k * (vy - wy)
+
+
+def carry(s: State, wind: tuple[float, float]) -> None:
+    """The air ``s`` is carried by becomes ``wind`` (east, north m/s): its change moves the
+    vehicle with it before its controller answers."""
+    s.vx += wind[0] - s.wx
+    s.vy += wind[1] - s.wy
+    s.wx, s.wy = wind
 
 
 def _limit(dx: float, dy: float, limit: float) -> tuple[float, float]:
@@ -49,8 +99,18 @@ def _approach(value: float, target: float, step: float) -> float:
     return min(value + step, target) if target > value else max(value - step, target)
 
 
-def step_multirotor(s: State, vx: float, vy: float, vz: float, accel: float, dt: float) -> None:
-    """Advance ``s`` by ``dt`` towards velocity (vx, vy, vz) with the acceleration limits."""
+def step_multirotor(
+    s: State,
+    vx: float,
+    vy: float,
+    vz: float,
+    accel: float,
+    dt: float,
+    airspeed_max: float = math.inf,
+) -> None:
+    """Advance ``s`` by ``dt`` towards ground velocity (vx, vy, vz) with the acceleration
+    limits, as far as ``airspeed_max`` (m/s) reaches in the wind ``s`` is carried by."""
+    vx, vy = reachable(vx, vy, (s.wx, s.wy), airspeed_max)
     dvx, dvy = _limit(vx - s.vx, vy - s.vy, accel * dt)
     s.vx += dvx
     s.vy += dvy
@@ -69,8 +129,9 @@ def step_fixedwing(
     max_bank_rad: float,
     dt: float,
 ) -> None:
-    """Advance ``s``: speed towards ``speed``, course towards ``course`` at the bank limit."""
-    err = (course - s.course + math.pi) % (2 * math.pi) - math.pi
+    """Advance ``s``: airspeed towards ``speed``, ground track towards ``course`` at the bank
+    limit."""
+    err = (course - s.track + math.pi) % (2 * math.pi) - math.pi
     step_fixedwing_lateral(s, math.copysign(math.inf, err), speed, vz, accel, max_bank_rad, dt, err)
 
 
@@ -85,21 +146,25 @@ def step_fixedwing_lateral(
     max_turn: float = math.inf,
 ) -> None:
     """Advance ``s``: speed towards ``speed``; turn with ``lateral_accel`` (m/s², > 0 to the
-    left) limited by the bank, a = g·tan(bank), and by ``max_turn`` (rad) in this step."""
-    v = _approach(s.ground_speed, speed, accel * dt)
+    left) limited by the bank, a = g·tan(bank), and by ``max_turn`` (rad) in this step. ``speed``
+    is the airspeed, and the heading turns at a / airspeed; the ground velocity is the air
+    velocity plus the wind ``s`` is carried by."""
+    v = _approach(s.airspeed, speed, accel * dt)
     if v > 1.0:
         limit = GRAVITY_M_S2 * math.tan(max_bank_rad)
         turn = max(-limit, min(limit, lateral_accel)) / v * dt
         s.course += max(-abs(max_turn), min(abs(max_turn), turn))
-    s.vx, s.vy = v * math.cos(s.course), v * math.sin(s.course)
+    c, n = math.cos(s.course), math.sin(s.course)
+    s.vx, s.vy = v * c + s.wx, v * n + s.wy
+    s.crab = math.atan2(c * s.wy - n * s.wx, v + c * s.wx + n * s.wy)
     s.vz = _approach(s.vz, vz, VERTICAL_ACCEL_M_S2 * dt)
     _integrate(s, dt)
 
 
 def _angle_to(s: State, dx: float, dy: float) -> float:
-    """Angle (rad, > 0 to the left) from the course of ``s`` to the direction (dx, dy)."""
+    """Angle (rad, > 0 to the left) from the ground track of ``s`` to the direction (dx, dy)."""
     c, n = math.cos(s.course), math.sin(s.course)
-    return math.atan2(c * dy - n * dx, c * dx + n * dy)
+    return math.atan2(c * dy - n * dx, c * dx + n * dy) - s.crab
 
 
 def l1_lateral_accel(

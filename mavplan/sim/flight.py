@@ -12,9 +12,12 @@ choose the next task when one is done; ``land_detector`` says when it is down.
 
 from __future__ import annotations
 
+import math
+
 from mavplan.atmosphere import eas2tas, isa
 from mavplan.mission import MAV_CMD_NAV_TAKEOFF
 from mavplan.sim import dynamics as dyn
+from mavplan.sim.air import Air
 from mavplan.sim.airframes import FixedWingPilot, MultirotorPilot
 from mavplan.sim.autopilots import (
     MAV_RESULT_ACCEPTED,
@@ -30,6 +33,7 @@ from mavplan.sim.mission_runner import MISSION_STATE_COMPLETE, MissionRunner
 from mavplan.sim.params import ParamStore
 from mavplan.sim.rtl import ReturnToLaunch
 from mavplan.sim.tasks import Task, goto_task, hold_task, land_task, takeoff_task
+from mavplan.sim.wind_estimate import WindEstimator
 
 MAV_SEVERITY_CRITICAL = 2
 MAV_SEVERITY_WARNING = 4
@@ -47,11 +51,20 @@ NEEDS_POSITION = frozenset(
 class FlightController:
     """Flight logic of one vehicle; call :meth:`step` with the fixed simulated step (s)."""
 
-    def __init__(self, flavour: Flavour, params: ParamStore, home_alt_m: float = 0.0) -> None:
+    def __init__(
+        self,
+        flavour: Flavour,
+        params: ParamStore,
+        home_alt_m: float = 0.0,
+        air: Air | None = None,
+    ) -> None:
         self.f = flavour
         self.p = params
         self.home_alt_m = home_alt_m  # AMSL: the air's density makes airspeeds true ones
+        self.air = air
+        """The moving air, or None: still air, and no airspeed limit on a multirotor."""
         self.s = dyn.State()
+        self.wind_estimator = WindEstimator(flavour)
         self.t = 0.0
         self.ready = False
         self.armed = False
@@ -83,6 +96,19 @@ class FlightController:
         if self.f.vehicle != "fixedwing":
             return 1.0
         return eas2tas(*isa(self.home_alt_m + self.s.z))
+
+    @property
+    def airspeed_max_m_s(self) -> float:
+        """A multirotor's airspeed limit in moving air (its airframe's), else none (m/s)."""
+        if self.air is None or self.f.vehicle != "multirotor":
+            return math.inf
+        return self.f.multirotor_airspeed_max_m_s
+
+    @property
+    def measured_airspeed_m_s(self) -> float:
+        """The true airspeed a pitot reads, turbulence included (m/s)."""
+        error = self.air.pitot_error_m_s if self.air is not None else 0.0
+        return self.s.airspeed + error
 
     @property
     def limits(self) -> Limits:
@@ -279,17 +305,27 @@ class FlightController:
         """Advance the simulation by ``dt`` simulated seconds."""
         self.t += dt
         done = None
+        if self.air is not None:
+            self._blow(dt)
         if self.armed:
             done = self._fly(dt)
         else:
             dyn.step_unpowered(self.s, dt)
         self.land_detector.update()
+        s = self.s
+        self.wind_estimator.update(dt, (s.wx, s.wy), s.airspeed, self.armed, not s.on_ground)
         if done is not None and done is self.task:
             self._task_done(done)
         if self.t >= self._next_track:
             self._next_track = self.t + TRACK_INTERVAL_S
             s = self.s
             self.track.append((self.t, s.x, s.y, s.z, s.vx, s.vy, s.vz))
+
+    def _blow(self, dt: float) -> None:
+        """The air the vehicle is carried by now."""
+        s = self.s
+        air = self.air.step(dt, s.z - self.home[2], not s.on_ground)
+        dyn.carry(s, (float(air[0]), float(air[1])))
 
     def _fly(self, dt: float) -> Task | None:
         """Fly the current task for one step; returns it if it is finished."""

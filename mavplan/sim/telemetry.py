@@ -31,6 +31,8 @@ MSG_LOCAL_POSITION_NED = 32
 MSG_GLOBAL_POSITION_INT = 33
 MSG_MISSION_CURRENT = 42
 MSG_VFR_HUD = 74
+MSG_WIND = 168
+MSG_WIND_COV = 231
 MSG_AUTOPILOT_VERSION = 148
 MSG_EKF_STATUS_REPORT = 193
 MSG_HOME_POSITION = 242
@@ -47,6 +49,7 @@ PX4_RATES_HZ = {
     MSG_VFR_HUD: 4.0,
     MSG_HOME_POSITION: 0.5,
     MSG_MISSION_CURRENT: 1.0,
+    MSG_WIND_COV: 10.0,  # its onboard-mode rate (mavlink_main.cpp), while EKF2 estimates wind
 }
 # ArduPilot streams by group, at the rate of that group's MAV1_* parameter.
 AP_GROUPS = {
@@ -59,6 +62,7 @@ AP_GROUPS = {
     MSG_VFR_HUD: "EXTRA2",
     MSG_EXTENDED_SYS_STATE: "EXTRA3",
     MSG_EKF_STATUS_REPORT: "EXTRA3",
+    MSG_WIND: "EXTRA3",
 }
 AP_STREAM_IDS = {
     2: ("EXT_STAT",),
@@ -93,6 +97,8 @@ STREAMED = (
     MSG_HOME_POSITION,
     MSG_MISSION_CURRENT,
     MSG_EKF_STATUS_REPORT,
+    MSG_WIND,
+    MSG_WIND_COV,
 )
 REQUESTABLE = frozenset(STREAMED) | {MSG_AUTOPILOT_VERSION}
 
@@ -194,14 +200,14 @@ def send(v: SimVehicle, mav, msg_id: int) -> bool:
                 80,
                 120,
                 round(s.ground_speed * 100),
-                _cdeg(s),
+                _cdeg(s.track),
                 12,
             )
         else:
             mav.gps_raw_int_send(int(fc.t * 1e6), 1, 0, 0, 0, 9999, 9999, 0, 65535, 3)
     elif msg_id == MSG_GLOBAL_POSITION_INT:
         if f.autopilot == "ardupilot" and not fc.home_set:
-            mav.global_position_int_send(t_ms, 0, 0, 0, 0, 0, 0, 0, _cdeg(s))  # no origin
+            mav.global_position_int_send(t_ms, 0, 0, 0, 0, 0, 0, 0, _cdeg(s.course))  # no origin
             return True
         if not fc.ready and f.autopilot == "px4":
             return False
@@ -215,7 +221,7 @@ def send(v: SimVehicle, mav, msg_id: int) -> bool:
             round(s.vy * 100),
             round(s.vx * 100),
             round(-s.vz * 100),
-            _cdeg(s),
+            _cdeg(s.course),
         )
     elif msg_id == MSG_LOCAL_POSITION_NED:
         if not fc.ready:
@@ -226,13 +232,27 @@ def send(v: SimVehicle, mav, msg_id: int) -> bool:
         mav.attitude_send(t_ms, 0.0, 0.0, (yaw + math.pi) % (2 * math.pi) - math.pi, 0.0, 0.0, 0.0)
     elif msg_id == MSG_VFR_HUD:
         mav.vfr_hud_send(
+            _hud_airspeed(fc),
             s.ground_speed,
-            s.ground_speed,
-            _cdeg(s) // 100,
+            _cdeg(s.course) // 100,
             50 if fc.armed and not s.on_ground else 0,
             v.origin.alt_m + s.z,
             s.vz,
         )
+    elif msg_id == MSG_WIND:
+        if f.autopilot != "ardupilot":
+            return False
+        east, north = fc.wind_estimator.estimate
+        # AP_AHRS's wind is the air's velocity; WIND says where it comes from (−180 for none)
+        direction = math.degrees(math.atan2(-east, -north))
+        mav.wind_send(direction, math.hypot(east, north), 0.0)
+    elif msg_id == MSG_WIND_COV:
+        estimate = fc.wind_estimator.estimate
+        if f.autopilot != "px4" or estimate is None:
+            return False
+        east, north = estimate
+        alt = v.origin.alt_m + s.z
+        mav.wind_cov_send(int(fc.t * 1e6), north, east, 0.0, 0.0, 0.0, alt, 0.0, 0.0)
     elif msg_id == MSG_EXTENDED_SYS_STATE:
         mav.extended_sys_state_send(0, fc.land_detector.state)
     elif msg_id == MSG_HOME_POSITION:
@@ -279,6 +299,18 @@ def send(v: SimVehicle, mav, msg_id: int) -> bool:
     return True
 
 
-def _cdeg(s) -> int:
-    """Compass course in centidegrees (0 north, clockwise)."""
-    return round((90.0 - math.degrees(s.course)) % 360.0 * 100) % 36000
+def _hud_airspeed(fc) -> float:
+    """VFR_HUD.airspeed: ArduPlane's airspeed sensor; ArduCopter's velocity against its wind
+    estimate, which is none, so its 3-D speed (GCS_MAVLINK_Copter::vfr_hud_airspeed; measured:
+    2.5 m/s climbing straight up); PX4's calibrated airspeed from a sensor (a fixed wing) or
+    NaN (VFR_HUD.hpp; real SIH quad: NaN)."""
+    s = fc.s
+    if fc.f.vehicle == "multirotor":
+        return math.hypot(s.ground_speed, s.vz) if fc.f.autopilot == "ardupilot" else math.nan
+    return fc.measured_airspeed_m_s / fc.tas_per_eas
+
+
+def _cdeg(angle: float) -> int:
+    """Math ``angle`` (rad from east) as a compass direction in centidegrees (0 north,
+    clockwise): the heading, or (GPS) the course over the ground."""
+    return round((90.0 - math.degrees(angle)) % 360.0 * 100) % 36000

@@ -24,7 +24,9 @@ import numpy as np
 
 from mavplan.errors import InputError
 from mavplan.geodesy import LocalFrame, Origin
+from mavplan.ioutil import is_number
 from mavplan.sim import telemetry
+from mavplan.sim.air import Air
 from mavplan.sim.autopilots import Flavour, flavour
 from mavplan.sim.flight import FlightController
 from mavplan.sim.incoming import COMPONENT_ID, Incoming
@@ -33,6 +35,7 @@ from mavplan.sim.mission_server import MAV_MISSION_TYPE_MISSION, MissionServer, 
 from mavplan.sim.params import ParamStore
 from mavplan.sim.tasks import NavItem
 from mavplan.sim.telemetry import MSG_HOME_POSITION, MSG_MISSION_CURRENT, Streams
+from mavplan.wind import CALM, Wind
 
 DEFAULT_URL = "udpout://127.0.0.1:14540"
 PHYSICS_DT_S = 0.02
@@ -136,6 +139,9 @@ class SimVehicle:
     ``home`` is (lat_deg, lon_deg, alt_amsl_m) or an Origin, ``heading_deg`` the compass
     heading it stands in there (a fixed wing takes off along it); ``boot_s`` overrides the
     simulated seconds until GPS fix and home; ``params`` overrides parameter defaults by name.
+    ``wind`` blows as SITL's SIM_WIND_SPD/SIM_WIND_DIR do (weaker below 60 m), ``gust_m_s`` adds
+    SITL's turbulence of that standard deviation (SIM_WIND_TURB); either gives a multirotor its
+    airframe's airspeed limit (``air``). Without them the air is still, as before.
     The true flown track is :meth:`track`.
     """
 
@@ -153,6 +159,8 @@ class SimVehicle:
         params: dict[str, float] | None = None,
         on_text: Callable[[float, int, str], None] | None = None,
         gcs_url: str | None = None,
+        wind: Wind | None = None,
+        gust_m_s: float = 0.0,
     ) -> None:
         if autopilot not in ("px4", "ardupilot"):
             raise InputError(f"--autopilot must be px4 or ardupilot, got {autopilot!r}")
@@ -166,6 +174,7 @@ class SimVehicle:
             raise InputError(f"--loss must be a fraction within [0, 1), got {loss!r}")
         if boot_s is not None and not (math.isfinite(boot_s) and boot_s >= 0):
             raise InputError(f"boot_s must be a non-negative number, got {boot_s!r}")
+        air = _air(wind, gust_m_s, seed, vehicle)
         parse_url(url)
         if gcs_url is not None:
             parse_url(gcs_url, "--gcs-url")
@@ -185,7 +194,7 @@ class SimVehicle:
             if name not in self.params:
                 raise InputError(f"unknown {autopilot} parameter {name!r}")
             self.params.set(name, value)
-        self.fc = FlightController(self.flavour, self.params, self.origin.alt_m)
+        self.fc = FlightController(self.flavour, self.params, self.origin.alt_m, air)
         self.fc.s.course = math.radians(90.0 - heading_deg)
         self.system_id = 1
         self.gps_fix = False
@@ -420,6 +429,18 @@ class SimVehicle:
         if mission_type == MAV_MISSION_TYPE_MISSION:
             with self.lock:
                 self.fc.mission.load([_nav_item(self, it) for it in items])
+
+
+def _air(wind: Wind | None, gust_m_s: float, seed: int, vehicle: str) -> Air | None:
+    """The moving air of a ``vehicle`` given ``wind`` and ``gust_m_s``, or None for still
+    air; InputError on a bad value."""
+    if wind is not None:
+        wind.validate("wind")
+    if not (is_number(gust_m_s) and math.isfinite(gust_m_s) and gust_m_s >= 0.0):
+        raise InputError(f"gust_m_s must be a number >= 0 (m/s), got {gust_m_s!r}")
+    if wind is None and gust_m_s == 0.0:
+        return None
+    return Air(wind or CALM, float(gust_m_s), seed, vehicle)
 
 
 def _nav_item(v: SimVehicle, it: RawItem) -> NavItem:
