@@ -192,6 +192,14 @@ def test_a_fixed_wing_about_its_speed_tolerance_is_warned_once(line_plan):
     assert len(said) == 1 and "m/s over the ground, V_max = 10 m/s" in said[0][1]
 
 
+def test_nothing_is_said_once_the_plans_end_is_passed(line_plan):
+    # calm all the way to qF, then a headwind the plan could not keep while it lands beyond
+    said = watch_flight(
+        line_plan, lambda t: Wind(6.0 if t > 100 else 0.0, 90.0), until_s=150.0, speed=10.0
+    )
+    assert said == []
+
+
 def test_no_estimate_at_all_is_said_once(line_plan):
     said = watch_flight(line_plan, lambda t: None)
     assert len(said) == 1 and said[0][0] > NO_ESTIMATE_S

@@ -75,6 +75,11 @@ class _Progress:
             self.segment, self.done_m = j, float(along[j])
         return self.segment
 
+    @property
+    def finished(self) -> bool:
+        """Whether the vehicle has reached the polyline's end (projected on its last point)."""
+        return self.done_m >= self.s[-1]
+
     def rest(self, xy: np.ndarray) -> np.ndarray:
         """The polyline from ``xy`` on: ``xy`` and the vertices after its segment."""
         return np.vstack([xy, self.p[self.segment + 1 :]])
@@ -186,8 +191,8 @@ class WindWatch:
                 "drag fusion, EK3_DRAG_BCOEF_X/Y and EK3_DRAG_MCOEF; a PX4 multicopter with "
                 "EKF2_DRAG_CTRL)"
             )
-        if t_s - self.last_check_s < CHECK_INTERVAL_S:
-            return None
+        if self.progress.finished or t_s - self.last_check_s < CHECK_INTERVAL_S:
+            return None  # past the plan's end (landing, loitering) there is nothing to time
         self.last_check_s = t_s
         wind = self.stable()
         if wind is None:
