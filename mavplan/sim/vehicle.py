@@ -245,8 +245,10 @@ class SimVehicle:
 
     def join(self) -> None:
         """Block until the vehicle thread ends (Ctrl-C interrupts); re-raises its error."""
-        if self._thread is not None:
-            self._thread.join()
+        # in short waits: a Ctrl-C the kernel hands to the vehicle thread would not wake a main
+        # thread blocked for good, and Python runs signal handlers in the main thread only
+        while self._thread is not None and self._thread.is_alive():
+            self._thread.join(timeout=0.2)
         if self._error is not None:
             raise RuntimeError("the built-in vehicle stopped on an error") from self._error
 
