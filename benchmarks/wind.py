@@ -13,9 +13,9 @@ Sections (``--sections``, default all; each rewrites its own part of RESULTS.md)
   paper scenario, greedy cvxpy on a 20-sensor case, strip, zigzag).
 - ``copter``: real ArduCopter SITL, SIM_WIND_SPD/SIM_WIND_DIR (SIM_WIND_TURB 0) in an extra
   defaults file, ``mavplan plan`` / ``mavplan fly`` / ``mavplan report`` as a user runs them.
-- ``jet``: real ArduPlane plane-jet, the paper scenario at 50 m/s with ``--turn-radius-m 0``
-  (turn-aware plans in wind are not built yet), 15 m/s of wind from two directions: evidence,
-  not a target row (the mission gives a fixed wing no per-leg airspeed yet).
+- ``jet``: real ArduPlane plane-jet, the paper scenario at 50 m/s, turn-aware (the default
+  30° bank), 15 m/s of wind from eight directions, the mission's airspeed per leg: issue 18's
+  target row.
 
 The SITL sections need MAVPLAN_SITL_DIR (a folder of builds as ../shared/sitl) and are skipped,
 with that message, without it; they fly one SITL at a time and take minutes each.
@@ -597,8 +597,10 @@ def airspeeds_m_s(t_s: np.ndarray, xy: np.ndarray, wind: Wind) -> np.ndarray:
     return np.linalg.norm(v - wind.velocity_m_s, axis=1)
 
 
-JET_WIND_FROM_DEG = (45.0, 315.0)
-JET_PLAN_FLAGS = ("--vehicle", "fixedwing", "--turn-radius-m", "0", "--end-action", "loiter")
+JET_WIND_FROM_DEG = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
+JET_PLAN_FLAGS = ("--vehicle", "fixedwing", "--end-action", "loiter")
+JET_AIRSPEED_MIN_M_S = 25.0
+"""plane-jet's AIRSPEED_MIN (its SITL defaults): the bottom of its airspeed window."""
 
 
 def _jet_row(f: Flown) -> list[object]:
@@ -625,6 +627,16 @@ def _jet_row(f: Flown) -> list[object]:
     pred = doc["predicted_flight_s"]
     pred_legs = pred - float(p.leg_times_s[0])  # the first waypoint's leg starts in the climb
     legs_s = float(cut.t_s[upto - 1] - cut.t_s[legs.start])
+    t, v = p.scenario.uav.flight_time_s, p.scenario.uav.v_max_m_s
+    met = (
+        not r["missed"]
+        and t_pass is not None
+        and legs_s <= t
+        and abs(legs_s / pred_legs - 1) <= 0.05
+        and ground.max() <= 1.05 * v
+        and air.min() >= JET_AIRSPEED_MIN_M_S
+        and air.max() <= 1.05 * p.scenario.uav.airspeed_max_m_s
+    )
     return [
         f.planned.wind.describe(),
         f"{r['k_flown']}/{r['k_planned']}",
@@ -639,6 +651,7 @@ def _jet_row(f: Flown) -> list[object]:
         f"{air.min():.1f}-{air.max():.1f} / {np.median(air):.1f}",
         "—" if t_pass is None else "yes",
         f"{f.wall_s:.0f}",
+        "yes" if met else "**no**",
     ]
 
 
@@ -656,6 +669,7 @@ JET_HEADER = [
     "airspeed m/s: range / median",
     "passed qF",
     "wall s",
+    "targets met",
 ]
 
 
@@ -680,29 +694,22 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
             print(rows[-1], flush=True)
     body = "\n\n".join(
         [
-            "## Wind: ArduPlane plane-jet SITL, straight-line plans (`benchmarks/wind.py "
-            "--sections jet`)",
-            "Evidence for the next step, not issue 18's target row: turn-aware plans in wind are "
-            "not built yet (the planner refuses a turn radius in wind), and the mission still "
-            "gives a fixed wing one airspeed, not one per leg. `mavplan plan missions/paper-n40"
-            ".yaml --firmware ardupilot --vehicle fixedwing --turn-radius-m 0 --end-action "
-            "loiter --wind-speed-m-s 15 --wind-from-deg D` (V_max 50 m/s, T = 400 s, airspeed "
-            "up to V_max by default, 10 m margin), flown with `mavplan fly` by real ArduPlane "
-            f"4.7 plane-jet SITL at speed-up {JET_SPEEDUP:g} in the same wind (SIM_WIND_* as "
-            "for the copter). It takes off at q0 facing north (a .plan keeps no heading); *flight* "
-            "runs from the start of its roll to its closest pass of qF, the *legs* from its first "
-            "waypoint after q0 to there, against the plan's prediction without its first leg; "
-            "airspeed is |ground velocity − SITL's wind| from the track.",
+            "## Wind: ArduPlane plane-jet SITL (`benchmarks/wind.py --sections jet`)",
+            "Issue 18's fixed-wing target row. `mavplan plan missions/paper-n40.yaml --firmware "
+            "ardupilot --vehicle fixedwing --end-action loiter --wind-speed-m-s 15 --wind-from-"
+            "deg D` (V_max 50 m/s, T = 400 s, airspeed up to V_max by default, the default 30° "
+            "bank's turn radius, 441.6 m at 50 m/s, arcs flown at the ground speed the wind "
+            "allows; the mission sets each leg's airspeed; the default margin, 30 m for a fixed "
+            "wing), flown with `mavplan fly` by real ArduPlane 4.7 plane-jet SITL at speed-up "
+            f"{JET_SPEEDUP:g} in the same wind (SIM_WIND_* as for the copter), stood in the "
+            "mission's heading. *flight* runs from the start of its roll to its closest pass of "
+            "qF, the *legs* from q0 (its first waypoint after the take-off) to there, against the"
+            " plan's prediction; airspeed is |ground velocity − SITL's wind| from the track. "
+            "Targets: no planned disk missed, legs within T and within 5 % of the prediction, "
+            f"ground speed on the legs ≤ 1.05 V_max, airspeed within [{JET_AIRSPEED_MIN_M_S:g}, "
+            "1.05 × the airframe's limit].",
             "Plans: " + "; ".join(notes) + ".",
             table(JET_HEADER, rows),
-            "The jet flies the mission's one airspeed (about 50 m/s true) on every leg, so "
-            "downwind its ground speed runs 29-37 % over V_max, and the plan's slower airspeeds "
-            "for those legs are not flown; upwind and downwind errors nearly cancel in the legs' "
-            "time (within 5 % of the prediction here). With a turn radius of 0 in the plan the "
-            "plane's own turns cut or overshoot the waypoints: one disk was missed in 15 m/s "
-            "from 45°, and the roll from q0 facing north adds a turn before the legs. Per-leg "
-            "airspeed items (branch missionwind) and turn-aware plans in wind are what these "
-            "rows wait for.",
         ]
     )
     print(f"wrote {write_section('wind_jet', body)}")
@@ -753,7 +760,7 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     ap.add_argument(
         "--jet-directions", type=_degrees, default=list(JET_WIND_FROM_DEG),
-        help="section jet: directions (from, degrees) of 15 m/s (default 45,315)",
+        help="section jet: directions (from, degrees) of 15 m/s (default every 45°)",
     )  # fmt: skip
     args = ap.parse_args(argv)
     chosen = [s.strip() for s in args.sections.split(",") if s.strip()]
