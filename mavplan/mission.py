@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Literal, get_args
 import numpy as np
 
 from mavplan import geometry
+from mavplan.airspeeds import AIRSPEED_STEP_M_S
+from mavplan.airspeeds import schedule as air_schedule
 from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import InputError
 from mavplan.wind import CALM, Wind
@@ -92,12 +94,6 @@ def px4_stored_form(
 
 SPEED_TYPE_AIRSPEED = 0  # DO_CHANGE_SPEED param1
 SPEED_TYPE_GROUND = 1
-AIRSPEED_STEP_M_S = 0.5
-"""A fixed wing in wind gets a new airspeed item only where a leg's planned airspeed differs from
-the one last set by more than this (m/s): a leg flown that much off its airspeed is that much off
-its ground speed at most (2.5 % at 20 m/s, 1 % at 50), inside the plan's 5 % on time and speed
-and inside what TECS holds anyway, while the chords of an arc, whose airspeed drifts with every
-few degrees of heading, would otherwise each get an item."""
 PX4_TKO_PITCH_DEG = 10.0
 """PX4's fixed-wing climb-out pitch, FW_TKO_PITCH_MIN's default: PX4 keeps no NAV_TAKEOFF
 pitch (param1), so a PX4 climb-out is planned at this one."""
@@ -354,19 +350,19 @@ def build(
 
     A fixed wing in a wind (``scenario.wind`` not calm) gets airspeeds instead of the ground
     speed: after the take-off and after each waypoint, a DO_CHANGE_SPEED of speed type AIRSPEED
-    with the airspeed the next leg is planned at (``leg_airspeeds_m_s``), where it differs from
-    the one set by more than AIRSPEED_STEP_M_S, as an equivalent airspeed in the standard
-    atmosphere at H (``Mission.tas_per_eas``; ``Mission.for_air`` converts them for a vehicle's
-    own air): both autopilots fly it as their airspeed setpoint (ArduPlane's new_airspeed_cm,
-    taken only within AIRSPEED_MIN..AIRSPEED_MAX; PX4's cruising speed, clamped to
-    FW_AIRSPD_MIN..FW_AIRSPD_MAX), and then its ground speed is the plan's on every leg. There
-    is no ground-speed item then: ArduPlane takes that as MIN_GROUNDSPEED, a floor that raises
-    its airspeed target in whole m/s and lowers it only after 1.2 m/s (calc_airspeed_errors),
-    which in still air drove plane-jet from its 47.2 m/s cruise to its 48 m/s maximum
-    (vehicle/speed.py) and after an upwind leg would keep the next downwind one up to 1 m/s
-    over the plan; PX4 reads any DO_CHANGE_SPEED's speed as an airspeed. A multirotor keeps
-    its ground-speed cap in wind (it flies slower only where its airspeed limit holds it back,
-    which the plan already counts)."""
+    with the airspeed the next leg is planned at (``airspeeds.schedule``: a slower one set
+    SLOW_LEAD_S ahead), where it differs from the one set by more than AIRSPEED_STEP_M_S, as an
+    equivalent airspeed in the standard atmosphere at H (``Mission.tas_per_eas``;
+    ``Mission.for_air`` converts them for a vehicle's own air): both autopilots fly it as their
+    airspeed setpoint (ArduPlane's new_airspeed_cm, taken only within
+    AIRSPEED_MIN..AIRSPEED_MAX; PX4's cruising speed, clamped to FW_AIRSPD_MIN..FW_AIRSPD_MAX),
+    and then its ground speed is the plan's on every leg. There is no ground-speed item then:
+    ArduPlane takes that as MIN_GROUNDSPEED, a floor that raises its airspeed target in whole
+    m/s and lowers it only after 1.2 m/s (calc_airspeed_errors), which in still air drove plane-
+    jet from its 47.2 m/s cruise to its 48 m/s maximum (vehicle/speed.py) and after an upwind
+    leg would keep the next downwind one up to 1 m/s over the plan; PX4 reads any
+    DO_CHANGE_SPEED's speed as an airspeed. A multirotor keeps its ground-speed cap in wind (it
+    flies slower only where its airspeed limit holds it back, which the plan already counts)."""
     profile = profile or VehicleProfile()
     sc = plan.scenario
     frame = frame or sc.frame()
@@ -384,6 +380,9 @@ def build(
         # q0 becomes the take-off's start, not a waypoint: the climb-out runs through it, and
         # a plane whose climb ends past it would turn back for it
         pts[0], labels = start, (None, *labels[1:])
+    airspeeds = None
+    if fixed_wing and not sc.wind.calm:
+        pts, labels, airspeeds = air_schedule(plan, pts, labels, FIXED_WING_MIN_LEG_M)
     lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
     lat, lon = lat.tolist(), lon.tolist()
     # PX4 reads a NaN yaw as "keep heading along the track"; ArduPilot ignores param4 here.
@@ -420,7 +419,6 @@ def build(
         alt_m=alt,
         sensor_id=labels[0],
     )
-    airspeeds = leg_airspeeds_m_s(plan, pts) if fixed_wing and not sc.wind.calm else None
     tas_per_eas = standard_tas_per_eas(sc.origin.alt_m, alt)  # the Mission's
     flown = math.nan
 
@@ -486,25 +484,6 @@ def build(
         name=sc.name,
         wind=sc.wind,
     )
-
-
-def leg_airspeeds_m_s(plan: Plan, pts: np.ndarray) -> np.ndarray:
-    """True airspeed (m/s) each leg of the polyline ``pts`` (M, 2) is flown at to keep the plan's
-    ground speed in its wind (``LegTimer.airspeeds``, as ``Plan.leg_airspeeds_m_s``, at most the
-    airframe's max airspeed by the timer's making); InputError naming the first leg below its
-    ``min_airspeed_m_s``, which a scenario's validation keeps any leg at V_max above."""
-    u = plan.scenario.uav
-    air = plan.scenario.leg_timer().airspeeds(np.diff(pts, axis=0))
-    lo, hi = u.min_airspeed_m_s, u.airspeed_max_m_s
-    bad = np.flatnonzero(air < lo * (1 - 1e-9))
-    if len(bad):
-        k = int(bad[0])
-        raise InputError(
-            f"leg {k + 1} of the mission needs {air[k]:.2f} m/s of airspeed in the wind "
-            f"{plan.scenario.wind.describe()}, outside the airframe's window "
-            f"[{lo:g}, {hi:g}] m/s (uav.min_airspeed_m_s, uav.max_airspeed_m_s)"
-        )
-    return air
 
 
 def _spaced(

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from test_formats import assert_same_mission, mavsdk_system, qgc_loader_errors
 
-from mavplan import formats, planning, vehicle
+from mavplan import airspeeds, formats, planning, vehicle
 from mavplan import mission as M
 from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import InputError, UploadError
@@ -85,10 +85,11 @@ def test_a_fixed_wing_in_wind_flies_each_leg_at_its_planned_airspeed(windy, prof
     # after the take-off, then only where the planned airspeed changes by more than the step
     assert m.items[m.items.index(speed[0]) - 1].command == M.MAV_CMD_NAV_TAKEOFF
     air = np.array(commanded(m))
-    assert len(air) == len(planned)
-    assert np.all(np.abs(air - planned) <= M.AIRSPEED_STEP_M_S + 0.01)
+    pts, _, scheduled = airspeeds.schedule(windy, *M.path_points(windy), 30.0)
+    assert len(air) == len(scheduled) == len(pts) - 1
+    assert np.all(np.abs(air - scheduled) <= airspeeds.AIRSPEED_STEP_M_S + 0.01)
     steps = np.abs(np.diff([it.param2 * m.tas_per_eas for it in speed]))
-    assert len(speed) < len(planned) and np.all(steps > M.AIRSPEED_STEP_M_S)
+    assert len(speed) < len(planned) and np.all(steps > airspeeds.AIRSPEED_STEP_M_S)
     # each item is a leg's own airspeed, as the equivalent airspeed at H above the origin
     k = eas2tas(*isa(584.0), 60.0)
     assert m.tas_per_eas == pytest.approx(k) and 1.02 < k < 1.05
@@ -102,6 +103,31 @@ def test_a_fixed_wing_in_wind_flies_each_leg_at_its_planned_airspeed(windy, prof
     legs = np.diff(windy.waypoints_m, axis=0)
     ground = np.linalg.norm(legs, axis=1) / windy.leg_times_s
     assert np.all(ground <= 20.0 + 1e-9)
+
+
+def test_a_slower_leg_is_set_ahead_of_it_and_no_leg_flies_faster_than_planned(windy):
+    pts, labels = M.path_points(windy)
+    planned = airspeeds.leg_airspeeds_m_s(windy, pts)
+    out, out_labels, air = airspeeds.schedule(windy, pts, labels, 30.0)
+    kept = [int(np.flatnonzero(np.all(out == p, axis=1))[0]) for p in pts]
+    assert kept == sorted(kept) and [out_labels[k] for k in kept] == list(labels)
+    added = sorted(set(range(len(out))) - set(kept))
+    assert added and all(out_labels[k] is None for k in added)
+    timer = windy.scenario.leg_timer()
+    step = airspeeds.AIRSPEED_STEP_M_S
+    for j in range(len(planned)):
+        legs = range(kept[j], kept[j + 1])  # the scheduled legs along planned leg j
+        assert np.all(air[list(legs)] <= planned[j] + 1e-9)  # never faster than planned
+        slower = j + 1 < len(planned) and planned[j + 1] < planned[j] - step
+        if not slower:
+            assert np.all(air[list(legs)] == planned[j])
+            continue
+        assert air[legs[-1]] == planned[j + 1]  # set before the slower leg starts
+        if len(legs) == 2:  # from a point SLOW_LEAD_S of flight ahead of its end
+            assert timer.times(out[kept[j + 1]] - out[legs[-1]]) == pytest.approx(
+                airspeeds.SLOW_LEAD_S
+            )
+            assert air[legs[0]] == planned[j]
 
 
 def test_still_air_and_a_multirotor_keep_the_ground_speed_cap(windy):
