@@ -324,11 +324,18 @@ def _is_airspeed_item(it: MissionItem) -> bool:
     )
 
 
-def climb_out_m(profile: VehicleProfile, altitude_m: float, v_max_m_s: float) -> float:
+def climb_out_m(
+    profile: VehicleProfile, altitude_m: float, v_max_m_s: float, tailwind_m_s: float = 0.0
+) -> float:
     """How far behind q0 a fixed wing takes off (m): its climb to ``altitude_m`` at its take-off
-    pitch (PX4: PX4_TKO_PITCH_DEG), then LEVEL_OFF_S at ``v_max_m_s``."""
+    pitch (PX4: PX4_TKO_PITCH_DEG), then LEVEL_OFF_S at ``v_max_m_s``, through the air; a
+    tailwind along the climb-out (m/s) carries it that much farther over the ground (real
+    plane-jet SITL in 10.5-15 m/s of tailwind, stood back by the still-air distance, reached q0
+    still trading its 33 m overshoot of H for speed, 1.07-1.29 V_max on the first leg). A
+    headwind leaves the still-air distance: more room costs nothing."""
     pitch = profile.takeoff_pitch_deg if profile.firmware == "ardupilot" else PX4_TKO_PITCH_DEG
-    return altitude_m / math.tan(math.radians(pitch)) + LEVEL_OFF_S * v_max_m_s
+    air_m = altitude_m / math.tan(math.radians(pitch)) + LEVEL_OFF_S * v_max_m_s
+    return air_m * max(1.0, (v_max_m_s + tailwind_m_s) / v_max_m_s)
 
 
 def build(
@@ -375,8 +382,10 @@ def build(
         pts, labels = _spaced(pts, labels, FIXED_WING_MIN_LEG_M)
     heading = None if plan.poses is None else float(plan.poses[0, 2])
     if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
-        back = climb_out_m(profile, alt, sc.uav.v_max_m_s)
-        start = pts[0] - back * np.array([math.cos(heading), math.sin(heading)])
+        along = np.array([math.cos(heading), math.sin(heading)])
+        tailwind = float(sc.wind.velocity_m_s @ along)
+        back = climb_out_m(profile, alt, sc.uav.v_max_m_s, tailwind)
+        start = pts[0] - back * along
         # q0 becomes the take-off's start, not a waypoint: the climb-out runs through it, and
         # a plane whose climb ends past it would turn back for it
         pts[0], labels = start, (None, *labels[1:])
