@@ -710,6 +710,16 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
             "1.05 × the airframe's limit].",
             "Plans: " + "; ".join(notes) + ".",
             table(JET_HEADER, rows),
+            "Every planned disk was entered and the legs kept T and the prediction (the jet "
+            "beats it by 0-3 %) in all eight directions, at airspeeds inside its window. Where a "
+            "target is missed it is the top ground speed, and each time on a downwind take-off: "
+            "the jet overshoots H by some 33 m at the end of its climb (15 m in still air) and "
+            "trades that height for speed on its way to q0 and into the first leg; from 225° (15 "
+            "m/s straight behind it) it reaches q0 at 27 m/s of airspeed in the climb plus the "
+            "wind, too soon, and loops back to it. The mission already stands a plane taking off "
+            "downwind farther back (`mission.climb_out_m`) and sets each slower airspeed 4 s "
+            "ahead (`airspeeds.SLOW_LEAD_S`): before either, every direction touched 1.06-1.08 "
+            "V_max (1.29 from 225°).",
         ]
     )
     print(f"wrote {write_section('wind_jet', body)}")
