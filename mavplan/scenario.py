@@ -1,17 +1,20 @@
 """Scenario: the sensor network, the UAV's limits and the geodetic origin, with validation.
 
 A scenario file is YAML or JSON with the keys ``name``, ``origin``, ``area_m``, ``uav``,
-``defaults``, ``sensors`` and ``estimation`` (see README). ``sensors`` is either a list or a path,
-relative to the scenario file, to a ``.csv`` (columns ``id`` and ``x_m,y_m`` or ``lat_deg,lon_deg``,
-optional ``radius_m,weight,noise_var``) or a ``.geojson`` (Point features). Sensors given in
-latitude/longitude are converted to ENU through the origin, which the scenario must then give:
-there is no default origin for them. Every error names the field.
+``defaults``, ``sensors`` and ``estimation`` (see README). A fleet gives ``fleet`` (a list of
+vehicles, each an ``id`` and the keys ``uav`` takes) instead of ``uav``, or ``uav`` with
+``sorties: M`` (M flights of that vehicle, one after another). ``sensors`` is either a list or
+a path, relative to the scenario file, to a ``.csv`` (columns ``id`` and ``x_m,y_m`` or
+``lat_deg,lon_deg``, optional ``radius_m,weight,noise_var``) or a ``.geojson`` (Point
+features). Sensors given in latitude/longitude are converted to ENU through the origin, which
+the scenario must then give: there is no default origin for them. Every error names the field.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -20,13 +23,24 @@ from typing import Any
 import numpy as np
 
 from mavplan import sensorfiles
-from mavplan.errors import InfeasibleError, InputError
+from mavplan.errors import InfeasibleError, InputError, MavplanError
 from mavplan.estimation import mse_collected, sensor_weight
 from mavplan.geodesy import LocalFrame, Origin
 from mavplan.ioutil import is_number, read_text
 from mavplan.wind import CALM, LegTimer, Wind
 
-TOP_KEYS = {"name", "origin", "area_m", "uav", "defaults", "sensors", "estimation", "wind"}
+TOP_KEYS = {
+    "name",
+    "origin",
+    "area_m",
+    "uav",
+    "fleet",
+    "sorties",
+    "defaults",
+    "sensors",
+    "estimation",
+    "wind",
+}
 UAV_KEYS = {
     "start_m",
     "end_m",
@@ -39,6 +53,9 @@ UAV_KEYS = {
     "max_airspeed_m_s",
     "min_airspeed_m_s",
 }
+UAV_REQUIRED = {"start_m", "end_m", "v_max_m_s", "flight_time_s"}
+VEHICLE_ID = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+"""A vehicle id: it names the vehicle's folder of mission files."""
 WIND_KEYS = {"speed_m_s", "from_deg"}
 SENSOR_KEYS = {"id", "x_m", "y_m", "radius_m", "weight", "noise_var"}
 ORIGIN_KEYS = ("lat_deg", "lon_deg", "alt_m")
@@ -119,6 +136,15 @@ class UAV:
 
 
 @dataclass(frozen=True)
+class Vehicle:
+    """One vehicle of a fleet: its id (the name of its route and of its mission files) and its
+    limits."""
+
+    id: str
+    uav: UAV
+
+
+@dataclass(frozen=True)
 class Estimation:
     """Parameters of eq. (2): observation noise σ², signal range W, quantisation bits S."""
 
@@ -139,7 +165,12 @@ class Estimation:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A complete planning problem. Positions are ENU metres about ``origin``."""
+    """A complete planning problem. Positions are ENU metres about ``origin``.
+
+    ``fleet`` is empty for one vehicle. For a fleet it holds every vehicle in the fleet's order
+    and ``uav`` is the first one's; ``sorties`` > 0 says the fleet is that many flights of one
+    vehicle, one after another (ids ``sortie-1`` .. ``sortie-M``), not vehicles flying at once.
+    """
 
     name: str
     uav: UAV
@@ -148,6 +179,20 @@ class Scenario:
     origin: Origin = field(default_factory=Origin)
     estimation: Estimation = field(default_factory=Estimation)
     wind: Wind = CALM
+    fleet: tuple[Vehicle, ...] = ()
+    sorties: int = 0
+
+    @property
+    def fleet_ids(self) -> list[str]:
+        return [v.id for v in self.fleet]
+
+    def vehicle_scenario(self, vehicle_id: str) -> Scenario:
+        """The single-vehicle scenario of one vehicle of the fleet: the same sensors, origin,
+        area and wind, its own limits."""
+        for v in self.fleet:
+            if v.id == vehicle_id:
+                return replace(self, uav=v.uav, fleet=(), sorties=0)
+        raise InputError(f"no vehicle {vehicle_id!r} in the fleet ({', '.join(self.fleet_ids)})")
 
     @property
     def n(self) -> int:
@@ -225,9 +270,9 @@ class Scenario:
             sc = replace(sc, wind=replace(wind, from_deg=float(wind.from_deg) % 360.0))
         if flight_time_s is not None:
             _finite_positive("flight_time_s", flight_time_s)
-            sc = replace(sc, uav=replace(sc.uav, flight_time_s=float(flight_time_s)))
+            sc = sc._with_uavs(flight_time_s=float(flight_time_s))
         if turn_radius_m is not None:
-            sc = replace(sc, uav=replace(sc.uav, turn_radius_m=_turn_radius(turn_radius_m)))
+            sc = sc._with_uavs(turn_radius_m=_turn_radius(turn_radius_m))
         if radius_m is not None:
             _finite_positive("radius_m", radius_m)
             sensors = tuple(replace(s, radius_m=float(radius_m)) for s in sc.sensors)
@@ -235,8 +280,17 @@ class Scenario:
         sc.validate()
         return sc
 
+    def _with_uavs(self, **changes: Any) -> Scenario:
+        """A copy with ``changes`` made to the uav and to every vehicle of the fleet."""
+        fleet = tuple(replace(v, uav=replace(v.uav, **changes)) for v in self.fleet)
+        return replace(self, uav=replace(self.uav, **changes), fleet=fleet)
+
     def validate(self) -> None:
-        """Raise InputError/InfeasibleError naming the first bad field."""
+        """Raise InputError/InfeasibleError naming the first bad field (for a fleet: the bad
+        vehicle, each vehicle judged as the one vehicle of its own scenario)."""
+        if self.fleet:
+            self._validate_fleet()
+            return
         u = self.uav
         for name in ("v_max_m_s", "flight_time_s", "altitude_m"):
             _finite_positive(f"uav.{name}", getattr(u, name))
@@ -276,6 +330,29 @@ class Scenario:
             _finite_positive(f"{where}.weight", s.weight)
         self.estimation.validate()
 
+    def _validate_fleet(self) -> None:
+        if self.uav != self.fleet[0].uav:
+            raise InputError("uav must be the fleet's first vehicle")
+        if self.sorties and (
+            len(self.fleet) != self.sorties or any(v.uav != self.uav for v in self.fleet)
+        ):
+            raise InputError(f"sorties: {self.sorties} flights of one uav, got {len(self.fleet)}")
+        seen: set[str] = set()
+        for i, v in enumerate(self.fleet):
+            if not isinstance(v.id, str) or not VEHICLE_ID.fullmatch(v.id):
+                raise InputError(
+                    f"fleet[{i}].id must be letters, digits, '_', '-' or '.' (it names the "
+                    f"vehicle's folder), got {v.id!r}"
+                )
+            if v.id in seen:
+                raise InputError(f"fleet[{i}]: duplicate vehicle id {v.id!r}")
+            seen.add(v.id)
+        for v in self.fleet:
+            try:
+                self.vehicle_scenario(v.id).validate()
+            except MavplanError as exc:
+                raise type(exc)(f"fleet vehicle {v.id!r}: {exc}") from None
+
     def _validate_wind(self) -> None:
         u, w = self.uav, self.wind
         if u.max_airspeed_m_s is not None:
@@ -305,26 +382,20 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """The scenario-file document (sensors inline)."""
-        o, u, e = self.origin, self.uav, self.estimation
+        o, e = self.origin, self.estimation
+        if self.fleet and not self.sorties:
+            vehicles: dict[str, Any] = {
+                "fleet": [{"id": v.id, **_uav_dict(v.uav)} for v in self.fleet]
+            }
+        else:
+            vehicles = {"uav": _uav_dict(self.uav)}
+            if self.sorties:
+                vehicles["sorties"] = self.sorties
         return {
             "name": self.name,
             "origin": {"lat_deg": o.lat_deg, "lon_deg": o.lon_deg, "alt_m": o.alt_m},
             "area_m": list(self.area_m),
-            "uav": {
-                "start_m": list(u.start_m),
-                "end_m": list(u.end_m),
-                "v_max_m_s": u.v_max_m_s,
-                "flight_time_s": u.flight_time_s,
-                "altitude_m": u.altitude_m,
-                **({"turn_radius_m": u.turn_radius_m} if u.turn_radius_m > 0 else {}),
-                **(
-                    {}
-                    if u.start_heading_deg is None
-                    else {"start_heading_deg": u.start_heading_deg}
-                ),
-                **({} if u.max_airspeed_m_s is None else {"max_airspeed_m_s": u.max_airspeed_m_s}),
-                **({"min_airspeed_m_s": u.min_airspeed_m_s} if u.min_airspeed_m_s > 0 else {}),
-            },
+            **vehicles,
             "sensors": [_sensor_dict(s) for s in self.sensors],
             "estimation": {
                 "noise_var": e.noise_var,
@@ -333,6 +404,20 @@ class Scenario:
             },
             **({} if self.wind.calm else {"wind": self.wind.to_json()}),
         }
+
+
+def _uav_dict(u: UAV) -> dict[str, Any]:
+    return {
+        "start_m": list(u.start_m),
+        "end_m": list(u.end_m),
+        "v_max_m_s": u.v_max_m_s,
+        "flight_time_s": u.flight_time_s,
+        "altitude_m": u.altitude_m,
+        **({"turn_radius_m": u.turn_radius_m} if u.turn_radius_m > 0 else {}),
+        **({} if u.start_heading_deg is None else {"start_heading_deg": u.start_heading_deg}),
+        **({} if u.max_airspeed_m_s is None else {"max_airspeed_m_s": u.max_airspeed_m_s}),
+        **({"min_airspeed_m_s": u.min_airspeed_m_s} if u.min_airspeed_m_s > 0 else {}),
+    }
 
 
 def _sensor_dict(s: Sensor) -> dict[str, Any]:
@@ -379,18 +464,18 @@ def _turn_radius(v: Any, name: str = "turn_radius_m") -> float:
     return float(v)
 
 
-def _uav_turn_radius(u: dict) -> float:
+def _uav_turn_radius(u: dict, where: str = "uav") -> float:
     """ρ from ``uav.turn_radius_m`` or ``uav.max_bank_deg`` (at most one of them), else 0."""
     if "turn_radius_m" in u and "max_bank_deg" in u:
-        raise InputError("uav: give turn_radius_m or max_bank_deg, not both")
+        raise InputError(f"{where}: give turn_radius_m or max_bank_deg, not both")
     if "max_bank_deg" in u:
         bank = u["max_bank_deg"]
         if not is_number(bank) or not 0 < bank < 90:
             raise InputError(
-                f"uav.max_bank_deg must be a number of degrees in (0, 90), got {bank!r}"
+                f"{where}.max_bank_deg must be a number of degrees in (0, 90), got {bank!r}"
             )
-        return turn_radius_for_bank(_finite_positive("uav.v_max_m_s", u["v_max_m_s"]), bank)
-    return _turn_radius(u.get("turn_radius_m", 0.0), "uav.turn_radius_m")
+        return turn_radius_for_bank(_finite_positive(f"{where}.v_max_m_s", u["v_max_m_s"]), bank)
+    return _turn_radius(u.get("turn_radius_m", 0.0), f"{where}.turn_radius_m")
 
 
 def _point(name: str, v: Any) -> tuple[float, float]:
@@ -418,7 +503,7 @@ def _mapping(name: str, v: Any, allowed: set[str], required: set[str] = frozense
 
 def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") -> Scenario:
     """Build and validate a Scenario from a parsed scenario document."""
-    doc = _mapping(source, doc, TOP_KEYS, {"uav", "sensors"})
+    doc = _mapping(source, doc, TOP_KEYS, {"sensors"})
     name = doc.get("name", "scenario")
     if not isinstance(name, str) or not name:
         raise InputError(f"name must be a non-empty string, got {name!r}")
@@ -430,26 +515,8 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
     origin = Origin(**{k: _finite(f"origin.{k}", o[k]) for k in ORIGIN_KEYS if k in o})
     # sensors in latitude/longitude are placed only through an origin the scenario gives whole
     geo_origin = origin if len(o) == len(ORIGIN_KEYS) else None
-    u = _mapping("uav", doc["uav"], UAV_KEYS, {"start_m", "end_m", "v_max_m_s", "flight_time_s"})
-    uav = UAV(
-        start_m=_point("uav.start_m", u["start_m"]),
-        end_m=_point("uav.end_m", u["end_m"]),
-        v_max_m_s=_finite_positive("uav.v_max_m_s", u["v_max_m_s"]),
-        flight_time_s=_finite_positive("uav.flight_time_s", u["flight_time_s"]),
-        altitude_m=_finite_positive("uav.altitude_m", u.get("altitude_m", 100.0)),
-        turn_radius_m=_uav_turn_radius(u),
-        start_heading_deg=(
-            None
-            if u.get("start_heading_deg") is None
-            else _finite("uav.start_heading_deg", u["start_heading_deg"]) % 360.0
-        ),
-        max_airspeed_m_s=(
-            None
-            if u.get("max_airspeed_m_s") is None
-            else _finite_positive("uav.max_airspeed_m_s", u["max_airspeed_m_s"])
-        ),
-        min_airspeed_m_s=_nonnegative("uav.min_airspeed_m_s", u.get("min_airspeed_m_s", 0.0)),
-    )
+    fleet, sorties = _vehicles(doc, source)
+    uav = fleet[0].uav if fleet else _uav("uav", doc["uav"])
     defaults = _mapping("defaults", doc.get("defaults") or {}, {"radius_m", "weight"})
     default_radius = defaults.get("radius_m")
     if default_radius is not None:
@@ -474,10 +541,68 @@ def from_dict(doc: Any, base_dir: Path | None = None, source: str = "scenario") 
             raise InputError(f"area_m must be [xmin, ymin, xmax, ymax], got {a!r}")
         area = tuple(_finite(f"area_m[{i}]", v) for i, v in enumerate(a))
     else:
-        area = bounding_box(uav, sensors)
-    sc = Scenario(name, uav, sensors, area, origin, estimation, _wind(doc.get("wind")))
+        area = bounding_box(uav, sensors, [v.uav for v in fleet])
+    sc = Scenario(
+        name, uav, sensors, area, origin, estimation, _wind(doc.get("wind")), fleet, sorties
+    )
     sc.validate()
     return sc
+
+
+def _uav(where: str, doc: Any) -> UAV:
+    """A UAV from the mapping ``doc`` (the ``uav`` key, or one vehicle of ``fleet``)."""
+    u = _mapping(where, doc, UAV_KEYS, UAV_REQUIRED)
+    return UAV(
+        start_m=_point(f"{where}.start_m", u["start_m"]),
+        end_m=_point(f"{where}.end_m", u["end_m"]),
+        v_max_m_s=_finite_positive(f"{where}.v_max_m_s", u["v_max_m_s"]),
+        flight_time_s=_finite_positive(f"{where}.flight_time_s", u["flight_time_s"]),
+        altitude_m=_finite_positive(f"{where}.altitude_m", u.get("altitude_m", 100.0)),
+        turn_radius_m=_uav_turn_radius(u, where),
+        start_heading_deg=(
+            None
+            if u.get("start_heading_deg") is None
+            else _finite(f"{where}.start_heading_deg", u["start_heading_deg"]) % 360.0
+        ),
+        max_airspeed_m_s=(
+            None
+            if u.get("max_airspeed_m_s") is None
+            else _finite_positive(f"{where}.max_airspeed_m_s", u["max_airspeed_m_s"])
+        ),
+        min_airspeed_m_s=_nonnegative(f"{where}.min_airspeed_m_s", u.get("min_airspeed_m_s", 0.0)),
+    )
+
+
+def _vehicles(doc: dict, source: str) -> tuple[tuple[Vehicle, ...], int]:
+    """The fleet of a scenario document and its number of sorties (both empty/0 for one
+    vehicle): from ``fleet``, or from ``uav`` with ``sorties``."""
+    if "fleet" in doc and "uav" in doc:
+        raise InputError("give uav (one vehicle, or with sorties) or fleet, not both")
+    if "fleet" not in doc and "uav" not in doc:
+        raise InputError(f"{source}: missing key 'uav' (one vehicle) or 'fleet' (several)")
+    if "sorties" in doc:
+        m = doc["sorties"]
+        if "uav" not in doc:
+            raise InputError("sorties needs uav: the one vehicle that flies them")
+        if isinstance(m, bool) or not isinstance(m, int) or m < 1:
+            raise InputError(f"sorties must be a whole number of flights >= 1, got {m!r}")
+        uav = _uav("uav", doc["uav"])
+        return tuple(Vehicle(f"sortie-{i + 1}", uav) for i in range(m)), m
+    if "uav" in doc:
+        return (), 0
+    raw = doc["fleet"]
+    if not isinstance(raw, list) or not raw:
+        raise InputError("fleet must be a non-empty list of vehicles, each with an id")
+    fleet = []
+    for i, v in enumerate(raw):
+        v = _mapping(f"fleet[{i}]", v, UAV_KEYS | {"id"}, UAV_REQUIRED | {"id"})
+        vid = v["id"]
+        if isinstance(vid, bool) or not isinstance(vid, str | int) or str(vid) == "":
+            raise InputError(f"fleet[{i}].id must be a non-empty string, got {vid!r}")
+        vid = str(vid)
+        where = f"fleet[{i}] (id {vid!r})"
+        fleet.append(Vehicle(vid, _uav(where, {k: x for k, x in v.items() if k != "id"})))
+    return tuple(fleet), 0
 
 
 def _wind(doc: Any) -> Wind:
@@ -489,9 +614,13 @@ def _wind(doc: Any) -> Wind:
     return Wind(float(wind.speed_m_s), float(wind.from_deg) % 360.0)
 
 
-def bounding_box(uav: UAV, sensors: tuple[Sensor, ...]) -> tuple[float, float, float, float]:
-    """Bounding box of start, end and every sensor (grown to a non-degenerate box)."""
-    pts = np.array([uav.start_m, uav.end_m] + [(s.x_m, s.y_m) for s in sensors], float)
+def bounding_box(
+    uav: UAV, sensors: tuple[Sensor, ...], others: Iterable[UAV] = ()
+) -> tuple[float, float, float, float]:
+    """Bounding box of start, end (of ``uav`` and of the ``others``) and every sensor (grown
+    to a non-degenerate box)."""
+    ends = [p for u in (uav, *others) for p in (u.start_m, u.end_m)]
+    pts = np.array(ends + [(s.x_m, s.y_m) for s in sensors], float)
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = np.where(hi - lo > 0, 0.0, 1.0)
     return (

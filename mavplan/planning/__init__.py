@@ -25,6 +25,7 @@ from dataclasses import replace
 from typing import Any
 
 from mavplan.errors import InputError
+from mavplan.planning.fleet import FleetPlan, load_fleet_plan, plan_fleet
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
@@ -136,18 +137,26 @@ MIN_RADIUS_FRACTION = 0.1
 
 def plan(
     scenario: Scenario, method: str = "greedy", *, margin_m: float = 0.0, **options: Any
-) -> Plan:
+) -> Plan | FleetPlan:
     """Plan ``scenario`` with the named method, planning against radii shrunk by ``margin_m``
-    metres (see the module docstring); other options go to that planner."""
+    metres (see the module docstring); other options go to that planner. A fleet scenario
+    (``scenario.fleet``) gets a FleetPlan (``fleet.plan_fleet``)."""
     table = _methods()
     if method not in table:
         raise InputError(f"unknown method {method!r} (choose from {', '.join(table)})")
     number = isinstance(margin_m, int | float) and not isinstance(margin_m, bool)
     if not (number and math.isfinite(margin_m) and margin_m >= 0):
         raise InputError(f"margin_m must be a number of metres >= 0, got {margin_m!r}")
+    if scenario.fleet:
+        return plan_fleet(scenario, method, margin_m=margin_m, **options)
     if margin_m == 0:
         return table[method](scenario, **options)
-    inner = table[method](shrink_radii(scenario, margin_m), **options)
+    return refinish(scenario, table[method](shrink_radii(scenario, margin_m), **options), margin_m)
+
+
+def refinish(scenario: Scenario, inner: Plan, margin_m: float) -> Plan:
+    """The plan ``inner``, made for ``scenario`` with radii shrunk by ``margin_m`` metres,
+    refereed against the true radii of ``scenario``."""
     index = {sid: i for i, sid in enumerate(scenario.ids)}
     # a visit-all plan sets its own T (its minimum flight time): keep it
     t = inner.scenario.uav.flight_time_s
@@ -185,11 +194,15 @@ def shrink_radii(scenario: Scenario, margin_m: float) -> Scenario:
 
 __all__ = [
     "METHODS",
+    "FleetPlan",
     "Plan",
     "Progress",
     "finish_dubins_plan",
     "finish_plan",
+    "load_fleet_plan",
     "load_plan",
     "plan",
+    "plan_fleet",
+    "refinish",
     "shrink_radii",
 ]

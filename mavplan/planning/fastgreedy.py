@@ -191,6 +191,15 @@ class FastGreedy(PricedPath):
         while self.exact_p4() or self.polish() or self.reference_prices(limit, count):
             self.steps(limit, count)
 
+    def run(self, limit: float) -> None:
+        """The whole greedy below ``limit``: grow, then exchanges and rescues (each followed by
+        growing again) while one succeeds, and the certified (P4) optimum of the order."""
+        self.grow(limit)
+        while self.exchange() or self.rescue(limit):
+            self.grow(limit)
+        if not self.certified:
+            self.exact_p4()
+
     def regrow(self, limit: float, need: int) -> None:
         """``grow`` for a rescue trial, which counts only if it reaches ``need`` sensors:
         ``steps`` for the ``PAIR`` cheapest, then ``unstick`` once it is one short."""
@@ -205,6 +214,12 @@ def d_max(scenario: Scenario) -> float:
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
+def limit_for(scenario: Scenario) -> float:
+    """The bound a greedy path must stay below (m). Line 8: accept d0 <= V_max·T and
+    d0 < d_min (d_max at the start of every round)."""
+    return min(float(np.nextafter(scenario.uav.budget_m, np.inf)), d_max(scenario))
+
+
 def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **_: object) -> Plan:
     """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc)."""
     t0 = time.perf_counter()
@@ -212,13 +227,12 @@ def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **
     budget = scenario.uav.budget_m
     if progress is not None:
         g.progress = lambda s: progress(min(s.length / budget, 1.0), f"|C| = {s.m}")
-    # line 8: accept d0 <= V_max·T and d0 < d_min (d_max at the start of every round)
-    limit = min(float(np.nextafter(budget, np.inf)), d_max(scenario))
-    g.grow(limit)
-    while g.exchange() or g.rescue(limit):
-        g.grow(limit)
-    if not g.certified:
-        g.exact_p4()
+    g.run(limit_for(scenario))
+    return path_plan(scenario, g, time.perf_counter() - t0)
+
+
+def path_plan(scenario: Scenario, g: PricedPath, runtime_s: float) -> Plan:
+    """The refereed greedy plan of ``g``'s path on ``scenario``, its counts in the stats."""
     order = g.order.copy()
     path = g.p[: g.npts].copy()
     stats = {
@@ -230,4 +244,4 @@ def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **
         **g.counts,
     }
     labels = [None, *(int(i) for i in order), None]
-    return finish_plan(scenario, "greedy", path, labels, time.perf_counter() - t0, stats)
+    return finish_plan(scenario, "greedy", path, labels, runtime_s, stats)

@@ -288,12 +288,22 @@ def load_plan(path: str | Path) -> Plan:
         )
     try:
         doc = json.loads(read_text(path))
-        spec, wps, labels = doc["scenario_spec"], doc["waypoints_m"], doc["waypoint_sensors"]
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON: {exc}") from None
+    if isinstance(doc, dict) and "routes" in doc:
+        raise InputError(f"{path}: a fleet plan: read it with load_fleet_plan")
+    return plan_from_dict(doc, path)
+
+
+def plan_from_dict(doc: Any, path: Path | str, base_dir: Path | None = None) -> Plan:
+    """The Plan of a plan.json document ``doc`` read from ``path`` (named in every error;
+    sensor files relative to ``base_dir``, default its folder), refereed again."""
+    path = Path(path)
+    try:
+        spec, wps, labels = doc["scenario_spec"], doc["waypoints_m"], doc["waypoint_sensors"]
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: not a mavplan plan.json (missing key {exc})") from None
-    scenario = from_dict(spec, path.parent, source=f"{path}:scenario_spec")
+    scenario = from_dict(spec, base_dir or path.parent, source=f"{path}:scenario_spec")
     if not (
         isinstance(wps, list)
         and len(wps) >= 2

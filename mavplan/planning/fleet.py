@@ -1,0 +1,254 @@
+"""FleetPlan: the plan of a fleet (``Scenario.fleet``), one route per vehicle or sortie.
+
+Each route is a Plan of its own, refereed alone by ``finish_plan`` for its vehicle's scenario
+(``Scenario.vehicle_scenario``); the fleet's referee adds the rule that no sensor is claimed
+(``waypoint_sensors``) by two routes. K, weight and MSE count the distinct sensors visited by
+any route. Vehicles that fly at the same time (``fleet:``, not sorties) fly in altitude layers
+(``layered``), and the plan reports the smallest horizontal distance between any two of them at
+equal times (``min_separation``), each flying its route at V_max from departure.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mavplan.errors import InputError, PlannerBugError
+from mavplan.planning.result import Plan, plan_from_dict
+from mavplan.scenario import Scenario, from_dict
+
+LAYER_M = 10.0
+"""Default altitude step between vehicles flying at once (m): ArduCopter and PX4 hold their
+altitude within a metre or two, so 10 m keeps a clear gap with GPS altitude error."""
+SEPARATION_WARN_M = 20.0
+"""A planned horizontal separation below this (m) is reported as a warning."""
+
+
+@dataclass(frozen=True)
+class FleetPlan:
+    """A refereed plan for a fleet scenario: ``routes[i]`` is vehicle ``ids[i]``'s Plan (for
+    ``scenario.vehicle_scenario(ids[i])``), in the fleet's order."""
+
+    scenario: Scenario
+    method: str
+    routes: tuple[Plan, ...]
+    ids: tuple[str, ...]
+    runtime_s: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def visited(self) -> tuple[str, ...]:
+        """Distinct sensors entered by any route, route by route in order of first entry."""
+        return tuple(dict.fromkeys(s for r in self.routes for s in r.visited))
+
+    @property
+    def k(self) -> int:
+        return len(self.visited)
+
+    @property
+    def weight(self) -> float:
+        """Σ w_i over the distinct visited sensors."""
+        w = {s.id: s.weight for s in self.scenario.sensors}
+        return float(sum(w[i] for i in self.visited))
+
+    @property
+    def mse(self) -> float:
+        """Eq. (2) over everything collected, by whichever route."""
+        return self.scenario.mse(self.visited)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan.json document: fleet totals and ``routes``, each a single plan.json's keys
+        with the vehicle's ``id``."""
+        sc = self.scenario
+        return {
+            "scenario": sc.name,
+            "method": self.method,
+            "k": self.k,
+            "n": sc.n,
+            "weight": round(self.weight, 9),
+            "visited": list(self.visited),
+            "mse": None if math.isinf(self.mse) else self.mse,
+            "runtime_s": round(self.runtime_s, 4),
+            "stats": self.stats,
+            "routes": [
+                {"id": vid, **route.to_dict()}
+                for vid, route in zip(self.ids, self.routes, strict=True)
+            ],
+            "scenario_spec": sc.to_dict(),
+        }
+
+    def save(self, path: str | Path) -> Path:
+        from mavplan.ioutil import write_json_atomic
+
+        return write_json_atomic(path, self.to_dict())
+
+
+def finish_fleet(
+    scenario: Scenario,
+    method: str,
+    routes: list[Plan],
+    runtime_s: float,
+    stats: dict[str, Any] | None = None,
+) -> FleetPlan:
+    """Referee a fleet's routes (each already a refereed Plan, in the fleet's order) and wrap
+    them in a FleetPlan: each is for its vehicle's scenario, and no sensor is claimed twice.
+    Adds the planned separation of the vehicles flying at once to the stats."""
+    ids = tuple(scenario.fleet_ids)
+    if len(routes) != len(ids):
+        raise PlannerBugError(f"{len(routes)} routes for a fleet of {len(ids)}")
+    owner: dict[str, str] = {}
+    for vid, route in zip(ids, routes, strict=True):
+        if route.scenario != scenario.vehicle_scenario(vid):
+            raise PlannerBugError(f"route {vid!r} is not planned for vehicle {vid!r}")
+        for sid in dict.fromkeys(s for s in route.waypoint_sensors if s is not None):
+            if sid in owner:
+                raise PlannerBugError(
+                    f"sensor {sid!r} is claimed by routes {owner[sid]!r} and {vid!r}"
+                )
+            owner[sid] = vid
+    stats = dict(stats or {})
+    if not scenario.sorties and len(routes) > 1:
+        gap, pair, t = min_separation(routes, list(ids))
+        stats["min_separation_m"] = round(gap, 3)
+        stats["min_separation_between"] = list(pair)
+        stats["min_separation_at_s"] = round(t, 3)
+    return FleetPlan(scenario, method, tuple(routes), ids, float(runtime_s), stats)
+
+
+def layered(scenario: Scenario, layer_m: float = LAYER_M) -> Scenario:
+    """The fleet with vehicles that fly at once in altitude layers ``layer_m`` metres apart:
+    the i-th vehicle (from 0) at the first one's altitude + i·layer_m, unless its own altitude
+    differs from the first one's (then it keeps its own). Sorties, one after another, and a
+    single vehicle are returned as they are."""
+    if not (isinstance(layer_m, int | float) and math.isfinite(layer_m) and layer_m >= 0):
+        raise InputError(f"layer_m must be a number of metres >= 0, got {layer_m!r}")
+    if not scenario.fleet or scenario.sorties or layer_m == 0:
+        return scenario
+    base = scenario.fleet[0].uav.altitude_m
+    fleet = tuple(
+        replace(v, uav=replace(v.uav, altitude_m=base + i * layer_m))
+        if v.uav.altitude_m == base
+        else v
+        for i, v in enumerate(scenario.fleet)
+    )
+    sc = replace(scenario, uav=fleet[0].uav, fleet=fleet)
+    sc.validate()
+    return sc
+
+
+def timed_positions(route: Plan, times_s: np.ndarray) -> np.ndarray:
+    """Where ``route``'s vehicle is (m, (len(times_s), 2)) at each time (s from departure),
+    flying its polyline at V_max and waiting at its end once there."""
+    p, t = route.waypoints_m, _vertex_times(route)
+    return np.column_stack([np.interp(times_s, t, p[:, 0]), np.interp(times_s, t, p[:, 1])])
+
+
+def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str, str], float]:
+    """The smallest horizontal distance (m) between two vehicles at equal times, each flying
+    its route at V_max from a common departure (``timed_positions``): the distance, the pair and
+    the time (s). Exact: between the vertex times of both routes the two move linearly."""
+    best = (math.inf, ("", ""), 0.0)
+    for a in range(len(routes)):
+        for b in range(a + 1, len(routes)):
+            ta, tb = (_vertex_times(routes[i]) for i in (a, b))
+            t = np.union1d(ta, tb)
+            d = timed_positions(routes[a], t) - timed_positions(routes[b], t)
+            d0, d1 = d[:-1], d[1:]
+            v = d1 - d0
+            vv = np.einsum("ij,ij->i", v, v)
+            s = np.clip(-np.einsum("ij,ij->i", d0, v) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
+            closest = np.hypot(*(d0 + s[:, None] * v).T) if len(v) else np.hypot(*d.T)
+            j = int(np.argmin(closest))
+            gap = float(closest[j])
+            if gap < best[0]:
+                at = float(t[j] + s[j] * (t[j + 1] - t[j])) if len(v) else 0.0
+                best = (gap, (ids[a], ids[b]), at)
+    return best
+
+
+def _vertex_times(route: Plan) -> np.ndarray:
+    """Seconds from departure to each vertex of ``route``'s polyline at V_max."""
+    p = route.waypoints_m
+    legs = np.hypot(*np.diff(p, axis=0).T)
+    return np.concatenate(([0.0], np.cumsum(legs))) / route.scenario.uav.v_max_m_s
+
+
+def plan_fleet(
+    scenario: Scenario,
+    method: str = "greedy",
+    *,
+    margin_m: float = 0.0,
+    layer_m: float = LAYER_M,
+    **options: Any,
+) -> FleetPlan:
+    """Plan a fleet scenario with ``method`` (only ``"greedy"`` so far: fleetgreedy.py), its
+    vehicles flying at once in layers ``layer_m`` metres apart (``layered``), against disks
+    shrunk by ``margin_m`` metres (as ``planning.plan``); each route is refereed against the
+    true disks."""
+    from mavplan.planning import refinish, shrink_radii
+
+    if not scenario.fleet:
+        raise InputError("plan_fleet needs a fleet scenario (fleet: or uav: with sorties:)")
+    if method != "greedy":
+        raise InputError(f"method {method!r} plans one vehicle; a fleet plans with greedy")
+    solver = options.pop("solver", "fast")
+    if solver != "fast":
+        raise InputError(f"--solver {solver} plans one vehicle; a fleet plans with fast")
+    from mavplan.planning.fleetgreedy import plan_fleet_greedy
+
+    t0 = time.perf_counter()
+    scenario = layered(scenario, layer_m)
+    inner = shrink_radii(scenario, margin_m) if margin_m else scenario
+    routes, stats = plan_fleet_greedy(inner, **options)
+    if margin_m:
+        routes = [
+            refinish(scenario.vehicle_scenario(vid), r, margin_m)
+            for vid, r in zip(scenario.fleet_ids, routes, strict=True)
+        ]
+    if layer_m and not scenario.sorties:
+        stats = {**stats, "layer_m": float(layer_m)}
+    return finish_fleet(scenario, method, routes, time.perf_counter() - t0, stats)
+
+
+def load_fleet_plan(path: str | Path) -> FleetPlan:
+    """Read a fleet plan.json written by ``FleetPlan.save``; every route and the fleet are
+    refereed again. InputError naming the file for anything else."""
+    from mavplan.ioutil import read_text
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"plan file {str(path)!r} does not exist")
+    try:
+        doc = json.loads(read_text(path))
+        spec, routes = doc["scenario_spec"], doc["routes"]
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path}: not valid JSON: {exc}") from None
+    except (KeyError, TypeError) as exc:
+        raise InputError(f"{path}: not a mavplan fleet plan.json (missing key {exc})") from None
+    scenario = from_dict(spec, path.parent, source=f"{path}:scenario_spec")
+    ids = scenario.fleet_ids
+    if not ids:
+        raise InputError(f"{path}: scenario_spec has no fleet: read it with load_plan")
+    if not (
+        isinstance(routes, list) and [r.get("id") for r in routes if isinstance(r, dict)] == ids
+    ):
+        raise InputError(f"{path}: routes must be one per vehicle in the fleet's order ({ids})")
+    plans = []
+    for i, r in enumerate(routes):
+        try:
+            plans.append(plan_from_dict(r, path))
+        except InputError as exc:
+            raise InputError(f"routes[{i}] (id {ids[i]!r}): {exc}") from None
+    stats, runtime = doc.get("stats") or {}, doc.get("runtime_s", 0.0)
+    if not isinstance(stats, dict) or not isinstance(runtime, int | float):
+        raise InputError(f"{path}: stats must be an object and runtime_s a number of seconds")
+    try:
+        return finish_fleet(scenario, str(doc.get("method", "unknown")), plans, runtime, stats)
+    except PlannerBugError as exc:
+        raise InputError(f"{path}: the referee rejects this fleet plan: {exc}") from None

@@ -1,0 +1,128 @@
+"""The paper's Algorithm 1 grown to a fleet: greedy insertion into several routes at once.
+
+Each vehicle's route is a ``FastGreedy`` path (fastgreedy.py) on its own scenario, priced as
+the single greedy prices it (the greedy step with re-optimisation, else tentative insertion
+of the cheapest candidates). Every round each route's best insertion is found, and the one
+that adds the least flight time (its added length over the vehicle's V_max) is taken (ties:
+the earlier route, then the lower sensor index); the sensor is then banned from every other
+route. When no insertion fits any route, each route is re-optimised (certified (P4) optimum,
+other orders) and the rounds go on while that makes room; at last each route runs the single
+greedy's exchanges and rescues among the sensors no route holds.
+
+The sequential plan (each vehicle, in turn, the whole single greedy over what the ones before
+it left) is computed beside it, starting from each distinct vehicle, and the best of all is
+kept, so a fleet never collects less than its best vehicle's own greedy plan.
+
+Still air and straight lines only: a fleet in a wind or with a turn radius is refused.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from mavplan.errors import InputError
+from mavplan.planning.fastgreedy import RETRY, FastGreedy, limit_for, path_plan
+from mavplan.planning.fleet import finish_fleet
+from mavplan.planning.result import Plan
+from mavplan.scenario import Scenario
+
+
+class Fleet:
+    """One ``FastGreedy`` route per vehicle of ``scenario.fleet``; a sensor held by a route is
+    banned (``inside``) in every other route."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenarios = [scenario.vehicle_scenario(v) for v in scenario.fleet_ids]
+        self.routes = [FastGreedy(sc) for sc in self.scenarios]
+        self.limits = [limit_for(sc) for sc in self.scenarios]
+        self.speeds = [sc.uav.v_max_m_s for sc in self.scenarios]
+
+    def claim(self, i: int) -> None:
+        """Ban route i's sensors from every other route."""
+        held = self.routes[i].order
+        for j, g in enumerate(self.routes):
+            if j != i:
+                g.inside[held] = True
+
+    def trial(self, i: int) -> tuple[float, int, FastGreedy] | None:
+        """Route i's best insertion on a copy: (added time s, sensor, the copy), or None."""
+        g = self.routes[i]
+        t = g.copy()
+        if not (t.step(self.limits[i]) or t.tentative(self.limits[i], t.cheapest(RETRY))):
+            return None
+        u = int(np.flatnonzero(t.inside & ~g.inside)[0])
+        return (t.length - g.length) / self.speeds[i], u, t
+
+    def rounds(self) -> None:
+        """Take the cheapest insertion over all routes until none fits."""
+        trials = [self.trial(i) for i in range(len(self.routes))]
+        while True:
+            options = [(t[0], i, t[1]) for i, t in enumerate(trials) if t is not None]
+            if not options:
+                return
+            _, i, u = min(options)
+            self.routes[i] = trials[i][2]
+            for j, t in enumerate(trials):
+                if j == i:
+                    continue
+                self.routes[j].inside[u] = True
+                if t is not None and t[1] == u:
+                    trials[j] = self.trial(j)
+                elif t is not None:
+                    t[2].inside[u] = True
+            trials[i] = self.trial(i)
+
+    def grow(self) -> None:
+        """Rounds, re-optimising every route while that makes room for more, then each
+        route's exchanges and rescues (fastgreedy's ``run``) among the free sensors."""
+        self.rounds()
+        while any([g.exact_p4() or g.polish() for g in self.routes]):
+            self.rounds()
+        for i, g in enumerate(self.routes):
+            g.run(self.limits[i])
+            self.claim(i)
+
+    def sequential(self, first: int) -> None:
+        """Each route in turn, from route ``first`` round the fleet, the whole single greedy
+        over the sensors the routes before it left."""
+        n = len(self.routes)
+        for i in [(first + k) % n for k in range(n)]:
+            self.routes[i].run(self.limits[i])
+            self.claim(i)
+
+    def plans(self) -> list[Plan]:
+        return [path_plan(sc, g, 0.0) for sc, g in zip(self.scenarios, self.routes, strict=True)]
+
+
+def plan_fleet_greedy(scenario: Scenario, **_: object) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
+    fleet's order, and stats (each candidate's weight, which was kept)."""
+    if not scenario.wind.calm:
+        raise InputError(
+            "a fleet in a wind is not planned yet: plan each vehicle alone (uav:) in the wind"
+        )
+    turning = [v.id for v in scenario.fleet if v.uav.turn_radius_m > 0]
+    if turning:
+        raise InputError(
+            f"fleet vehicle {turning[0]!r} has a turn radius: a fleet plans straight lines only"
+        )
+    candidates: dict[str, list[Plan]] = {}
+    joint = Fleet(scenario)
+    joint.grow()
+    candidates["joint"] = joint.plans()
+    firsts: dict[Any, int] = {}
+    for i, v in enumerate(scenario.fleet):
+        firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle
+    for i in firsts.values():
+        seq = Fleet(scenario)
+        seq.sequential(i)
+        candidates[f"sequential-{scenario.fleet[i].id}"] = seq.plans()
+    fleets = {
+        name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
+    }
+    time_s = {name: sum(p.duration_s for p in f.routes) for name, f in fleets.items()}
+    kept = max(fleets, key=lambda name: (fleets[name].weight, -time_s[name]))
+    stats = {"kept": kept, "candidate_weights": {name: f.weight for name, f in fleets.items()}}
+    return candidates[kept], stats
