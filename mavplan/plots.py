@@ -20,6 +20,7 @@ from mavplan.ioutil import write_atomic
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from mavplan.planning.fleet import FleetPlan
     from mavplan.planning.result import Plan
     from mavplan.scenario import Scenario
 
@@ -153,6 +154,24 @@ def save_plan_figure(plan: Plan, path: str | Path) -> Path:
                 label="pose (heading)",
             )
     ax.set_title(plan_title(plan), fontsize=10)
+    ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
+    return save_figure(fig, path)
+
+
+def save_fleet_figure(fleet: FleetPlan, path: str | Path) -> Path:
+    """A fleet plan over its scenario: every route in its own colour, with its start and end."""
+    fig = new_figure(6.4, 6.4)
+    ax = fig.subplots()
+    draw_scenario(ax, fleet.scenario, fleet.visited)
+    colours = [f"C{i % 10}" for i in range(len(fleet.routes))]
+    for vid, route, colour in zip(fleet.ids, fleet.routes, colours, strict=True):
+        draw_path(ax, route.waypoints_m, color=colour, label=f"{vid}: K = {route.k}")
+        ax.plot(*route.scenario.start, marker="^", ms=7, color=colour, ls="none", zorder=4)
+        ax.plot(*route.scenario.end, marker="s", ms=6, color=colour, ls="none", zorder=4)
+    sc = fleet.scenario
+    ax.set_title(
+        f"{fleet.method} fleet of {len(fleet.routes)}: K = {fleet.k} of {sc.n}", fontsize=10
+    )
     ax.legend(loc="lower right", fontsize=7, framealpha=0.85)
     return save_figure(fig, path)
 

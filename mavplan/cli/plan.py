@@ -124,8 +124,14 @@ def plan_scenario(args: argparse.Namespace, sc=None):
         shown = f"{value:g}" if isinstance(value, float) else value
         raise InputError(f"{FLAGS[name]} {shown} needs --method {owner}, not {method!r}")
     check_number("margin-m", args.margin_m, "a number of metres", zero=True)
+    check_number("layer-m", args.layer_m, "a height in metres", zero=True)
     if sc is None:
         sc = load_scenario(args)
+    if sc.fleet:
+        if args.layer_m is not None:
+            options["layer_m"] = args.layer_m
+    elif args.layer_m is not None:
+        raise InputError(f"--layer-m {args.layer_m:g} needs a fleet scenario (fleet: or sorties:)")
     with ProgressLine(f"planning ({method})") as bar:
         margin = args.margin_m
         if margin is None:
@@ -218,15 +224,61 @@ def _span(values, spec: str = ".3g") -> str:
     return lo if lo == hi else f"{lo}–{hi}"
 
 
+def fleet_summary(fleet, startup_s: float | None = None) -> str:
+    """The text summary of a FleetPlan: the fleet's totals, then one line per route."""
+    from mavplan.planning.fleet import SEPARATION_WARN_M
+
+    sc, st = fleet.scenario, fleet.stats
+    kind = f"{sc.sorties} sorties" if sc.sorties else f"{len(fleet.routes)} vehicles at once"
+    mse = "inf (nothing collected)" if fleet.k == 0 else f"{fleet.mse:.6g}"
+    lines = [
+        f"scenario   {sc.name}  ({sc.n} sensors, {kind})",
+        f"method     {fleet.method} (fleet)",
+        f"collected  K = {fleet.k} of {sc.n}, weight {fleet.weight:.6g} of {sum(sc.weights):.6g}",
+    ]
+    margin = fleet.routes[0].stats.get("margin_m")
+    if margin:
+        lines.append(f"margin     {margin:g} m (every disk planned that much smaller)")
+    for vid, r in zip(fleet.ids, fleet.routes, strict=True):
+        u = r.scenario.uav
+        lines.append(
+            f"route {vid:<5s}K = {r.k}, length {r.length_m:.1f} m, time {r.duration_s:.1f} s "
+            f"of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
+        )
+    times = [r.duration_s for r in fleet.routes]
+    lines.append(
+        f"total      length {sum(r.length_m for r in fleet.routes):.1f} m, flight time "
+        f"{sum(times):.1f} s (the longest flight {max(times):.1f} s)"
+    )
+    lines.append(f"MSE        {mse}")
+    if "min_separation_m" in st:
+        a, b = st["min_separation_between"]
+        gap = st["min_separation_m"]
+        lines.append(
+            f"separation {gap:.1f} m at least, horizontally ({a} and {b}, "
+            f"{st['min_separation_at_s']:.1f} s after a common departure at V_max)"
+        )
+        if gap < SEPARATION_WARN_M:
+            lines.append(
+                f"warning    {a} and {b} come within {gap:.1f} m of each other (below "
+                f"{SEPARATION_WARN_M:g} m): they rely on their altitude layers"
+            )
+    lines.append(f"runtime    {fleet.runtime_s:.3f} s")
+    if startup_s is not None:
+        lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
+    return "\n".join(lines)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     plan = plan_scenario(args)
     startup_s = time.perf_counter() - STARTED - plan.runtime_s
     out = Path(args.output)
-    missions = write_outputs(plan, args, out)
+    fleet = plan.scenario.fleet
+    missions = (write_fleet_outputs if fleet else write_outputs)(plan, args, out)
     if args.json:
         print(json.dumps(plan.to_dict(), indent=2))
     else:
-        print(summary(plan, startup_s))
+        print((fleet_summary if fleet else summary)(plan, startup_s))
         print(f"wrote      {out / 'plan.json'}, {out / 'plan.png'}")
         print(f"missions   {', '.join(str(m) for m in missions)}")
     return 0
@@ -243,6 +295,23 @@ def write_outputs(plan, args: argparse.Namespace, out: Path) -> list[Path]:
     plan.save(out / "plan.json")
     plots.save_plan_figure(plan, out / "plan.png")
     return write_mission_files(m, out, plan)
+
+
+def write_fleet_outputs(fleet, args: argparse.Namespace, out: Path) -> list[Path]:
+    """plan.json and plan.png of the fleet in ``out``, and each route's mission files in
+    ``out/<id>/`` (returned). Every mission is built first: a route that cannot become one
+    writes nothing."""
+    from mavplan import mission, plots
+    from mavplan.api import write_mission_files
+
+    missions = [mission.build(r, profile(args)) for r in fleet.routes]
+    fleet.save(out / "plan.json")
+    plots.save_fleet_figure(fleet, out / "plan.png")
+    return [
+        path
+        for vid, m, r in zip(fleet.ids, missions, fleet.routes, strict=True)
+        for path in write_mission_files(m, out / vid, r)
+    ]
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -361,6 +430,14 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         help="minimum turn radius of the vehicle, m: plans a curve of lines and arcs a fixed "
         "wing can fly (default: the scenario's uav.turn_radius_m or uav.max_bank_deg; for "
         "--vehicle fixedwing without either, a 30° bank at V_max; 0 plans straight lines)",
+    )
+    p.add_argument(
+        "--layer-m",
+        type=float,
+        metavar="M",
+        help="a fleet whose vehicles fly at once: each vehicle M metres above the one before "
+        "it in the fleet's order (one that gives its own altitude keeps it; default 10; 0 "
+        "flies all at their own altitudes)",
     )
     p.add_argument(
         "--margin-m",
