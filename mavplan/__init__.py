@@ -5,6 +5,7 @@ origin, times seconds (README.md, "Python", has an example the test suite runs):
 
     load_scenario(path), random_scenario(n, side_m, seed)   -> Scenario
     plan(scenario, method, ...), referee(scenario, path)     -> Plan, refereed; load_plan(path)
+    plan(fleet_scenario, ...)                                -> FleetPlan; load_fleet_plan(path)
     build_mission(plan, VehicleProfile(...))                 -> Mission (MAVLink items)
     write_mission_files(mission, folder, plan)               -> mission.plan, .waypoints, ...
     read_flight(path)                                        -> Track (.jsonl, .tlog, .BIN, .ulg)
@@ -30,6 +31,7 @@ _FACE = {
     "plan": ("mavplan.api", "plan"),
     "referee": ("mavplan.api", "referee"),
     "load_plan": ("mavplan.planning.result", "load_plan"),
+    "load_fleet_plan": ("mavplan.planning.fleet", "load_fleet_plan"),
     "build_mission": ("mavplan.mission", "build"),
     "write_mission_files": ("mavplan.api", "write_mission_files"),
     "read_flight": ("mavplan.flightlog", "read_flight"),
@@ -37,6 +39,7 @@ _FACE = {
     "write_report": ("mavplan.report", "write_report"),
     "Scenario": ("mavplan.scenario", "Scenario"),
     "Plan": ("mavplan.planning.result", "Plan"),
+    "FleetPlan": ("mavplan.planning.fleet", "FleetPlan"),
     "VehicleProfile": ("mavplan.mission", "VehicleProfile"),
     "Mission": ("mavplan.mission", "Mission"),
     "Track": ("mavplan.flightlog", "Track"),

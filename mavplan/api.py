@@ -21,6 +21,7 @@ from mavplan.planning.result import finish_dubins_plan, finish_plan
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
+    from mavplan.planning.fleet import FleetPlan
     from mavplan.planning.result import Plan
     from mavplan.scenario import Scenario
 
@@ -66,8 +67,9 @@ def plan(
     seed: int | None = None,
     time_limit_s: float | None = None,
     iterations: int | None = None,
+    layer_m: float | None = None,
     progress: Callable[[float, str], None] | None = None,
-) -> Plan:
+) -> Plan | FleetPlan:
     """Plan a flight over ``scenario``; the path is refereed before it is returned.
 
     ``method``: ``"greedy"`` (the paper's Algorithm 1, the default), ``"strip"`` or
@@ -83,6 +85,10 @@ def plan(
     5) and ``iterations`` (stop after this many; with the seed, reproduces a plan): search only.
     ``progress(fraction, text)`` is called as the planner goes.
 
+    A fleet scenario (``fleet:``, or ``uav:`` with ``sorties:``) gets a ``FleetPlan``, one
+    refereed route per vehicle, planned by greedy; ``layer_m`` (fleets only, default 10) puts
+    vehicles that fly at once that many metres above each other.
+
     Raises ``InputError`` for a bad option, one the method does not take included, and
     ``InfeasibleError`` when T is below the time from start to end."""
     method, options, refused = method_options(
@@ -96,6 +102,10 @@ def plan(
     if refused:
         name, value, owner = refused[0]
         raise InputError(f"{name}={value!r} needs method={owner!r}, not {method!r}")
+    if layer_m is not None:
+        if not scenario.fleet:
+            raise InputError(f"layer_m={layer_m!r} needs a fleet scenario (fleet: or sorties:)")
+        options["layer_m"] = layer_m
     return planning.plan(scenario, method, margin_m=margin_m, progress=progress, **options)
 
 

@@ -298,7 +298,7 @@ def test_plan_json_round_trip(tmp_path, fleet_plan):
         # the waypoints are stored to the micrometre: entry distances move by that much
         assert same.pop("entry_distance_m") == pytest.approx(route.pop("entry_distance_m"))
     assert again == doc
-    with pytest.raises(InputError, match="a fleet plan: read it with load_fleet_plan"):
+    with pytest.raises(InputError, match="a fleet plan, not one vehicle's"):
         planning.load_plan(path)
 
 

@@ -73,6 +73,11 @@ def load_scenario(args: argparse.Namespace, fit: bool = False):
             f"--wind-from-deg must be a compass direction in degrees, got {args.wind_from_deg:g}"
         )
     sc = scenario.load(args.scenario)
+    if fit and sc.fleet:
+        raise InputError(
+            f"{args.scenario}: a fleet; this command flies one vehicle (plan the fleet with "
+            "'mavplan plan', each vehicle's mission files in its own folder)"
+        )
     if fit:
         from mavplan.vehicle.speed import fit_to_vehicle
 
@@ -241,9 +246,10 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
         lines.append(f"margin     {margin:g} m (every disk planned that much smaller)")
     for vid, r in zip(fleet.ids, fleet.routes, strict=True):
         u = r.scenario.uav
+        own = len({s for s in r.waypoint_sensors if s is not None})
         lines.append(
-            f"route {vid:<5s}K = {r.k}, length {r.length_m:.1f} m, time {r.duration_s:.1f} s "
-            f"of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
+            f"route {vid:<5s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
+            f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
         )
     times = [r.duration_s for r in fleet.routes]
     lines.append(

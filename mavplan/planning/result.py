@@ -291,7 +291,10 @@ def load_plan(path: str | Path) -> Plan:
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON: {exc}") from None
     if isinstance(doc, dict) and "routes" in doc:
-        raise InputError(f"{path}: a fleet plan: read it with load_fleet_plan")
+        raise InputError(
+            f"{path}: a fleet plan, not one vehicle's (read it with load_fleet_plan; each "
+            "vehicle's mission files are in the folder of its id beside it)"
+        )
     return plan_from_dict(doc, path)
 
 
