@@ -249,7 +249,8 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
         own = len({s for s in r.waypoint_sensors if s is not None})
         lines.append(
             f"route {vid:<5s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
-            f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
+            f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, "
+            f"altitude {u.altitude_m:g} m"
         )
     times = [r.duration_s for r in fleet.routes]
     lines.append(
