@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InputError, PlannerBugError
-from mavplan.planning.result import Plan, plan_from_dict
+from mavplan.planning.result import Collected, Plan, plan_from_dict
 from mavplan.scenario import Scenario, from_dict
 
 LAYER_M = 10.0
@@ -31,9 +31,10 @@ SEPARATION_WARN_M = 20.0
 
 
 @dataclass(frozen=True)
-class FleetPlan:
+class FleetPlan(Collected):
     """A refereed plan for a fleet scenario: ``routes[i]`` is vehicle ``ids[i]``'s Plan (for
-    ``scenario.vehicle_scenario(ids[i])``), in the fleet's order."""
+    ``scenario.vehicle_scenario(ids[i])``), in the fleet's order. K, weight and MSE count the
+    distinct sensors any route visits."""
 
     scenario: Scenario
     method: str
@@ -46,21 +47,6 @@ class FleetPlan:
     def visited(self) -> tuple[str, ...]:
         """Distinct sensors entered by any route, route by route in order of first entry."""
         return tuple(dict.fromkeys(s for r in self.routes for s in r.visited))
-
-    @property
-    def k(self) -> int:
-        return len(self.visited)
-
-    @property
-    def weight(self) -> float:
-        """Σ w_i over the distinct visited sensors."""
-        w = {s.id: s.weight for s in self.scenario.sensors}
-        return float(sum(w[i] for i in self.visited))
-
-    @property
-    def mse(self) -> float:
-        """Eq. (2) over everything collected, by whichever route."""
-        return self.scenario.mse(self.visited)
 
     def to_dict(self) -> dict[str, Any]:
         """The plan.json document: fleet totals and ``routes``, each a single plan.json's keys

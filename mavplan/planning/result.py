@@ -17,8 +17,28 @@ from mavplan.errors import InputError, PlannerBugError
 from mavplan.scenario import EXTENT_M, Scenario, from_dict
 
 
+class Collected:
+    """K, weight and MSE of the sensors ``visited`` (ids) of ``scenario``: a plan's or a
+    fleet's."""
+
+    @property
+    def k(self) -> int:
+        return len(self.visited)
+
+    @property
+    def weight(self) -> float:
+        """Collected weight Σ w_i over the visited sensors (= K for unit weights)."""
+        w = {s.id: s.weight for s in self.scenario.sensors}
+        return float(sum(w[i] for i in self.visited))
+
+    @property
+    def mse(self) -> float:
+        """Estimation MSE of eq. (2) over the collected sensors' noise variances."""
+        return self.scenario.mse(self.visited)
+
+
 @dataclass(frozen=True)
-class Plan:
+class Plan(Collected):
     """A refereed trajectory for one scenario. Positions are ENU metres, times seconds.
 
     ``waypoints_m`` is the whole polyline, start and end included; ``waypoint_sensors`` names, for
@@ -86,21 +106,6 @@ class Plan:
         if self.scenario.wind.calm:
             return self.length_m / self.scenario.uav.v_max_m_s
         return self.scenario.leg_timer().path_time(self.timing_points)
-
-    @property
-    def k(self) -> int:
-        return len(self.visited)
-
-    @property
-    def weight(self) -> float:
-        """Collected weight Σ w_i over the visited sensors (= K for unit weights)."""
-        w = {s.id: s.weight for s in self.scenario.sensors}
-        return float(sum(w[i] for i in self.visited))
-
-    @property
-    def mse(self) -> float:
-        """Estimation MSE of eq. (2) over the collected sensors' noise variances."""
-        return self.scenario.mse(self.visited)
 
     def to_dict(self) -> dict[str, Any]:
         """The plan.json document."""
