@@ -351,7 +351,8 @@ class Scenario:
             try:
                 self.vehicle_scenario(v.id).validate()
             except MavplanError as exc:
-                raise type(exc)(f"fleet vehicle {v.id!r}: {exc}") from None
+                field = re.sub(r"^uav[.:] ?", "", str(exc))  # the vehicle's own key
+                raise type(exc)(f"fleet vehicle {v.id!r}: {field}") from None
 
     def _validate_wind(self) -> None:
         u, w = self.uav, self.wind

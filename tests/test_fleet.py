@@ -96,7 +96,10 @@ BAD_FLEETS = [
     (lambda d: d.update(fleet=[]), "fleet must be a non-empty list"),
     (lambda d: d.update(uav=d["fleet"][0]), "give uav .* or fleet, not both"),
     (lambda d: d.update(sorties=2), "sorties needs uav"),
-    (lambda d: d["fleet"][2].update(flight_time_s=60), "fleet vehicle 'c': uav.flight_time_s"),
+    (
+        lambda d: d["fleet"][2].update(flight_time_s=60),
+        "fleet vehicle 'c': flight_time_s = 60 s is below",
+    ),
     (lambda d: d["fleet"][1].update(v_max_m_s=-1), r"fleet\[1\] \(id 'b'\).v_max_m_s must be > 0"),
     (lambda d: d["fleet"][1].update(speed=3), r"fleet\[1\]: unknown key 'speed'"),
     (lambda d: d.pop("fleet"), "missing key 'uav' .* or 'fleet'"),

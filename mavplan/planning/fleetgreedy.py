@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InputError
-from mavplan.planning.fastgreedy import RETRY, FastGreedy, limit_for, path_plan
+from mavplan.planning.fastgreedy import RETRY, FastGreedy, Progress, limit_for, path_plan
 from mavplan.planning.fleet import finish_fleet
 from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario
@@ -96,9 +96,12 @@ class Fleet:
         return [path_plan(sc, g, 0.0) for sc, g in zip(self.scenarios, self.routes, strict=True)]
 
 
-def plan_fleet_greedy(scenario: Scenario, **_: object) -> tuple[list[Plan], dict[str, Any]]:
+def plan_fleet_greedy(
+    scenario: Scenario, *, progress: Progress | None = None, **_: object
+) -> tuple[list[Plan], dict[str, Any]]:
     """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
-    fleet's order, and stats (each candidate's weight, which was kept)."""
+    fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
+    each candidate plan as it starts."""
     if not scenario.wind.calm:
         raise InputError(
             "a fleet in a wind is not planned yet: plan each vehicle alone (uav:) in the wind"
@@ -108,17 +111,23 @@ def plan_fleet_greedy(scenario: Scenario, **_: object) -> tuple[list[Plan], dict
         raise InputError(
             f"fleet vehicle {turning[0]!r} has a turn radius: a fleet plans straight lines only"
         )
-    candidates: dict[str, list[Plan]] = {}
-    joint = Fleet(scenario)
-    joint.grow()
-    candidates["joint"] = joint.plans()
     firsts: dict[Any, int] = {}
     for i, v in enumerate(scenario.fleet):
         firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle
-    for i in firsts.values():
+    candidates: dict[str, list[Plan]] = {}
+    done = len(firsts) + 1
+    if progress is not None:
+        progress(0.0, "joint rounds")
+    joint = Fleet(scenario)
+    joint.grow()
+    candidates["joint"] = joint.plans()
+    for k, i in enumerate(firsts.values()):
+        name = f"sequential-{scenario.fleet[i].id}"
+        if progress is not None:
+            progress((k + 1) / done, name)
         seq = Fleet(scenario)
         seq.sequential(i)
-        candidates[f"sequential-{scenario.fleet[i].id}"] = seq.plans()
+        candidates[name] = seq.plans()
     fleets = {
         name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
     }
