@@ -10,6 +10,10 @@ In a wind (``scenario.wind`` not calm) the budget is the flight time T, every le
 (windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
 planners still price length: windfit.py fits their still-air plans to T in the wind.
 
+A fleet scenario (``scenario.fleet``: several vehicles, or sorties of one) is planned by
+``fleet.plan_fleet`` into a FleetPlan, one refereed Plan per vehicle and no sensor claimed by
+two (greedy only, still air and straight lines: fleetgreedy.py).
+
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
 ``max(r − margin, MIN_RADIUS_FRACTION · r)``, and the resulting polyline is judged again against
