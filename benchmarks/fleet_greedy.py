@@ -58,7 +58,7 @@ def run(name: str, sc: S.Scenario) -> list[object]:
     alone = planning.plan(sc.vehicle_scenario(sc.fleet_ids[0]))
     alone_s = time.perf_counter() - t0
     w = fleet.stats["candidate_weights"]
-    sequential = max(v for k, v in w.items() if k.startswith("sequential"))
+    (sequential,) = (v for k, v in w.items() if k.startswith("sequential"))
     return [
         name,
         sc.n,
@@ -80,8 +80,9 @@ def main() -> None:
     body = (
         "## Fleet greedy (benchmarks/fleet_greedy.py)\n\n"
         "K of the joint rounds (each round the cheapest insertion over every route) and of the "
-        "best sequential plan (each vehicle the whole single greedy over what the ones before "
-        "it left, from each distinct first vehicle); the fleet keeps the better. One vehicle: "
+        "sequential plan (first the vehicle whose own single greedy collects most, then each "
+        "other the whole single greedy over what the ones before it left); the fleet keeps "
+        "the better. One vehicle: "
         "the fleet's first vehicle alone. s: the whole fleet plan, wall clock.\n\n"
         + table(header, rows)
         + f"\n\n{load_average(before)}."

@@ -176,12 +176,17 @@ def test_fleet_greedy_never_claims_twice_and_beats_each_vehicle_alone(fleet_sc, 
         assert fleet_plan.weight >= alone.weight
         assert route.length_m <= route.scenario.uav.budget_m * (1 + 1e-9)
     assert fleet_plan.k > max(len(c) for c in claims)  # more than any one route
-    assert set(fleet_plan.stats["candidate_weights"]) == {
-        "joint",
-        "sequential-a",
-        "sequential-b",
-        "sequential-c",
-    }
+    kinds = set(fleet_plan.stats["candidate_weights"])
+    assert (
+        len(kinds) == 2
+        and "joint" in kinds
+        and kinds - {"joint"}
+        <= {
+            "sequential-a",
+            "sequential-b",
+            "sequential-c",
+        }
+    )
 
 
 def test_the_joint_greedy_alone_never_claims_twice_and_fills_every_route(fleet_sc):
@@ -193,9 +198,13 @@ def test_the_joint_greedy_alone_never_claims_twice_and_fills_every_route(fleet_s
 
 def test_sequential_starts_with_the_single_greedy(fleet_sc):
     seq = Fleet(fleet_sc)
+    seq.run(1)
     seq.sequential(1)
+    plans = seq.plans()
     single = plan_fast_greedy(fleet_sc.vehicle_scenario("b"))
-    assert np.array_equal(seq.plans()[1].waypoints_m, single.waypoints_m)
+    assert np.array_equal(plans[1].waypoints_m, single.waypoints_m)
+    finish_fleet(fleet_sc, "greedy", plans, 0.0)  # the others took none of b's sensors
+    assert all(p.k > 0 for p in plans)
 
 
 def test_two_vehicles_with_tiny_flight_times_get_what_they_can():

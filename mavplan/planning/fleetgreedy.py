@@ -9,9 +9,11 @@ route. When no insertion fits any route, each route is re-optimised (certified (
 other orders) and the rounds go on while that makes room; at last each route runs the single
 greedy's exchanges and rescues among the sensors no route holds.
 
-The sequential plan (each vehicle, in turn, the whole single greedy over what the ones before
-it left) is computed beside it, starting from each distinct vehicle, and the best of all is
-kept, so a fleet never collects less than its best vehicle's own greedy plan.
+The sequential plan is computed beside it: each distinct vehicle's own single greedy plan is
+made, the one collecting the most weight (ties: the shortest flight) is the first route, and
+each other vehicle in turn, round the fleet's order, gets the whole single greedy over what the
+ones before it left. The better of the two is kept, so a fleet never collects less than its
+best vehicle's own greedy plan.
 
 Still air and straight lines only: a fleet in a wind or with a turn radius is refused.
 """
@@ -84,13 +86,21 @@ class Fleet:
             g.run(self.limits[i])
             self.claim(i)
 
+    def run(self, i: int) -> None:
+        """Route i: the whole single greedy over the sensors no other route holds."""
+        self.routes[i].run(self.limits[i])
+        self.claim(i)
+
     def sequential(self, first: int) -> None:
-        """Each route in turn, from route ``first`` round the fleet, the whole single greedy
-        over the sensors the routes before it left."""
+        """After route ``first`` (run), every other route in turn round the fleet's order."""
         n = len(self.routes)
-        for i in [(first + k) % n for k in range(n)]:
-            self.routes[i].run(self.limits[i])
-            self.claim(i)
+        for k in range(1, n):
+            self.run((first + k) % n)
+
+    def first_value(self, i: int) -> tuple[float, float]:
+        """Route i's claimed weight and minus its flight time (s): larger is better."""
+        g = self.routes[i]
+        return float(self.scenarios[i].weights[g.order].sum()), -g.length / self.speeds[i]
 
     def plans(self) -> list[Plan]:
         return [path_plan(sc, g, 0.0) for sc, g in zip(self.scenarios, self.routes, strict=True)]
@@ -114,20 +124,24 @@ def plan_fleet_greedy(
     firsts: dict[Any, int] = {}
     for i, v in enumerate(scenario.fleet):
         firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle
-    candidates: dict[str, list[Plan]] = {}
-    done = len(firsts) + 1
     if progress is not None:
         progress(0.0, "joint rounds")
     joint = Fleet(scenario)
     joint.grow()
-    candidates["joint"] = joint.plans()
+    candidates = {"joint": joint.plans()}
+    starts = {}
     for k, i in enumerate(firsts.values()):
-        name = f"sequential-{scenario.fleet[i].id}"
         if progress is not None:
-            progress((k + 1) / done, name)
-        seq = Fleet(scenario)
-        seq.sequential(i)
-        candidates[name] = seq.plans()
+            progress((k + 1) / (len(firsts) + 2), f"{scenario.fleet[i].id} alone")
+        starts[i] = Fleet(scenario)
+        starts[i].run(i)
+    first = max(starts, key=lambda i: starts[i].first_value(i))
+    if progress is not None:
+        progress(
+            (len(firsts) + 1) / (len(firsts) + 2), f"the others after {scenario.fleet[first].id}"
+        )
+    starts[first].sequential(first)
+    candidates[f"sequential-{scenario.fleet[first].id}"] = starts[first].plans()
     fleets = {
         name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
     }
