@@ -10,6 +10,10 @@ In a wind (``scenario.wind`` not calm) the budget is the flight time T, every le
 (windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
 planners still price length: windfit.py fits their still-air plans to T in the wind.
 
+A fleet scenario (``scenario.fleet``: several vehicles, or sorties of one) is planned by
+``fleet.plan_fleet`` into a FleetPlan, one refereed Plan per vehicle and no sensor claimed by
+two (greedy only, still air and straight lines: fleetgreedy.py).
+
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to
 ``max(r − margin, MIN_RADIUS_FRACTION · r)``, and the resulting polyline is judged again against
@@ -25,6 +29,7 @@ from dataclasses import replace
 from typing import Any
 
 from mavplan.errors import InputError
+from mavplan.planning.fleet import FleetPlan, load_fleet_plan, plan_fleet
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
@@ -136,18 +141,26 @@ MIN_RADIUS_FRACTION = 0.1
 
 def plan(
     scenario: Scenario, method: str = "greedy", *, margin_m: float = 0.0, **options: Any
-) -> Plan:
+) -> Plan | FleetPlan:
     """Plan ``scenario`` with the named method, planning against radii shrunk by ``margin_m``
-    metres (see the module docstring); other options go to that planner."""
+    metres (see the module docstring); other options go to that planner. A fleet scenario
+    (``scenario.fleet``) gets a FleetPlan (``fleet.plan_fleet``)."""
     table = _methods()
     if method not in table:
         raise InputError(f"unknown method {method!r} (choose from {', '.join(table)})")
     number = isinstance(margin_m, int | float) and not isinstance(margin_m, bool)
     if not (number and math.isfinite(margin_m) and margin_m >= 0):
         raise InputError(f"margin_m must be a number of metres >= 0, got {margin_m!r}")
+    if scenario.fleet:
+        return plan_fleet(scenario, method, margin_m=margin_m, **options)
     if margin_m == 0:
         return table[method](scenario, **options)
-    inner = table[method](shrink_radii(scenario, margin_m), **options)
+    return refinish(scenario, table[method](shrink_radii(scenario, margin_m), **options), margin_m)
+
+
+def refinish(scenario: Scenario, inner: Plan, margin_m: float) -> Plan:
+    """The plan ``inner``, made for ``scenario`` with radii shrunk by ``margin_m`` metres,
+    refereed against the true radii of ``scenario``."""
     index = {sid: i for i, sid in enumerate(scenario.ids)}
     # a visit-all plan sets its own T (its minimum flight time): keep it
     t = inner.scenario.uav.flight_time_s
@@ -185,11 +198,15 @@ def shrink_radii(scenario: Scenario, margin_m: float) -> Scenario:
 
 __all__ = [
     "METHODS",
+    "FleetPlan",
     "Plan",
     "Progress",
     "finish_dubins_plan",
     "finish_plan",
+    "load_fleet_plan",
     "load_plan",
     "plan",
+    "plan_fleet",
+    "refinish",
     "shrink_radii",
 ]
