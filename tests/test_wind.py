@@ -157,10 +157,10 @@ def test_greedy_in_wind_by_both_solvers_and_against_the_still_air_plan_cut_short
     small = dataclasses.replace(small, wind=Wind(5.0, 135.0))
     fast = planning.plan(small, "greedy", margin_m=0.0)
     ref = planning.plan(small, "greedy", solver="cvxpy", margin_m=0.0)
-    # fast: the best of Algorithm 1 with Clarabel's (P4) (the same choices as the reference),
-    # the fast greedy fitted to the wind, and its still-air plan cut short to fit
-    assert fast.stats["k_priced"] == ref.k
-    assert (fast.weight, -fast.duration_s) >= (ref.weight, -ref.duration_s - 1e-6)
+    # fast: the best of the fast greedy's still-air plan cut short and reshaped to the wind, and
+    # its plan for a shorter T' reshaped; here it collects what Algorithm 1 in the wind does
+    assert fast.stats["wind_plan"] in ("cut", "reshaped", "fitted")
+    assert fast.weight >= ref.weight
     sc = _windy(Wind(5.0, 135.0))
     fast = planning.plan(sc, "greedy", margin_m=0.0)
     # the still-air plan takes longer than T in this wind: cut short to fit (its longest prefix

@@ -75,18 +75,26 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
 
 
 def _plan_fast_greedy_in_wind(scenario: Scenario, **options: Any) -> Plan:
+    """The best of the fast greedy's still-air plan cut short to fit T in the wind, the same
+    plan reshaped to the wind and, when it does not fit, the fast greedy's plan for the T' it
+    should fit in, T' = T · (its still-air time) / (its time in the wind), reshaped
+    (windfit.py)."""
     from mavplan.planning.fastgreedy import plan_fast_greedy
-    from mavplan.planning.greedy import plan_greedy
-    from mavplan.planning.windfit import best_of, cut_to_fit, fit_to_wind
+    from mavplan.planning.windfit import best_route, cut_short, reshape, route_of
 
     t0 = time.perf_counter()
-    still = plan_fast_greedy(replace(scenario, wind=CALM), **options)
-    plans = {
-        "priced": plan_greedy(scenario, solver="fast", **options),
-        "fitted": fit_to_wind(scenario, "greedy", lambda sc: plan_fast_greedy(sc, **options)),
-        "cut": cut_to_fit(scenario, "greedy", still),
-    }
-    return best_of(plans, time.perf_counter() - t0)
+    calm = replace(scenario, wind=CALM)
+    still = plan_fast_greedy(calm, **options)
+    route = route_of(scenario, still)
+    routes = {"cut": cut_short(scenario, route), "reshaped": reshape(scenario, route)}
+    stats = dict(still.stats)
+    flown, t = scenario.leg_timer().path_time(route[0]), scenario.uav.flight_time_s
+    if flown > t:
+        t_fit = max(scenario.uav.t_min_s, t * still.duration_s / flown)
+        shorter = plan_fast_greedy(calm.with_overrides(flight_time_s=t_fit), **options)
+        routes["fitted"] = reshape(scenario, route_of(scenario, shorter))
+        stats["still_air_flight_time_s"] = t_fit
+    return best_route(scenario, "greedy", routes, time.perf_counter() - t0, stats)
 
 
 def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options: Any) -> Plan:

@@ -22,6 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mavplan.geometry import first_entries
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan
 from mavplan.planning.windp4 import solve_wind_p4
 from mavplan.scenario import GRAVITY_M_S2, Scenario
@@ -73,57 +74,31 @@ def fit_to_wind(
             made[key] = planner(calm.with_overrides(flight_time_s=t_s))
         return made[key]
 
-    # T' by the secant of the flight time in T' (a plan's time grows about in proportion),
-    # kept inside the bracket of the tallest T' that fits and the lowest that does not
+    # T' by the secant of the flight time in the plan's still-air time (the wind stretches a
+    # plan's time about in proportion), kept inside the bracket of the tallest T' that fits
+    # and the lowest that does not
     fits, fails = scenario.uav.t_min_s, math.inf
     t = t_max
     for _ in range(PROBES):
-        flown = flight_time_s(at(t, probe), scenario)
+        probed = at(t, probe)
+        flown = flight_time_s(probed, scenario)
         if flown <= t_max:
             fits = max(fits, t)
             if flown >= t_max * (1 - CLOSE_ENOUGH) or t >= t_max:
                 break
         else:
             fails = min(fails, t)
-        t = t * t_max / flown
+        t = t_max * probed.duration_s / flown
         if not fits < t < fails:
             t = 0.5 * (fits + min(fails, t_max))
-    best_t = fits
+    # none fitted: from the next T', stepped down below
+    best_t = fits if fits > scenario.uav.t_min_s else t
     plan = at(best_t, run)
     while flight_time_s(plan, scenario) > t_max and best_t > scenario.uav.t_min_s:
         best_t = max(scenario.uav.t_min_s, best_t * 0.99 * t_max / flight_time_s(plan, scenario))
         plan = at(best_t, run)
     stats = {**plan.stats, "still_air_flight_time_s": best_t}
     return _in_wind(scenario, method, plan, time.perf_counter() - t0, stats)
-
-
-def cut_to_fit(scenario: Scenario, method: str, plan: Plan) -> Plan:
-    """A still-air polyline cut short to fit T in ``scenario``'s wind: its longest prefix of
-    waypoints, then straight to the end, whose flight fits, re-placed by (P4) in the wind."""
-    timer, p = scenario.leg_timer(), plan.waypoints_m
-    index = {sid: i for i, sid in enumerate(scenario.ids)}
-    labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
-    for m in range(len(p) - 1, 0, -1):
-        cut = np.vstack((p[:m], p[-1:]))
-        if timer.path_time(cut) <= scenario.uav.flight_time_s:
-            break
-    still = finish_plan(
-        replace(scenario, wind=CALM, uav=replace(scenario.uav, flight_time_s=math.inf)),
-        method,
-        cut,
-        [*labels[:m], None],
-        plan.runtime_s,
-        dict(plan.stats),
-    )
-    return _in_wind(scenario, method, still, plan.runtime_s, dict(plan.stats))
-
-
-def best_of(plans: dict[str, Plan], runtime_s: float) -> Plan:
-    """The plan of most weight, then least flight time, of ``plans`` (named by how they were
-    made: its ``wind_plan`` stat), with the time all of them took."""
-    name, best = max(plans.items(), key=lambda kv: (kv[1].weight, -kv[1].duration_s))
-    stats = {**best.stats, "wind_plan": name, **{f"k_{n}": p.k for n, p in plans.items()}}
-    return replace(best, runtime_s=runtime_s, stats=stats)
 
 
 def time_in_wind(scenario: Scenario, method: str, plan: Plan) -> Plan:
@@ -147,16 +122,121 @@ def _in_wind(
         return out
     labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
     p = plan.waypoints_m.copy()
-    inner = [k for k, s in enumerate(labels) if s is not None]
-    if inner and len(inner) == len(p) - 2:  # every vertex but the ends is in a disk
-        idx = [labels[k] for k in inner]
-        q, _ = solve_wind_p4(
-            scenario.leg_timer(), p[0], p[-1], scenario.centers[idx], scenario.radii[idx]
-        )
-        trial = p.copy()
-        trial[inner] = q
-        if scenario.leg_timer().path_time(trial) < scenario.leg_timer().path_time(p):
-            p = trial
+    if None not in labels[1:-1]:  # every vertex but the ends is in a disk
+        p = _replaced(scenario, p, labels[1:-1])
     if not check:
         scenario = replace(scenario, uav=replace(scenario.uav, flight_time_s=math.inf))
     return finish_plan(scenario, method, p, labels, runtime_s, stats)
+
+
+def _replaced(scenario: Scenario, p: np.ndarray, seq: list[int]) -> np.ndarray:
+    """Polyline ``p`` (m) with its inner vertices, one in each disk of ``seq`` in order,
+    re-placed by (P4) in the wind, when that is quicker."""
+    if not seq:
+        return p
+    timer = scenario.leg_timer()
+    q, _ = solve_wind_p4(timer, p[0], p[-1], scenario.centers[seq], scenario.radii[seq])
+    trial = np.vstack((p[:1], q, p[-1:]))
+    return trial if timer.path_time(trial) < timer.path_time(p) else p
+
+
+RING = 32
+"""Points on a disk's rim at which an insertion is priced (with the point nearest the leg)."""
+_RIM = np.exp(2j * np.pi * np.arange(RING) / RING)
+_RIM = np.stack((_RIM.real, _RIM.imag), axis=1)
+
+
+def _insertions(
+    scenario: Scenario, p: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For every sensor: whether polyline ``p`` already enters its disk, and its cheapest
+    insertion in the wind: the seconds it adds, the leg it splits and the point (m), the best of
+    ``RING`` points on the rim and the point of the disk nearest the leg (free when it is on it)."""
+    timer, c, r = scenario.leg_timer(), scenario.centers, scenario.radii
+    a, leg = p[:-1], np.diff(p, axis=0)
+    along = np.einsum("nli,li->nl", c[:, None] - a, leg) / np.maximum(
+        np.einsum("li,li->l", leg, leg), 1e-12
+    )
+    off = a + np.clip(along, 0.0, 1.0)[..., None] * leg - c[:, None]  # (N, legs, 2)
+    dist = np.linalg.norm(off, axis=-1)
+    entered = (dist <= r[:, None]).any(axis=1)
+    near = c[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-12))[..., None]
+    ring = c[:, None] + r[:, None, None] * _RIM
+    rim = np.broadcast_to(ring[:, None], (*near.shape[:2], RING, 2))
+    pts = np.concatenate((rim, near[:, :, None]), axis=2)  # (N, legs, RING + 1, 2)
+    added = (
+        timer.times(pts - a[:, None]) + timer.times(p[1:, None] - pts) - timer.times(leg)[:, None]
+    ).reshape(len(c), -1)
+    best = added.argmin(axis=1)
+    n = np.arange(len(c))
+    leg_of = best // (RING + 1)
+    return entered, added[n, best], leg_of, pts[n, leg_of, best % (RING + 1)]
+
+
+Route = tuple[np.ndarray, list[int]]
+"""A polyline (M, 2) m from start to end, and the sensor of the disk each inner vertex is in."""
+
+
+def route_of(scenario: Scenario, plan: Plan) -> Route:
+    """``plan``'s polyline and the sensor of each inner vertex (every one must have one)."""
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    return plan.waypoints_m.copy(), [index[s] for s in plan.waypoint_sensors[1:-1]]
+
+
+def cut_short(scenario: Scenario, route: Route) -> Route:
+    """``route`` cut short to fit T in ``scenario``'s wind: its longest prefix of waypoints,
+    then straight to the end, whose flight fits (the whole route if it fits)."""
+    timer, (p, seq) = scenario.leg_timer(), route
+    for m in range(len(p) - 1, 0, -1):
+        cut = np.vstack((p[:m], p[-1:]))
+        if timer.path_time(cut) <= scenario.uav.flight_time_s:
+            break
+    return cut, seq[: m - 1]
+
+
+def reshape(scenario: Scenario, route: Route) -> Route:
+    """``route`` made to fit T in ``scenario``'s wind and filled: while it does not fit, the
+    waypoint saving most seconds per weight is taken out; then, while one fits, the sensor
+    adding least seconds per weight is put in at its cheapest insertion (``_insertions``); the
+    waypoints are re-placed by (P4) in the wind after the cuts and whenever nothing more fits,
+    until that frees no room."""
+    timer, t_max, weight = scenario.leg_timer(), scenario.uav.flight_time_s, scenario.weights
+    p, seq = route[0].copy(), list(route[1])
+    while seq and timer.path_time(p) > t_max:
+        t = timer.times(np.diff(p, axis=0))
+        saved = t[:-1] + t[1:] - timer.times(p[2:] - p[:-2])
+        k = int(np.argmax(saved / weight[seq]))
+        p, seq = np.delete(p, k + 1, axis=0), seq[:k] + seq[k + 1 :]
+    p, replaced = _replaced(scenario, p, seq), True
+    while True:
+        entered, added, leg, point = _insertions(scenario, p)
+        entered[seq] = True
+        fits = ~entered & (weight > 0) & (timer.path_time(p) + added <= t_max)
+        if not fits.any():
+            if replaced:
+                return p, seq
+            p, replaced = _replaced(scenario, p, seq), True
+            continue
+        u = int(np.argmin(np.where(fits, added / np.where(fits, weight, 1.0), np.inf)))
+        p = np.insert(p, leg[u] + 1, point[u], axis=0)
+        seq.insert(int(leg[u]), u)
+        replaced = False
+
+
+def best_route(
+    scenario: Scenario, method: str, routes: dict[str, Route], runtime_s: float, stats: dict
+) -> Plan:
+    """The route of most weight (the disks it enters), then least flight time, of ``routes``
+    that fit T in ``scenario``'s wind (named by how they were made: its ``wind_plan`` stat),
+    refereed in the wind."""
+    timer, c, r, weight = (
+        scenario.leg_timer(), scenario.centers, scenario.radii, scenario.weights
+    )  # fmt: skip
+    scored = {}
+    for name, (p, _) in routes.items():
+        entered = first_entries(p, c, r)[0]
+        scored[name] = (float(weight[entered].sum()), -timer.path_time(p)), len(entered)
+    name = max(scored, key=lambda n: scored[n][0])
+    p, seq = routes[name]
+    stats = {**stats, "wind_plan": name, **{f"k_{n}": k for n, (_, k) in scored.items()}}
+    return finish_plan(scenario, method, p, [None, *seq, None], runtime_s, stats)
