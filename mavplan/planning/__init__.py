@@ -74,25 +74,28 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
-def _plan_fast_greedy_in_wind(scenario: Scenario, **options: Any) -> Plan:
-    """The best of the fast greedy's still-air plan cut short to fit T in the wind, the same
-    plan reshaped to the wind and, when it does not fit, the fast greedy's plan for the T' it
+def _plan_fast_greedy_in_wind(
+    scenario: Scenario, *, progress: Progress | None = None, **_: Any
+) -> Plan:
+    """The best of the fast greedy's still-air path cut short to fit T in the wind, the same
+    path reshaped to the wind and, when it does not fit, the fast greedy's path for the T' it
     should fit in, T' = T · (its still-air time) / (its time in the wind), reshaped
     (windfit.py)."""
-    from mavplan.planning.fastgreedy import plan_fast_greedy
-    from mavplan.planning.windfit import best_route, cut_short, reshape, route_of
+    from mavplan.geometry import path_length
+    from mavplan.planning.fastgreedy import fast_greedy_route
+    from mavplan.planning.windfit import best_route, cut_short, reshape
 
     t0 = time.perf_counter()
     calm = replace(scenario, wind=CALM)
-    still = plan_fast_greedy(calm, **options)
-    route = route_of(scenario, still)
+    path, order, stats = fast_greedy_route(calm, progress)
+    route = (path, order.tolist())
     routes = {"cut": cut_short(scenario, route), "reshaped": reshape(scenario, route)}
-    stats = dict(still.stats)
-    flown, t = scenario.leg_timer().path_time(route[0]), scenario.uav.flight_time_s
+    flown, t = scenario.leg_timer().path_time(path), scenario.uav.flight_time_s
     if flown > t:
-        t_fit = max(scenario.uav.t_min_s, t * still.duration_s / flown)
-        shorter = plan_fast_greedy(calm.with_overrides(flight_time_s=t_fit), **options)
-        routes["fitted"] = reshape(scenario, route_of(scenario, shorter))
+        still_s = path_length(path) / calm.uav.v_max_m_s
+        t_fit = max(scenario.uav.t_min_s, t * still_s / flown)
+        shorter, order, _ = fast_greedy_route(calm.with_overrides(flight_time_s=t_fit))
+        routes["fitted"] = reshape(scenario, (shorter, order.tolist()))
         stats["still_air_flight_time_s"] = t_fit
     return best_route(scenario, "greedy", routes, time.perf_counter() - t0, stats)
 

@@ -205,9 +205,12 @@ def d_max(scenario: Scenario) -> float:
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
-def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **_: object) -> Plan:
-    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc)."""
-    t0 = time.perf_counter()
+def fast_greedy_route(
+    scenario: Scenario, progress: Progress | None = None
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc),
+    not refereed: the path (start, a waypoint per sensor, end; m), the sensors in visiting order
+    and the run's stats."""
     g = FastGreedy(scenario)
     budget = scenario.uav.budget_m
     if progress is not None:
@@ -219,8 +222,6 @@ def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **
         g.grow(limit)
     if not g.certified:
         g.exact_p4()
-    order = g.order.copy()
-    path = g.p[: g.npts].copy()
     stats = {
         "solver": "fast",
         "working_set": g.m,
@@ -229,5 +230,12 @@ def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **
         "gap_bound_m": P4_TOL * g.length,
         **g.counts,
     }
+    return g.p[: g.npts].copy(), g.order.copy(), stats
+
+
+def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **_: object) -> Plan:
+    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc)."""
+    t0 = time.perf_counter()
+    path, order, stats = fast_greedy_route(scenario, progress)
     labels = [None, *(int(i) for i in order), None]
     return finish_plan(scenario, "greedy", path, labels, time.perf_counter() - t0, stats)

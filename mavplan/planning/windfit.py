@@ -22,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from mavplan.geometry import first_entries
+from mavplan.geometry import BOUNDARY_TOL_M
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan
 from mavplan.planning.windp4 import solve_wind_p4
 from mavplan.scenario import GRAVITY_M_S2, Scenario
@@ -140,47 +140,48 @@ def _replaced(scenario: Scenario, p: np.ndarray, seq: list[int]) -> np.ndarray:
     return trial if timer.path_time(trial) < timer.path_time(p) else p
 
 
-RING = 32
+RING = 16
 """Points on a disk's rim at which an insertion is priced (with the point nearest the leg)."""
 _RIM = np.exp(2j * np.pi * np.arange(RING) / RING)
 _RIM = np.stack((_RIM.real, _RIM.imag), axis=1)
 
 
-def _insertions(
-    scenario: Scenario, p: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """For every sensor: whether polyline ``p`` already enters its disk, and its cheapest
-    insertion in the wind: the seconds it adds, the leg it splits and the point (m), the best of
-    ``RING`` points on the rim and the point of the disk nearest the leg (free when it is on it)."""
-    timer, c, r = scenario.leg_timer(), scenario.centers, scenario.radii
+def _offsets(p: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From each centre c (N, 2) to the nearest point of each leg of polyline ``p``: the
+    offset (N, legs, 2) and its length (N, legs), metres."""
     a, leg = p[:-1], np.diff(p, axis=0)
     along = np.einsum("nli,li->nl", c[:, None] - a, leg) / np.maximum(
         np.einsum("li,li->l", leg, leg), 1e-12
     )
-    off = a + np.clip(along, 0.0, 1.0)[..., None] * leg - c[:, None]  # (N, legs, 2)
-    dist = np.linalg.norm(off, axis=-1)
-    entered = (dist <= r[:, None]).any(axis=1)
+    off = a + np.clip(along, 0.0, 1.0)[..., None] * leg - c[:, None]
+    return off, np.linalg.norm(off, axis=-1)
+
+
+def _insertions(
+    scenario: Scenario, p: np.ndarray, cand: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For each sensor of ``cand``: whether polyline ``p`` already enters its disk, and its
+    cheapest insertion in the wind: the seconds it adds, the leg it splits and the point (m),
+    the best of ``RING`` points on the rim and the point of the disk nearest the leg (free when
+    it is on the leg)."""
+    timer, c, r = scenario.leg_timer(), scenario.centers[cand], scenario.radii[cand]
+    off, dist = _offsets(p, c)
     near = c[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-12))[..., None]
     ring = c[:, None] + r[:, None, None] * _RIM
     rim = np.broadcast_to(ring[:, None], (*near.shape[:2], RING, 2))
     pts = np.concatenate((rim, near[:, :, None]), axis=2)  # (N, legs, RING + 1, 2)
-    added = (
-        timer.times(pts - a[:, None]) + timer.times(p[1:, None] - pts) - timer.times(leg)[:, None]
-    ).reshape(len(c), -1)
+    a, b = p[:-1, None], p[1:, None]
+    added = timer.times(pts - a) + timer.times(b - pts) - timer.times(p[1:] - p[:-1])[:, None]
+    added = added.reshape(len(c), -1)
     best = added.argmin(axis=1)
     n = np.arange(len(c))
     leg_of = best // (RING + 1)
+    entered = (dist <= r[:, None]).any(axis=1)
     return entered, added[n, best], leg_of, pts[n, leg_of, best % (RING + 1)]
 
 
 Route = tuple[np.ndarray, list[int]]
 """A polyline (M, 2) m from start to end, and the sensor of the disk each inner vertex is in."""
-
-
-def route_of(scenario: Scenario, plan: Plan) -> Route:
-    """``plan``'s polyline and the sensor of each inner vertex (every one must have one)."""
-    index = {sid: i for i, sid in enumerate(scenario.ids)}
-    return plan.waypoints_m.copy(), [index[s] for s in plan.waypoint_sensors[1:-1]]
 
 
 def cut_short(scenario: Scenario, route: Route) -> Route:
@@ -209,17 +210,19 @@ def reshape(scenario: Scenario, route: Route) -> Route:
         p, seq = np.delete(p, k + 1, axis=0), seq[:k] + seq[k + 1 :]
     p, replaced = _replaced(scenario, p, seq), True
     while True:
-        entered, added, leg, point = _insertions(scenario, p)
-        entered[seq] = True
-        fits = ~entered & (weight > 0) & (timer.path_time(p) + added <= t_max)
+        cand = np.setdiff1d(np.flatnonzero(weight > 0), seq)
+        if len(cand) == 0:
+            return p, seq
+        entered, added, leg, point = _insertions(scenario, p, cand)
+        fits = ~entered & (timer.path_time(p) + added <= t_max)
         if not fits.any():
             if replaced:
                 return p, seq
             p, replaced = _replaced(scenario, p, seq), True
             continue
-        u = int(np.argmin(np.where(fits, added / np.where(fits, weight, 1.0), np.inf)))
-        p = np.insert(p, leg[u] + 1, point[u], axis=0)
-        seq.insert(int(leg[u]), u)
+        k = int(np.argmin(np.where(fits, added / weight[cand], np.inf)))
+        p = np.insert(p, leg[k] + 1, point[k], axis=0)
+        seq.insert(int(leg[k]), int(cand[k]))
         replaced = False
 
 
@@ -229,13 +232,12 @@ def best_route(
     """The route of most weight (the disks it enters), then least flight time, of ``routes``
     that fit T in ``scenario``'s wind (named by how they were made: its ``wind_plan`` stat),
     refereed in the wind."""
-    timer, c, r, weight = (
-        scenario.leg_timer(), scenario.centers, scenario.radii, scenario.weights
-    )  # fmt: skip
+    timer, r, weight = scenario.leg_timer(), scenario.radii, scenario.weights
     scored = {}
     for name, (p, _) in routes.items():
-        entered = first_entries(p, c, r)[0]
-        scored[name] = (float(weight[entered].sum()), -timer.path_time(p)), len(entered)
+        # the disks it enters, as the referee counts them (geometry.first_entries)
+        entered = (_offsets(p, scenario.centers)[1] <= (r + BOUNDARY_TOL_M)[:, None]).any(axis=1)
+        scored[name] = (float(weight[entered].sum()), -timer.path_time(p)), int(entered.sum())
     name = max(scored, key=lambda n: scored[n][0])
     p, seq = routes[name]
     stats = {**stats, "wind_plan": name, **{f"k_{n}": k for n, (_, k) in scored.items()}}
