@@ -76,8 +76,9 @@ def commanded(m: M.Mission) -> list[float]:
 @pytest.mark.parametrize("profile", FIXED_WING, ids=FW_IDS)
 def test_a_fixed_wing_in_wind_flies_each_leg_at_its_planned_airspeed(windy, profile):
     m = M.build(windy, profile)
-    planned = windy.leg_airspeeds_m_s
-    assert len(M.path_points(windy)[0]) == len(windy.waypoints_m)  # every leg kept (>= 30 m)
+    # the legs a fixed wing flies: the plan's, without vertices under 30 m from the one before
+    flown, _ = M._spaced(*M.path_points(windy), M.FIXED_WING_MIN_LEG_M)
+    planned = M.leg_airspeeds_m_s(windy, flown)
     assert m.wind == WIND
     speed = [it for it in m.items if it.command == M.MAV_CMD_DO_CHANGE_SPEED]
     assert {it.param1 for it in speed} == {M.SPEED_TYPE_AIRSPEED}  # no ground speed at all

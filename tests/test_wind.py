@@ -177,6 +177,33 @@ def test_greedy_in_wind_by_both_solvers_and_against_the_still_air_plan_cut_short
     assert fast.k >= cut_short
 
 
+@pytest.mark.parametrize("more_time", [1.0, 1.5])
+def test_a_still_air_route_reshaped_to_the_wind_fits_t_and_is_filled(more_time):
+    from mavplan.planning.fastgreedy import fast_greedy_route
+    from mavplan.planning.windfit import best_route, cut_short, reshape
+
+    still = _windy(CALM)
+    east, north = still.end - still.start  # the wind blows from the end: a headwind
+    wind = Wind(1.5, math.degrees(math.atan2(east, north)) % 360.0)
+    sc = dataclasses.replace(still, wind=wind).with_overrides(
+        flight_time_s=more_time * still.uav.flight_time_s
+    )
+    path, order, _ = fast_greedy_route(still)
+    timer, t = sc.leg_timer(), sc.uav.flight_time_s
+    p, seq = reshape(sc, (path, order.tolist()))
+    assert timer.path_time(p) <= t and len(p) == len(seq) + 2
+    assert np.all(np.hypot(*(p[1:-1] - sc.centers[seq]).T) <= sc.radii[seq] * (1 + 1e-9))
+    # in T the headwind takes sensors out of the still-air route; in 1.5 T there is room for more
+    assert (timer.path_time(path) > t) == (more_time == 1.0)
+    assert (len(seq) < len(order)) == (more_time == 1.0)
+    assert (len(seq) > len(order)) == (more_time > 1.0)
+    # the best route is refereed in the wind, and collects no less than the route cut short
+    cut = cut_short(sc, (path, order.tolist()))
+    best = best_route(sc, "greedy", {"cut": cut, "reshaped": (p, seq)}, 0.0, {})
+    assert best.k >= len(geometry.first_entries(cut[0], sc.centers, sc.radii)[0])
+    assert best.k >= len(seq) and best.duration_s <= t
+
+
 def test_a_calm_wind_plans_exactly_as_still_air():
     sc = _windy(CALM)
     calm = dataclasses.replace(sc, wind=Wind(0.0, 135.0))

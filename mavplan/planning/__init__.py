@@ -6,8 +6,9 @@ scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubin
 greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
 In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
-``LegTimer`` (a leg and its reverse differ): greedy runs Algorithm 1 with (P4) in wind
-(windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
+``LegTimer`` (a leg and its reverse differ): greedy --solver cvxpy runs Algorithm 1 with (P4)
+in wind (windp4.py), --solver fast reshapes the fast greedy's still-air plans to the wind
+(windfit.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
 planners still price length: windfit.py fits their still-air plans to T in the wind.
 
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
@@ -48,9 +49,8 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
     turn radius ρ > 0 the Dubins greedy (turning.py). In a wind ``"cvxpy"`` runs Algorithm 1 as
-    written with costs in time and cvxpy's (P4) in the wind; ``"fast"`` the best of the same
-    with Clarabel's (P4), the fast greedy fitted to the wind and its still-air plan cut short
-    to fit (windfit.py)."""
+    written with costs in time and cvxpy's (P4) in the wind; ``"fast"`` the fast greedy's
+    still-air plans cut short and reshaped to the wind (``_plan_fast_greedy_in_wind``)."""
     if scenario.uav.turn_radius_m > 0:
         if solver != "fast":
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")

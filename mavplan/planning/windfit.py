@@ -1,4 +1,5 @@
-"""Plans in a wind from the planners that price length (search, min-time, turn-aware greedy).
+"""Plans in a wind from still-air plans: the planners that price length (search, min-time,
+turn-aware greedy) and the fast greedy.
 
 Those planners choose by path length, which a wind makes asymmetric. Until they price time
 themselves, a plan in a wind is their still-air plan for the largest flight time T' whose plan,
@@ -7,6 +8,11 @@ T' by a secant search with a quick planner (``probe``), then the planner itself 
 while its plan does not fit. A polyline's waypoints are then re-placed in their disks by (P4) in
 the wind, which only shortens its time. ``min-time`` needs no T': its still-air order, timed (and
 for a polyline re-placed) in the wind.
+
+The fast greedy's routes (a waypoint in each disk) are reshaped instead (``reshape``), which
+costs a small part of a greedy run: sensors taken out while the route does not fit, the one
+saving most seconds first, then put in while one fits, priced in seconds by cheapest insertion,
+with (P4) in the wind re-placing the waypoints; ``best_route`` keeps the best of such routes.
 
 A turn-aware plan flies its arcs at the ground speed the wind allows in each direction (at most
 V_max), so its turns need no more bank than in still air except for the along-track speed
