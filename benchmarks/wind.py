@@ -308,10 +308,12 @@ def section_speed(repeats: int) -> None:
             f"the paper's density for the cvxpy reference; the median of up to {repeats} runs in "
             f"this process after a warm-up (while under {REPEAT_BUDGET_S:g} s in all). "
             "`greedy --solver fast` is the incremental fast greedy in still air and, in a wind, "
-            "the best of Algorithm 1 as written with (P4) as the wind's SOCP by Clarabel, the "
-            "fast greedy fitted to the wind and its still-air plan cut short; the row "
-            "*Algorithm 1, (P4) by Clarabel* runs that same algorithm in "
-            "still air too (`greedy.plan_greedy(solver='fast')`), the like-for-like baseline.",
+            "the best of its still-air plan cut short to fit, the same plan reshaped to the "
+            "wind (sensors out by the seconds they save, in by the seconds they add, (P4) in "
+            "the wind) and, when the still-air plan does not fit, its plan for the T' it "
+            "should fit in, reshaped: one or two fast greedy runs. The row *Algorithm 1, (P4) "
+            "by Clarabel* runs Algorithm 1 as written priced in time, with (P4) as the wind's "
+            "SOCP, in still air too (`greedy.plan_greedy(solver='fast')`).",
             table(header, rows),
             load_average(load_before) + ".",
             SPEED_NOTE,

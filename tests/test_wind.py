@@ -157,9 +157,9 @@ def test_greedy_in_wind_by_both_solvers_and_against_the_still_air_plan_cut_short
     small = dataclasses.replace(small, wind=Wind(5.0, 135.0))
     fast = planning.plan(small, "greedy", margin_m=0.0)
     ref = planning.plan(small, "greedy", solver="cvxpy", margin_m=0.0)
-    # fast: the best of the fast greedy's still-air plan cut short and reshaped to the wind, and
+    # fast: the best of the fast greedy's still-air plan cut short (and filled) and reshaped, and
     # its plan for a shorter T' reshaped; here it collects what Algorithm 1 in the wind does
-    assert fast.stats["wind_plan"] in ("cut", "reshaped", "fitted")
+    assert fast.stats["wind_plan"] in ("cut", "filled", "reshaped", "fitted")
     assert fast.weight >= ref.weight
     sc = _windy(Wind(5.0, 135.0))
     fast = planning.plan(sc, "greedy", margin_m=0.0)

@@ -77,10 +77,10 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
 def _plan_fast_greedy_in_wind(
     scenario: Scenario, *, progress: Progress | None = None, **_: Any
 ) -> Plan:
-    """The best of the fast greedy's still-air path cut short to fit T in the wind, the same
-    path reshaped to the wind and, when it does not fit, the fast greedy's path for the T' it
-    should fit in, T' = T · (its still-air time) / (its time in the wind), reshaped
-    (windfit.py)."""
+    """The best of the fast greedy's still-air path cut short to fit T in the wind, as it is
+    and filled (reshaped), the same path reshaped to the wind and, when it does not fit, the
+    fast greedy's path for the T' it should fit in, T' = T · (its still-air time) / (its time
+    in the wind), reshaped (windfit.py)."""
     from mavplan.geometry import path_length
     from mavplan.planning.fastgreedy import fast_greedy_route
     from mavplan.planning.windfit import best_route, cut_short, reshape
@@ -89,7 +89,8 @@ def _plan_fast_greedy_in_wind(
     calm = replace(scenario, wind=CALM)
     path, order, stats = fast_greedy_route(calm, progress)
     route = (path, order.tolist())
-    routes = {"cut": cut_short(scenario, route), "reshaped": reshape(scenario, route)}
+    cut = cut_short(scenario, route)
+    routes = {"cut": cut, "filled": reshape(scenario, cut), "reshaped": reshape(scenario, route)}
     flown, t = scenario.leg_timer().path_time(path), scenario.uav.flight_time_s
     if flown > t:
         still_s = path_length(path) / calm.uav.v_max_m_s
