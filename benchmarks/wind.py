@@ -72,15 +72,17 @@ K_GROUPS = ("greedy", ALGORITHM_1, "strip", "zigzag")
 # =================================================================== section k
 
 K_NOTE = (
-    "The run of 2026-12-22 02:57 (commit f513fee) predates greedy's wind form of commit "
-    "346a961: then greedy in a wind ran Algorithm 1 alone and collected less than the "
-    "still-air plan cut short in 30 of 240 layout-winds, mostly with a tailwind (225°), "
-    "where the still-air plan fits T nearly whole. `greedy --solver fast` now keeps the "
-    "best of Algorithm 1 priced in time, the fast greedy fitted to the wind and the "
-    "still-air plan cut short, so it never collects less than that by construction; the "
-    "sweeps in wind (the same pattern, bisected on flight time) still lose to the cut-short "
-    "still-air sweep by up to 4. Rerun this section (about an hour on 2 cores) for the "
-    "current numbers."
+    "`greedy --solver fast` in a wind keeps the best of the fast greedy's still-air plan cut "
+    "short (as it is and filled), the same plan reshaped to the wind and, when it does not "
+    "fit, its plan for a shorter T' reshaped (windfit.py), so it never collects less than "
+    "the still-air plan cut short; against the run before this form (commit f7f4e24: the "
+    "best of Algorithm 1 priced in time, the fast greedy fitted to the wind by a 6-probe "
+    "secant search and the cut-short plan re-placed by (P4), 4-5x slower) it collects more in "
+    "24 of 240 layout-winds and 1 less in 13, where the secant search had found a T' whose "
+    "plan fitted with one more sensor (11) or Algorithm 1 priced in time did (2); that run "
+    "collected less than the cut-short still-air plan in 1 (layout 2, 15 m/s from 225°: "
+    "(P4) had moved the cut plan off a disk it crossed). The sweeps in wind (the same "
+    "pattern, bisected on flight time) still lose to the cut-short still-air sweep by up to 4."
 )
 """What section k's table showed (its run of 2026-12-22; see RESULTS.md)."""
 
@@ -239,14 +241,16 @@ def section_k(layouts: int, workers: int) -> None:
 # =================================================================== section speed
 
 SPEED_NOTE = (
-    "Issue 18's target, planning time in wind within 2x of still air for the same "
-    "method, holds for the sweeps (1.0-1.2x) and, like for like, for Algorithm 1 with "
-    "Clarabel's (P4) (0.5-1.2x: fewer sensors fit in a wind, so it runs fewer rounds). "
-    "It does not hold for `greedy --solver fast` (10-14x): in a wind it keeps the best of "
-    "Algorithm 1 priced in time, the fast greedy fitted to the wind and its still-air plan "
-    "cut short, not the incremental fast greedy alone; nor for the cvxpy reference "
-    "(2.5-4.0x: each (P4) in a wind is a larger cone program). Timed on a shared machine "
-    "(load average above): the ratios matter more than the seconds."
+    "Issue 18's target, planning time in wind within 2x of still air for the same method, "
+    "holds for `greedy --solver fast`: 1.9-2.0x against a headwind, where it runs the fast "
+    "greedy twice (its still-air plan, and its plan for the shorter T' the wind leaves), "
+    "about 1.05x with the tailwind, where the still-air plan fits and is only reshaped "
+    "(before this form, with Algorithm 1 priced in time and a 6-probe secant search, "
+    "10-14x); the headwind cases are close to the limit, a third fast greedy run would "
+    "break it. It holds for the sweeps (0.9-1.1x) and for Algorithm 1 with Clarabel's (P4) "
+    "(0.7-1.1x: fewer sensors fit in a wind, so it runs fewer rounds), not for the cvxpy "
+    "reference (4.0-4.9x: each (P4) in a wind is a larger cone programme). Timed on a shared "
+    "machine (load average above): the ratios matter more than the seconds."
 )
 """What section speed's table showed (its run of 2026-12-22)."""
 
@@ -255,15 +259,24 @@ REPEAT_BUDGET_S = 2.0
 """Repeat a timed plan while the runs so far took less than this, seconds (planner_speed's rule)."""
 
 
-def _timed(sc: Scenario, run, repeats: int) -> tuple[float, int]:
-    """Median wall time (s) of up to ``repeats`` runs of ``run(sc)`` started within
-    REPEAT_BUDGET_S, and the K it plans."""
-    walls, k = [], 0
-    while len(walls) < repeats and sum(walls) < REPEAT_BUDGET_S:
-        t0 = time.perf_counter()
-        k = run(sc).k
-        walls.append(time.perf_counter() - t0)
-    return statistics.median(walls), k
+def _timed(scs: list[Scenario], run, repeats: int) -> list[tuple[float, float, int]]:
+    """For each scenario: the median wall time and median CPU time of this process (s) of up to
+    ``repeats`` runs of ``run(sc)``, and the K it plans. The scenarios take turns, one run each
+    per round, so that a change of load on a shared machine hits them alike; rounds start while
+    the runs so far took under REPEAT_BUDGET_S of wall time per scenario."""
+    walls: list[list[float]] = [[] for _ in scs]
+    cpus: list[list[float]] = [[] for _ in scs]
+    ks = [0] * len(scs)
+    while len(walls[0]) < repeats and sum(map(sum, walls)) < REPEAT_BUDGET_S * len(scs):
+        for i, sc in enumerate(scs):
+            t0, c0 = time.perf_counter(), time.process_time()
+            ks[i] = run(sc).k
+            walls[i].append(time.perf_counter() - t0)
+            cpus[i].append(time.process_time() - c0)
+    return [
+        (statistics.median(w), statistics.median(c), k)
+        for w, c, k in zip(walls, cpus, ks, strict=True)
+    ]
 
 
 def small_case() -> Scenario:
@@ -290,28 +303,32 @@ def section_speed(repeats: int) -> None:
     load_before = os.getloadavg()[0]
     rows = []
     for label, sc, run in cases:
-        still_s, still_k = _timed(sc, run, repeats)
-        rows.append([label, f"{sc.name} N={sc.n}", "calm", f"{still_s:.3f}", still_k, ""])
+        windy = [sc.with_overrides(wind_speed_m_s=v, wind_from_deg=d) for v, d in winds]
+        (still_s, still_cpu, still_k), *timed = _timed([sc, *windy], run, repeats)
+        rows.append([label, f"{sc.name} N={sc.n}", "calm", f"{still_s:.3f}", f"{still_cpu:.3f}",
+                     still_k, "", ""])  # fmt: skip
         print(rows[-1], flush=True)
-        for speed, from_deg in winds:
-            sw = sc.with_overrides(wind_speed_m_s=speed, wind_from_deg=from_deg)
-            wall, k = _timed(sw, run, repeats)
-            rows.append(["", "", f"{speed:g} from {from_deg:g}°", f"{wall:.3f}", k,
-                         f"{wall / still_s:.1f}x"])  # fmt: skip
+        for (speed, from_deg), (wall, cpu, k) in zip(winds, timed, strict=True):
+            rows.append(["", "", f"{speed:g} from {from_deg:g}°", f"{wall:.3f}", f"{cpu:.3f}", k,
+                         f"{wall / still_s:.2f}x", f"{cpu / still_cpu:.2f}x"])  # fmt: skip
             print(rows[-1], flush=True)
-    header = ["method", "case", "wind (m/s)", "wall s (median)", "K", "wind / calm"]
+    header = ["method", "case", "wind (m/s)", "wall s (median)", "CPU s (median)", "K",
+              "wind / calm: wall", "CPU"]  # fmt: skip
     body = "\n\n".join(
         [
             "## Wind: planning time (`benchmarks/wind.py --sections speed`)",
             f"The same method in still air and in wind, `margin_m = 0`, T = {T_PAPER_S:g} s on "
             "the paper scenario (missions/paper-n40.yaml), T = 140 s on a 20-sensor layout at "
             f"the paper's density for the cvxpy reference; the median of up to {repeats} runs in "
-            f"this process after a warm-up (while under {REPEAT_BUDGET_S:g} s in all). "
+            "this process after a warm-up, still air and the winds taking turns (while under "
+            f"{REPEAT_BUDGET_S:g} s a scenario), in wall time and in this process's CPU time "
+            "(which other work on a shared machine disturbs less). "
             "`greedy --solver fast` is the incremental fast greedy in still air and, in a wind, "
-            "the best of its still-air plan cut short to fit, the same plan reshaped to the "
-            "wind (sensors out by the seconds they save, in by the seconds they add, (P4) in "
-            "the wind) and, when the still-air plan does not fit, its plan for the T' it "
-            "should fit in, reshaped: one or two fast greedy runs. The row *Algorithm 1, (P4) "
+            "the best of its still-air plan cut short to fit (as it is and filled), the same "
+            "plan reshaped to the wind (sensors out by the seconds they save, in by the seconds "
+            "they add, (P4) in the wind) and, when the still-air plan does not fit, its plan "
+            "for the T' it should fit in, reshaped: one or two fast greedy runs. The row "
+            "*Algorithm 1, (P4) "
             "by Clarabel* runs Algorithm 1 as written priced in time, with (P4) as the wind's "
             "SOCP, in still air too (`greedy.plan_greedy(solver='fast')`).",
             table(header, rows),
@@ -730,8 +747,8 @@ def main(argv: list[str] | None = None) -> int:
         help="section k: planning processes (default: one per CPU)",
     )  # fmt: skip
     ap.add_argument(
-        "--repeats", type=int, default=5,
-        help=f"section speed: runs per cell at most, while under {REPEAT_BUDGET_S:g} s (5)",
+        "--repeats", type=int, default=9,
+        help=f"section speed: runs per cell at most, while under {REPEAT_BUDGET_S:g} s (9)",
     )  # fmt: skip
     ap.add_argument(
         "--directions", type=_degrees, default=list(COPTER_DIRECTIONS_DEG),
