@@ -247,9 +247,9 @@ SPEED_NOTE = (
     "about 1.05x with the tailwind, where the still-air plan fits and is only reshaped "
     "(before this form, with Algorithm 1 priced in time and a 6-probe secant search, "
     "10-14x); the headwind cases are close to the limit, a third fast greedy run would "
-    "break it. It holds for the sweeps (0.9-1.1x) and for Algorithm 1 with Clarabel's (P4) "
-    "(0.7-1.1x: fewer sensors fit in a wind, so it runs fewer rounds), not for the cvxpy "
-    "reference (4.0-4.9x: each (P4) in a wind is a larger cone programme). Timed on a shared "
+    "break it. It holds for the sweeps (about 1.1x) and for Algorithm 1 with Clarabel's (P4) "
+    "(0.7-1.2x: fewer sensors fit in a wind, so it runs fewer rounds), not for the cvxpy "
+    "reference (4-5x: each (P4) in a wind is a larger cone programme). Timed on a shared "
     "machine (load average above): the ratios matter more than the seconds."
 )
 """What section speed's table showed (its run of 2026-12-22)."""
