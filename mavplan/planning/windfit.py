@@ -80,21 +80,19 @@ def fit_to_wind(
             made[key] = planner(calm.with_overrides(flight_time_s=t_s))
         return made[key]
 
-    # T' by the secant of the flight time in the plan's still-air time (the wind stretches a
-    # plan's time about in proportion), kept inside the bracket of the tallest T' that fits
-    # and the lowest that does not
+    # T' by the secant of the flight time in T' (a plan's time grows about in proportion),
+    # kept inside the bracket of the tallest T' that fits and the lowest that does not
     fits, fails = scenario.uav.t_min_s, math.inf
     t = t_max
     for _ in range(PROBES):
-        probed = at(t, probe)
-        flown = flight_time_s(probed, scenario)
+        flown = flight_time_s(at(t, probe), scenario)
         if flown <= t_max:
             fits = max(fits, t)
             if flown >= t_max * (1 - CLOSE_ENOUGH) or t >= t_max:
                 break
         else:
             fails = min(fails, t)
-        t = t_max * probed.duration_s / flown
+        t = t * t_max / flown
         if not fits < t < fails:
             t = 0.5 * (fits + min(fails, t_max))
     # none fitted: from the next T', stepped down below
