@@ -90,9 +90,10 @@ def _plan_fast_greedy_in_wind(
     path, order, stats = fast_greedy_route(calm, progress)
     route = (path, order.tolist())
     cut = cut_short(scenario, route)
-    routes = {"cut": cut, "filled": reshape(scenario, cut), "reshaped": reshape(scenario, route)}
+    routes = {"cut": cut, "filled": reshape(scenario, cut)}
     flown, t = scenario.leg_timer().path_time(path), scenario.uav.flight_time_s
-    if flown > t:
+    if flown > t:  # else the cut is the whole route, reshaped as it is filled
+        routes["reshaped"] = reshape(scenario, route)
         still_s = path_length(path) / calm.uav.v_max_m_s
         t_fit = max(scenario.uav.t_min_s, t * still_s / flown)
         shorter, order, _ = fast_greedy_route(calm.with_overrides(flight_time_s=t_fit))
