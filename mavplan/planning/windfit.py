@@ -161,27 +161,24 @@ def _offsets(p: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return off, np.linalg.norm(off, axis=-1)
 
 
-def _insertions(
+def _prices(
     scenario: Scenario, p: np.ndarray, cand: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """For each sensor of ``cand``: whether polyline ``p`` already enters its disk, and its
-    cheapest insertion in the wind: the seconds it adds, the leg it splits and the point (m),
-    the best of ``RING`` points on the rim and the point of the disk nearest the leg (free when
-    it is on the leg)."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each sensor of ``cand`` and each leg of polyline ``p``: whether the leg enters its
+    disk, and its cheapest insertion into the leg in the wind, the seconds it adds and the point
+    (m): the best of ``RING`` points on the rim and the point of the disk nearest the leg (free
+    when it is on the leg). Shapes (C, legs), (C, legs), (C, legs, 2)."""
     timer, c, r = scenario.leg_timer(), scenario.centers[cand], scenario.radii[cand]
     off, dist = _offsets(p, c)
     near = c[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-12))[..., None]
     ring = c[:, None] + r[:, None, None] * _RIM
     rim = np.broadcast_to(ring[:, None], (*near.shape[:2], RING, 2))
-    pts = np.concatenate((rim, near[:, :, None]), axis=2)  # (N, legs, RING + 1, 2)
+    pts = np.concatenate((rim, near[:, :, None]), axis=2)  # (C, legs, RING + 1, 2)
     a, b = p[:-1, None], p[1:, None]
     added = timer.times(pts - a) + timer.times(b - pts) - timer.times(p[1:] - p[:-1])[:, None]
-    added = added.reshape(len(c), -1)
-    best = added.argmin(axis=1)
-    n = np.arange(len(c))
-    leg_of = best // (RING + 1)
-    entered = (dist <= r[:, None]).any(axis=1)
-    return entered, added[n, best], leg_of, pts[n, leg_of, best % (RING + 1)]
+    best = added.argmin(axis=2)[..., None]
+    point = np.take_along_axis(pts, best[..., None], axis=2)[:, :, 0]
+    return dist <= r[:, None], np.take_along_axis(added, best, axis=2)[..., 0], point
 
 
 Route = tuple[np.ndarray, list[int]]
@@ -202,7 +199,7 @@ def cut_short(scenario: Scenario, route: Route) -> Route:
 def reshape(scenario: Scenario, route: Route) -> Route:
     """``route`` made to fit T in ``scenario``'s wind and filled: while it does not fit, the
     waypoint saving most seconds per weight is taken out; then, while one fits, the sensor
-    adding least seconds per weight is put in at its cheapest insertion (``_insertions``); the
+    adding least seconds per weight is put in at its cheapest insertion (``_prices``); the
     waypoints are re-placed by (P4) in the wind after the cuts and whenever nothing more fits,
     until that frees no room."""
     timer, t_max, weight = scenario.leg_timer(), scenario.uav.flight_time_s, scenario.weights
@@ -213,21 +210,32 @@ def reshape(scenario: Scenario, route: Route) -> Route:
         k = int(np.argmax(saved / weight[seq]))
         p, seq = np.delete(p, k + 1, axis=0), seq[:k] + seq[k + 1 :]
     p, replaced = _replaced(scenario, p, seq), True
-    while True:
-        cand = np.setdiff1d(np.flatnonzero(weight > 0), seq)
-        if len(cand) == 0:
-            return p, seq
-        entered, added, leg, point = _insertions(scenario, p, cand)
-        fits = ~entered & (timer.path_time(p) + added <= t_max)
+    cand = np.setdiff1d(np.flatnonzero(weight > 0), seq)
+    table = _prices(scenario, p, cand)
+    while len(cand):
+        entered, added, point = table
+        leg = added.argmin(axis=1)
+        cheapest = added[np.arange(len(cand)), leg]
+        fits = ~entered.any(axis=1) & (timer.path_time(p) + cheapest <= t_max)
         if not fits.any():
             if replaced:
-                return p, seq
+                break
             p, replaced = _replaced(scenario, p, seq), True
+            table = _prices(scenario, p, cand)
             continue
-        k = int(np.argmin(np.where(fits, added / weight[cand], np.inf)))
-        p = np.insert(p, leg[k] + 1, point[k], axis=0)
-        seq.insert(int(leg[k]), int(cand[k]))
+        k = int(np.argmin(np.where(fits, cheapest / weight[cand], np.inf)))
+        j = int(leg[k])
+        p = np.insert(p, j + 1, point[k, j], axis=0)
+        seq.insert(j, int(cand[k]))
+        cand = np.delete(cand, k)
+        # only leg j changed, into two: price them, keep the others' prices
+        new = _prices(scenario, p[j : j + 3], cand)
+        table = tuple(
+            np.concatenate((rest[:, :j], fresh, rest[:, j + 1 :]), axis=1)
+            for rest, fresh in zip((np.delete(t, k, axis=0) for t in table), new, strict=True)
+        )
         replaced = False
+    return p, seq
 
 
 def best_route(
