@@ -6,8 +6,9 @@ scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubin
 greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
 In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
-``LegTimer`` (a leg and its reverse differ): greedy runs Algorithm 1 with (P4) in wind
-(windp4.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
+``LegTimer`` (a leg and its reverse differ): greedy --solver cvxpy runs Algorithm 1 with (P4)
+in wind (windp4.py), --solver fast reshapes the fast greedy's still-air plans to the wind
+(windfit.py), the sweeps bisect on their flight time. Search, min-time and turn-aware (ρ > 0)
 planners still price length: windfit.py fits their still-air plans to T in the wind.
 
 A fleet scenario (``scenario.fleet``: several vehicles, or sorties of one) is planned by
@@ -53,9 +54,8 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
     """The paper's Algorithm 1: ``solver="fast"`` runs the incremental fast greedy
     (fastgreedy.py), ``"cvxpy"`` the readable reference (greedy.py) with cvxpy's (P4); for a
     turn radius ρ > 0 the Dubins greedy (turning.py). In a wind ``"cvxpy"`` runs Algorithm 1 as
-    written with costs in time and cvxpy's (P4) in the wind; ``"fast"`` the best of the same
-    with Clarabel's (P4), the fast greedy fitted to the wind and its still-air plan cut short
-    to fit (windfit.py)."""
+    written with costs in time and cvxpy's (P4) in the wind; ``"fast"`` the fast greedy's
+    still-air plans cut short and reshaped to the wind (``_plan_fast_greedy_in_wind``)."""
     if scenario.uav.turn_radius_m > 0:
         if solver != "fast":
             raise InputError(f"--solver {solver} plans straight lines only (turn radius 0)")
@@ -79,19 +79,32 @@ def _plan_greedy(scenario: Scenario, *, solver: str = "fast", **options: Any) ->
     raise InputError(f"unknown solver {solver!r} for method greedy (choose from fast, cvxpy)")
 
 
-def _plan_fast_greedy_in_wind(scenario: Scenario, **options: Any) -> Plan:
-    from mavplan.planning.fastgreedy import plan_fast_greedy
-    from mavplan.planning.greedy import plan_greedy
-    from mavplan.planning.windfit import best_of, cut_to_fit, fit_to_wind
+def _plan_fast_greedy_in_wind(
+    scenario: Scenario, *, progress: Progress | None = None, **_: Any
+) -> Plan:
+    """The best of the fast greedy's still-air path cut short to fit T in the wind, as it is
+    and filled (reshaped), the same path reshaped to the wind and, when it does not fit, the
+    fast greedy's path for the T' it should fit in, T' = T · (its still-air time) / (its time
+    in the wind), reshaped (windfit.py)."""
+    from mavplan.geometry import path_length
+    from mavplan.planning.fastgreedy import fast_greedy_route
+    from mavplan.planning.windfit import best_route, cut_short, reshape
 
     t0 = time.perf_counter()
-    still = plan_fast_greedy(replace(scenario, wind=CALM), **options)
-    plans = {
-        "priced": plan_greedy(scenario, solver="fast", **options),
-        "fitted": fit_to_wind(scenario, "greedy", lambda sc: plan_fast_greedy(sc, **options)),
-        "cut": cut_to_fit(scenario, "greedy", still),
-    }
-    return best_of(plans, time.perf_counter() - t0)
+    calm = replace(scenario, wind=CALM)
+    path, order, stats = fast_greedy_route(calm, progress)
+    route = (path, order.tolist())
+    cut = cut_short(scenario, route)
+    routes = {"cut": cut, "filled": reshape(scenario, cut)}
+    flown, t = scenario.leg_timer().path_time(path), scenario.uav.flight_time_s
+    if flown > t:  # else the cut is the whole route, reshaped as it is filled
+        routes["reshaped"] = reshape(scenario, route)
+        still_s = path_length(path) / calm.uav.v_max_m_s
+        t_fit = max(scenario.uav.t_min_s, t * still_s / flown)
+        shorter, order, _ = fast_greedy_route(calm.with_overrides(flight_time_s=t_fit))
+        routes["fitted"] = reshape(scenario, (shorter, order.tolist()))
+        stats["still_air_flight_time_s"] = t_fit
+    return best_route(scenario, "greedy", routes, time.perf_counter() - t0, stats)
 
 
 def _plan_search(scenario: Scenario, *, objective: str = "max-weight", **options: Any) -> Plan:

@@ -220,21 +220,22 @@ def limit_for(scenario: Scenario) -> float:
     return min(float(np.nextafter(scenario.uav.budget_m, np.inf)), d_max(scenario))
 
 
-def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **_: object) -> Plan:
-    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc)."""
-    t0 = time.perf_counter()
+def fast_greedy_route(
+    scenario: Scenario, progress: Progress | None = None
+) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc),
+    not refereed: the path (start, a waypoint per sensor, end; m), the sensors in visiting order
+    and the run's stats."""
     g = FastGreedy(scenario)
     budget = scenario.uav.budget_m
     if progress is not None:
         g.progress = lambda s: progress(min(s.length / budget, 1.0), f"|C| = {s.m}")
     g.run(limit_for(scenario))
-    return path_plan(scenario, g, time.perf_counter() - t0)
+    return _route(g)
 
 
-def path_plan(scenario: Scenario, g: PricedPath, runtime_s: float) -> Plan:
-    """The refereed greedy plan of ``g``'s path on ``scenario``, its counts in the stats."""
-    order = g.order.copy()
-    path = g.p[: g.npts].copy()
+def _route(g: PricedPath) -> tuple[np.ndarray, np.ndarray, dict]:
+    """``g``'s path (m), its sensors in visiting order and its stats."""
     stats = {
         "solver": "fast",
         "working_set": g.m,
@@ -243,5 +244,23 @@ def path_plan(scenario: Scenario, g: PricedPath, runtime_s: float) -> Plan:
         "gap_bound_m": P4_TOL * g.length,
         **g.counts,
     }
+    return g.p[: g.npts].copy(), g.order.copy(), stats
+
+
+def plan_fast_greedy(scenario: Scenario, *, progress: Progress | None = None, **_: object) -> Plan:
+    """Algorithm 1 with cheapest-insertion prices, re-optimisation and repair (module doc)."""
+    t0 = time.perf_counter()
+    path, order, stats = fast_greedy_route(scenario, progress)
+    return _finish(scenario, path, order, stats, time.perf_counter() - t0)
+
+
+def path_plan(scenario: Scenario, g: PricedPath, runtime_s: float) -> Plan:
+    """The refereed greedy plan of ``g``'s path on ``scenario``, its counts in the stats."""
+    return _finish(scenario, *_route(g), runtime_s)
+
+
+def _finish(
+    scenario: Scenario, path: np.ndarray, order: np.ndarray, stats: dict, runtime_s: float
+) -> Plan:
     labels = [None, *(int(i) for i in order), None]
     return finish_plan(scenario, "greedy", path, labels, runtime_s, stats)

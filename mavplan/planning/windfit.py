@@ -1,4 +1,5 @@
-"""Plans in a wind from the planners that price length (search, min-time, turn-aware greedy).
+"""Plans in a wind from still-air plans: the planners that price length (search, min-time,
+turn-aware greedy) and the fast greedy.
 
 Those planners choose by path length, which a wind makes asymmetric. Until they price time
 themselves, a plan in a wind is their still-air plan for the largest flight time T' whose plan,
@@ -7,6 +8,11 @@ T' by a secant search with a quick planner (``probe``), then the planner itself 
 while its plan does not fit. A polyline's waypoints are then re-placed in their disks by (P4) in
 the wind, which only shortens its time. ``min-time`` needs no T': its still-air order, timed (and
 for a polyline re-placed) in the wind.
+
+The fast greedy's routes (a waypoint in each disk) are reshaped instead (``reshape``), which
+costs a small part of a greedy run: sensors taken out while the route does not fit, the one
+saving most seconds first, then put in while one fits, priced in seconds by cheapest insertion,
+with (P4) in the wind re-placing the waypoints; ``best_route`` keeps the best of such routes.
 
 A turn-aware plan flies its arcs at the ground speed the wind allows in each direction (at most
 V_max), so its turns need no more bank than in still air except for the along-track speed
@@ -22,6 +28,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mavplan.geometry import BOUNDARY_TOL_M
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan
 from mavplan.planning.windp4 import solve_wind_p4
 from mavplan.scenario import GRAVITY_M_S2, Scenario
@@ -88,42 +95,14 @@ def fit_to_wind(
         t = t * t_max / flown
         if not fits < t < fails:
             t = 0.5 * (fits + min(fails, t_max))
-    best_t = fits
+    # none fitted: from the next T', stepped down below
+    best_t = fits if fits > scenario.uav.t_min_s else t
     plan = at(best_t, run)
     while flight_time_s(plan, scenario) > t_max and best_t > scenario.uav.t_min_s:
         best_t = max(scenario.uav.t_min_s, best_t * 0.99 * t_max / flight_time_s(plan, scenario))
         plan = at(best_t, run)
     stats = {**plan.stats, "still_air_flight_time_s": best_t}
     return _in_wind(scenario, method, plan, time.perf_counter() - t0, stats)
-
-
-def cut_to_fit(scenario: Scenario, method: str, plan: Plan) -> Plan:
-    """A still-air polyline cut short to fit T in ``scenario``'s wind: its longest prefix of
-    waypoints, then straight to the end, whose flight fits, re-placed by (P4) in the wind."""
-    timer, p = scenario.leg_timer(), plan.waypoints_m
-    index = {sid: i for i, sid in enumerate(scenario.ids)}
-    labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
-    for m in range(len(p) - 1, 0, -1):
-        cut = np.vstack((p[:m], p[-1:]))
-        if timer.path_time(cut) <= scenario.uav.flight_time_s:
-            break
-    still = finish_plan(
-        replace(scenario, wind=CALM, uav=replace(scenario.uav, flight_time_s=math.inf)),
-        method,
-        cut,
-        [*labels[:m], None],
-        plan.runtime_s,
-        dict(plan.stats),
-    )
-    return _in_wind(scenario, method, still, plan.runtime_s, dict(plan.stats))
-
-
-def best_of(plans: dict[str, Plan], runtime_s: float) -> Plan:
-    """The plan of most weight, then least flight time, of ``plans`` (named by how they were
-    made: its ``wind_plan`` stat), with the time all of them took."""
-    name, best = max(plans.items(), key=lambda kv: (kv[1].weight, -kv[1].duration_s))
-    stats = {**best.stats, "wind_plan": name, **{f"k_{n}": p.k for n, p in plans.items()}}
-    return replace(best, runtime_s=runtime_s, stats=stats)
 
 
 def time_in_wind(scenario: Scenario, method: str, plan: Plan) -> Plan:
@@ -147,16 +126,131 @@ def _in_wind(
         return out
     labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
     p = plan.waypoints_m.copy()
-    inner = [k for k, s in enumerate(labels) if s is not None]
-    if inner and len(inner) == len(p) - 2:  # every vertex but the ends is in a disk
-        idx = [labels[k] for k in inner]
-        q, _ = solve_wind_p4(
-            scenario.leg_timer(), p[0], p[-1], scenario.centers[idx], scenario.radii[idx]
-        )
-        trial = p.copy()
-        trial[inner] = q
-        if scenario.leg_timer().path_time(trial) < scenario.leg_timer().path_time(p):
-            p = trial
+    if None not in labels[1:-1]:  # every vertex but the ends is in a disk
+        p = _replaced(scenario, p, labels[1:-1])
     if not check:
         scenario = replace(scenario, uav=replace(scenario.uav, flight_time_s=math.inf))
     return finish_plan(scenario, method, p, labels, runtime_s, stats)
+
+
+def _replaced(scenario: Scenario, p: np.ndarray, seq: list[int]) -> np.ndarray:
+    """Polyline ``p`` (m) with its inner vertices, one in each disk of ``seq`` in order,
+    re-placed by (P4) in the wind, when that is quicker."""
+    if not seq:
+        return p
+    timer = scenario.leg_timer()
+    q, _ = solve_wind_p4(timer, p[0], p[-1], scenario.centers[seq], scenario.radii[seq])
+    trial = np.vstack((p[:1], q, p[-1:]))
+    return trial if timer.path_time(trial) < timer.path_time(p) else p
+
+
+RING = 16
+"""Points on a disk's rim at which an insertion is priced (with the point nearest the leg)."""
+_RIM = np.exp(2j * np.pi * np.arange(RING) / RING)
+_RIM = np.stack((_RIM.real, _RIM.imag), axis=1)
+
+
+def _offsets(p: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From each centre c (N, 2) to the nearest point of each leg of polyline ``p``: the
+    offset (N, legs, 2) and its length (N, legs), metres."""
+    a, leg = p[:-1], np.diff(p, axis=0)
+    along = np.einsum("nli,li->nl", c[:, None] - a, leg) / np.maximum(
+        np.einsum("li,li->l", leg, leg), 1e-12
+    )
+    off = a + np.clip(along, 0.0, 1.0)[..., None] * leg - c[:, None]
+    return off, np.linalg.norm(off, axis=-1)
+
+
+def _prices(
+    scenario: Scenario, p: np.ndarray, cand: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each sensor of ``cand`` and each leg of polyline ``p``: whether the leg enters its
+    disk, and its cheapest insertion into the leg in the wind, the seconds it adds and the point
+    (m): the best of ``RING`` points on the rim and the point of the disk nearest the leg (free
+    when it is on the leg). Shapes (C, legs), (C, legs), (C, legs, 2)."""
+    timer, c, r = scenario.leg_timer(), scenario.centers[cand], scenario.radii[cand]
+    off, dist = _offsets(p, c)
+    near = c[:, None] + off * np.minimum(1.0, r[:, None] / np.maximum(dist, 1e-12))[..., None]
+    ring = c[:, None] + r[:, None, None] * _RIM
+    rim = np.broadcast_to(ring[:, None], (*near.shape[:2], RING, 2))
+    pts = np.concatenate((rim, near[:, :, None]), axis=2)  # (C, legs, RING + 1, 2)
+    a, b = p[:-1, None], p[1:, None]
+    added = timer.times(pts - a) + timer.times(b - pts) - timer.times(p[1:] - p[:-1])[:, None]
+    best = added.argmin(axis=2)[..., None]
+    point = np.take_along_axis(pts, best[..., None], axis=2)[:, :, 0]
+    return dist <= r[:, None], np.take_along_axis(added, best, axis=2)[..., 0], point
+
+
+Route = tuple[np.ndarray, list[int]]
+"""A polyline (M, 2) m from start to end, and the sensor of the disk each inner vertex is in."""
+
+
+def cut_short(scenario: Scenario, route: Route) -> Route:
+    """``route`` cut short to fit T in ``scenario``'s wind: its longest prefix of waypoints,
+    then straight to the end, whose flight fits (the whole route if it fits)."""
+    timer, (p, seq) = scenario.leg_timer(), route
+    for m in range(len(p) - 1, 0, -1):
+        cut = np.vstack((p[:m], p[-1:]))
+        if timer.path_time(cut) <= scenario.uav.flight_time_s:
+            break
+    return cut, seq[: m - 1]
+
+
+def reshape(scenario: Scenario, route: Route) -> Route:
+    """``route`` made to fit T in ``scenario``'s wind and filled: while it does not fit, the
+    waypoint saving most seconds per weight is taken out; then, while one fits, the sensor
+    adding least seconds per weight is put in at its cheapest insertion (``_prices``); the
+    waypoints are re-placed by (P4) in the wind after the cuts and whenever nothing more fits,
+    until that frees no room."""
+    timer, t_max, weight = scenario.leg_timer(), scenario.uav.flight_time_s, scenario.weights
+    p, seq = route[0].copy(), list(route[1])
+    while seq and timer.path_time(p) > t_max:
+        t = timer.times(np.diff(p, axis=0))
+        saved = t[:-1] + t[1:] - timer.times(p[2:] - p[:-2])
+        k = int(np.argmax(saved / weight[seq]))
+        p, seq = np.delete(p, k + 1, axis=0), seq[:k] + seq[k + 1 :]
+    p, replaced = _replaced(scenario, p, seq), True
+    cand = np.setdiff1d(np.flatnonzero(weight > 0), seq)
+    table = _prices(scenario, p, cand)
+    while len(cand):
+        entered, added, point = table
+        leg = added.argmin(axis=1)
+        cheapest = added[np.arange(len(cand)), leg]
+        fits = ~entered.any(axis=1) & (timer.path_time(p) + cheapest <= t_max)
+        if not fits.any():
+            if replaced:
+                break
+            p, replaced = _replaced(scenario, p, seq), True
+            table = _prices(scenario, p, cand)
+            continue
+        k = int(np.argmin(np.where(fits, cheapest / weight[cand], np.inf)))
+        j = int(leg[k])
+        p = np.insert(p, j + 1, point[k, j], axis=0)
+        seq.insert(j, int(cand[k]))
+        cand = np.delete(cand, k)
+        # only leg j changed, into two: price them, keep the others' prices
+        new = _prices(scenario, p[j : j + 3], cand)
+        table = tuple(
+            np.concatenate((rest[:, :j], fresh, rest[:, j + 1 :]), axis=1)
+            for rest, fresh in zip((np.delete(t, k, axis=0) for t in table), new, strict=True)
+        )
+        replaced = False
+    return p, seq
+
+
+def best_route(
+    scenario: Scenario, method: str, routes: dict[str, Route], runtime_s: float, stats: dict
+) -> Plan:
+    """The route of most weight (the disks it enters), then least flight time, of ``routes``
+    that fit T in ``scenario``'s wind (named by how they were made: its ``wind_plan`` stat),
+    refereed in the wind."""
+    timer, r, weight = scenario.leg_timer(), scenario.radii, scenario.weights
+    scored = {}
+    for name, (p, _) in routes.items():
+        # the disks it enters, as the referee counts them (geometry.first_entries)
+        entered = (_offsets(p, scenario.centers)[1] <= (r + BOUNDARY_TOL_M)[:, None]).any(axis=1)
+        scored[name] = (float(weight[entered].sum()), -timer.path_time(p)), int(entered.sum())
+    name = max(scored, key=lambda n: scored[n][0])
+    p, seq = routes[name]
+    stats = {**stats, "wind_plan": name, **{f"k_{n}": k for n, (_, k) in scored.items()}}
+    return finish_plan(scenario, method, p, [None, *seq, None], runtime_s, stats)
