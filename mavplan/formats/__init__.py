@@ -23,19 +23,18 @@ from typing import TYPE_CHECKING
 
 from mavplan.errors import InputError
 from mavplan.ioutil import is_number
-from mavplan.mission import (
+from mavplan.items import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,
     MAV_CMD_NAV_LOITER_UNLIM,
     MAV_CMD_NAV_RETURN_TO_LAUNCH,
     MAV_CMD_NAV_TAKEOFF,
     MAV_CMD_NAV_WAYPOINT,
-    SPEED_TYPE_GROUND,
     Firmware,
     MissionItem,
     VehicleKind,
-    VehicleProfile,
 )
+from mavplan.mission import SPEED_TYPE_GROUND, VehicleProfile
 from mavplan.wind import CALM, Wind
 
 if TYPE_CHECKING:

@@ -32,7 +32,8 @@ from mavplan.errors import InputError
 from mavplan.formats import nan_to_none, wind_json, wind_of
 from mavplan.geodesy import WGS84
 from mavplan.ioutil import read_text, write_text_atomic
-from mavplan.mission import Mission, MissionItem, VehicleProfile
+from mavplan.items import MissionItem
+from mavplan.mission import Mission, VehicleProfile
 
 if TYPE_CHECKING:
     from mavplan.planning.result import Plan

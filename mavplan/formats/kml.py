@@ -21,7 +21,8 @@ from mavplan.errors import InputError
 from mavplan.formats import wind_json, wind_of
 from mavplan.formats.geojson import ITEM_FIELDS, path_length_m, sensor_layers
 from mavplan.ioutil import write_text_atomic
-from mavplan.mission import MAV_FRAME_GLOBAL, Mission, MissionItem, VehicleProfile
+from mavplan.items import MAV_FRAME_GLOBAL, MissionItem
+from mavplan.mission import Mission, VehicleProfile
 
 if TYPE_CHECKING:
     from mavplan.planning.result import Plan

@@ -25,13 +25,13 @@ from typing import Any
 from mavplan.errors import InputError
 from mavplan.formats import infer_profile, nan_to_none, speed_of, wind_json, wind_of
 from mavplan.ioutil import read_text, write_text_atomic
-from mavplan.mission import (
+from mavplan.items import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    Mission,
     MissionItem,
 )
+from mavplan.mission import Mission
 
 FIRMWARE_TYPE = {"px4": 12, "ardupilot": 3}  # MAV_AUTOPILOT_PX4, MAV_AUTOPILOT_ARDUPILOTMEGA
 VEHICLE_TYPE = {"multirotor": 2, "fixedwing": 1}  # MAV_TYPE_QUADROTOR, MAV_TYPE_FIXED_WING

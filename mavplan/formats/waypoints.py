@@ -19,14 +19,8 @@ from pathlib import Path
 from mavplan.errors import InputError
 from mavplan.formats import infer_profile, speed_of
 from mavplan.ioutil import read_text, write_text_atomic
-from mavplan.mission import (
-    MAV_CMD_NAV_WAYPOINT,
-    MAV_FRAME_GLOBAL,
-    Firmware,
-    Mission,
-    MissionItem,
-    VehicleKind,
-)
+from mavplan.items import MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, Firmware, MissionItem, VehicleKind
+from mavplan.mission import Mission
 
 HEADER = "QGC WPL 110"
 FIELDS = (

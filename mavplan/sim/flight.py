@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 from mavplan.atmosphere import eas2tas, isa
-from mavplan.mission import MAV_CMD_NAV_TAKEOFF
+from mavplan.items import MAV_CMD_NAV_TAKEOFF
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.air import Air
 from mavplan.sim.airframes import FixedWingPilot, MultirotorPilot

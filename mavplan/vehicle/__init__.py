@@ -133,7 +133,7 @@ async def _prepare(
 async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
     """Planned values the autopilot will not store: ArduCopter's waypoint acceptance radius is
     set as WPNAV_RADIUS instead (the smallest planned one); the others are warned about."""
-    from mavplan.mission import MAV_CMD_NAV_WAYPOINT
+    from mavplan.items import MAV_CMD_NAV_WAYPOINT
 
     lost = dropped([RawItem.from_item(it) for it in mission.items], link.firmware, link.vehicle)
     radii = [d for d in lost if d.command == MAV_CMD_NAV_WAYPOINT and d.param == 2]
@@ -165,7 +165,7 @@ async def _landing_requirement(link: Link, mission: Mission) -> list[str]:
     same mission already on it (refused before the lift) is checked again when uploaded."""
     from mavsdk.plugins.param import ParamError
 
-    from mavplan.mission import MAV_CMD_NAV_LAND
+    from mavplan.items import MAV_CMD_NAV_LAND
 
     if link.firmware != "px4" or link.vehicle != "fixedwing":
         return []

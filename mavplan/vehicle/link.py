@@ -17,7 +17,7 @@ from mavplan.errors import InputError, LinkError
 if TYPE_CHECKING:
     from collections.abc import AsyncIterator
 
-    from mavplan.mission import Firmware, VehicleKind
+    from mavplan.items import Firmware, VehicleKind
 
 SCHEMES = ("udpin", "udpout", "tcpin", "tcpout", "serial", "serial_flowcontrol")
 DEFAULT_TIMEOUT_S = 10.0

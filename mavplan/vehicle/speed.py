@@ -49,7 +49,7 @@ from mavplan.atmosphere import eas2tas, isa
 from mavplan.errors import LinkError, UploadError
 
 if TYPE_CHECKING:
-    from mavplan.mission import Firmware, VehicleKind
+    from mavplan.items import Firmware, VehicleKind
     from mavplan.scenario import Scenario
     from mavplan.vehicle.link import Link
 

@@ -18,12 +18,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mavplan import mission as mv
+from mavplan import items as mv
 from mavplan.errors import UploadError
-from mavplan.mission import COMMAND_NAMES
+from mavplan.items import COMMAND_NAMES
 
 if TYPE_CHECKING:
-    from mavplan.mission import Firmware, Mission, MissionItem, VehicleKind
+    from mavplan.items import Firmware, MissionItem, VehicleKind
+    from mavplan.mission import Mission
     from mavplan.vehicle.link import Link
 
 TRANSFER_ATTEMPTS = 3
