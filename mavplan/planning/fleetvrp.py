@@ -1,0 +1,197 @@
+"""The fleet's combinatorial engine: the team orienteering problem with neighbourhoods by PyVRP.
+
+Each sensor is an optional, mutually exclusive group of candidate points (a sample of its disk;
+one point when the radius is 0) whose prize is the sensor's weight; each vehicle is a vehicle
+type of its own with its start and end depot and its budget as the maximum route length. PyVRP
+minimises distance cost plus uncollected prizes; the prizes here are scaled so that one unit of
+prize outweighs the length of every route together, so the objective is the total prize and the
+length only breaks ties (shorter routes leave room for more sensors).
+
+PyVRP works in integers. Lengths are scaled conservatively: every edge is rounded *up* and every
+budget *down*, so a route within its integer budget is within its budget in metres (the routes
+are checked again in floating point before they are returned). The scale is as fine as the
+integer range leaves room for beside the prizes (on Chao's instances 1/(2·10^7) of a unit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pyvrp
+from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+
+from mavplan.errors import InputError, PlannerBugError
+
+Route = list[tuple[int, np.ndarray]]
+
+# PyVRP warns of overflow past pyvrp.constants.MAX_VALUE (2^44) for any cost; the total prize,
+# scaled, stays below it.
+_MAX_COST = float(pyvrp.constants.MAX_VALUE)
+_MAX_ROUTE_INT = 1e7  # finest integer resolution of one budget
+_PRIZE_RES = 1e4  # prizes that are not small integers are scaled so the largest is this
+_LENGTH_RTOL = 1e-9  # relative slack of the float check on returned routes (summation order)
+
+
+def disk_points(center: Sequence[float], radius: float, *, rings: int = 1, per_ring: int = 6):
+    """Candidate points of a disk (m): its centre and ``rings`` concentric rings out to its
+    edge, ring k (of radius k·radius/rings) with k·per_ring points evenly spaced. A radius of 0
+    gives the centre alone. Returns an (m, 2) array."""
+    c = np.asarray(center, dtype=float)
+    if c.shape != (2,) or not np.all(np.isfinite(c)):
+        raise InputError(f"disk centre must be two finite numbers, got {center!r}")
+    if not np.isfinite(radius) or radius < 0:
+        raise InputError(f"disk radius must be finite and >= 0, got {radius!r}")
+    if rings < 1 or per_ring < 1:
+        raise InputError(f"rings and per_ring must be >= 1, got {rings}, {per_ring}")
+    pts = [c]
+    if radius > 0:
+        for k in range(1, rings + 1):
+            n = k * per_ring
+            a = 2 * np.pi * (np.arange(n) + 0.5 * (k % 2)) / n
+            pts.extend(c + (radius * k / rings) * np.column_stack([np.cos(a), np.sin(a)]))
+    return np.array(pts)
+
+
+def _points(name: str, value, rows: int | None = None) -> np.ndarray:
+    a = np.asarray(value, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 2 or len(a) < 1:
+        raise InputError(f"{name} must be an (n, 2) array of points, got shape {a.shape}")
+    if rows is not None and len(a) != rows:
+        raise InputError(f"{name} has {len(a)} points, expected {rows} (one per vehicle)")
+    if not np.all(np.isfinite(a)):
+        raise InputError(f"{name} has a NaN or infinite coordinate")
+    return a
+
+
+def _check(groups, prizes, starts, ends, budgets_m, time_limit_s):
+    pts = [_points(f"groups[{i}]", g) for i, g in enumerate(groups)]
+    w = np.asarray(prizes, dtype=float)
+    if w.shape != (len(pts),):
+        raise InputError(f"{w.size} prizes for {len(pts)} sensors (groups)")
+    if not np.all(np.isfinite(w)) or np.any(w < 0):
+        raise InputError("prizes must be finite and >= 0")
+    s = _points("starts", starts)
+    e = _points("ends", ends, len(s))
+    b = np.asarray(budgets_m, dtype=float)
+    if b.shape != (len(s),):
+        raise InputError(f"{b.size} budgets for {len(s)} vehicles")
+    if not np.all(np.isfinite(b)) or np.any(b < 0):
+        raise InputError("budgets_m must be finite and >= 0")
+    direct = np.linalg.norm(e - s, axis=1)
+    if np.any(direct > b):
+        v = int(np.argmax(direct > b))
+        raise InputError(
+            f"vehicle {v} cannot reach its end: {direct[v]:.1f} m direct, budget {b[v]:.1f} m"
+        )
+    if not np.isfinite(time_limit_s) or time_limit_s <= 0:
+        raise InputError(f"time_limit_s must be > 0, got {time_limit_s!r}")
+    return pts, w, s, e, b
+
+
+def _integer_prizes(w: np.ndarray) -> np.ndarray:
+    """Prizes as integers: unchanged when they are small integers (Chao's scores), else scaled
+    so that the largest is _PRIZE_RES."""
+    if np.all(w == np.round(w)) and w.max(initial=0) <= _PRIZE_RES:
+        return w.astype(np.int64)
+    top = w.max(initial=0)
+    return np.round(w * (_PRIZE_RES / top)).astype(np.int64) if top > 0 else w.astype(np.int64)
+
+
+def route_length(start: np.ndarray, points: Sequence[np.ndarray], end: np.ndarray) -> float:
+    """Length (m) of the polyline start, points..., end."""
+    path = np.vstack([start, *points, end]) if len(points) else np.vstack([start, end])
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def solve_top(
+    groups: Sequence[np.ndarray],
+    prizes: Sequence[float],
+    starts: np.ndarray,
+    ends: np.ndarray,
+    budgets_m: Sequence[float],
+    *,
+    time_limit_s: float,
+    seed: int = 0,
+    iterations: int | None = None,
+) -> list[Route]:
+    """Team orienteering with neighbourhoods: per vehicle, the ordered visits (sensor index,
+    chosen point) of routes from ``starts[v]`` to ``ends[v]`` no longer than ``budgets_m[v]``
+    (m), each sensor visited at most once in all, maximising the total prize.
+
+    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search stops after
+    ``iterations`` PyVRP iterations or ``time_limit_s`` seconds, whichever comes first; with the
+    iteration count binding, the answer depends only on the inputs and ``seed``.
+    """
+    pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m, time_limit_s)
+    n_veh = len(s)
+    prize_int = _integer_prizes(w)
+
+    depot_xy = np.unique(np.vstack([s, e]), axis=0)
+    start_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in s]
+    end_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in e]
+    cand = np.vstack(pts)
+    owner = np.repeat(np.arange(len(pts)), [len(p) for p in pts])
+    # a point no vehicle can visit within its budget is left out of the model
+    via = np.linalg.norm(cand[:, None] - s[None], axis=2) + np.linalg.norm(
+        cand[:, None] - e[None], axis=2
+    )
+    keep = (via <= b[None]).any(axis=1)
+    cand, owner = cand[keep], owner[keep]
+    if not len(cand):
+        return [[] for _ in range(n_veh)]
+    xy = np.vstack([depot_xy, cand])
+
+    # The finest scale that keeps (total prize) x (length of all routes) below _MAX_COST.
+    total_budget = max(float(b.sum()), 1e-9)
+    room = _MAX_COST / max(int(prize_int.sum()), 1) - 1
+    scale = min(_MAX_ROUTE_INT / max(float(b.max()), 1e-9), room / total_budget)
+    budget_int = np.floor(b * scale).astype(np.int64)
+    dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
+    cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
+    dist_int = np.minimum(np.ceil(dist * scale * (1 + 1e-12)), cap).astype(np.int64)
+    np.fill_diagonal(dist_int, 0)
+    unit = int(budget_int.sum()) + 1  # one prize unit outweighs every route's length together
+
+    n_dep = len(depot_xy)
+    locations = [pyvrp.Location(x=float(x), y=float(y)) for x, y in xy]
+    depots = [pyvrp.Depot(location=k) for k in range(n_dep)]
+    sensors, group_of = np.unique(owner, return_inverse=True)
+    client_groups = [pyvrp.ClientGroup(required=False) for _ in sensors]
+    clients = []
+    for c, (i, g) in enumerate(zip(owner, group_of, strict=True)):
+        clients.append(
+            pyvrp.Client(
+                location=n_dep + c, prize=int(prize_int[i]) * unit, required=False, group=int(g)
+            )
+        )
+        client_groups[g].add_client(c)
+    vehicle_types = [
+        pyvrp.VehicleType(
+            num_available=1,
+            start_depot=start_depot[v],
+            end_depot=end_depot[v],
+            max_distance=int(budget_int[v]),
+        )
+        for v in range(n_veh)
+    ]
+    zero = np.zeros_like(dist_int)
+    data = pyvrp.ProblemData(
+        locations, clients, depots, vehicle_types, [dist_int], [zero], client_groups
+    )
+
+    stop = MaxRuntime(time_limit_s)
+    if iterations is not None:
+        stop = MultipleCriteria([MaxIterations(iterations), stop])
+    best = pyvrp.solve(data, stop, seed=seed, collect_stats=False, display=False).best
+
+    routes: list[Route] = [[] for _ in range(n_veh)]
+    if best.is_feasible():
+        for r in best.routes():
+            visits = [a.idx for a in r if a.is_client()]
+            routes[r.vehicle_type()] = [(int(owner[c]), xy[n_dep + c].copy()) for c in visits]
+    for v, route in enumerate(routes):
+        length = route_length(s[v], [p for _, p in route], e[v])
+        if length > b[v] * (1 + _LENGTH_RTOL):
+            raise PlannerBugError(f"vehicle {v}: route {length:.6f} m over budget {b[v]:.6f} m")
+    return routes
