@@ -8,9 +8,11 @@ prize outweighs the length of every route together, so the objective is the tota
 length only breaks ties (shorter routes leave room for more sensors).
 
 PyVRP works in integers. Lengths are scaled conservatively: every edge is rounded *up* and every
-budget *down*, so a route within its integer budget is within its budget in metres (the routes
-are checked again in floating point before they are returned). The scale is as fine as the
-integer range leaves room for beside the prizes (on Chao's instances 1/(2·10^7) of a unit).
+budget *down* (a value within 1e-12 relative of an integer counting as that integer, so that a
+route exactly at its budget stays feasible), so a route within its integer budget is within its
+budget in metres; the routes are checked again in floating point before they are returned. The
+scale is as fine as the integer range leaves room for beside the prizes and penalties (a budget
+in 10^7 steps on Chao's instances, in about 3·10^5 on 1000 disks of 7 points and 10 vehicles).
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import pyvrp
+from pyvrp import PenaltyParams
+from pyvrp.solve import SolveParams
 from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 
 from mavplan.errors import InputError, PlannerBugError
@@ -29,8 +33,10 @@ Route = list[tuple[int, np.ndarray]]
 # scaled, stays below it.
 _MAX_COST = float(pyvrp.constants.MAX_VALUE)
 _MAX_ROUTE_INT = 1e7  # finest integer resolution of one budget
+_SAFE_PRODUCT = 9.2e17  # a tenth of int64: bound on (distance penalty) x (excess distance)
 _PRIZE_RES = 1e4  # prizes that are not small integers are scaled so the largest is this
 _LENGTH_RTOL = 1e-9  # relative slack of the float check on returned routes (summation order)
+_EXACT = 1e-12  # relative: a length or budget this close to an integer count is that integer
 
 
 def disk_points(center: Sequence[float], radius: float, *, rings: int = 1, per_ring: int = 6):
@@ -98,6 +104,17 @@ def _integer_prizes(w: np.ndarray) -> np.ndarray:
     return np.round(w * (_PRIZE_RES / top)).astype(np.int64) if top > 0 else w.astype(np.int64)
 
 
+class _Penalty(PenaltyParams):
+    """PyVRP's penalty parameters with a raised cap but its default starting penalty.
+
+    The default cap (1e5 per unit of excess distance) is far below one prize here: a route over
+    its budget by a hair would always look better than every feasible one. PyVRP starts at the
+    middle of [min, max]; from a raised cap that start would forbid every infeasible step."""
+
+    def midpoint_penalties(self, data: pyvrp.ProblemData) -> tuple[list[float], float, float]:
+        return PenaltyParams().midpoint_penalties(data)
+
+
 def route_length(start: np.ndarray, points: Sequence[np.ndarray], end: np.ndarray) -> float:
     """Length (m) of the polyline start, points..., end."""
     path = np.vstack([start, *points, end]) if len(points) else np.vstack([start, end])
@@ -142,14 +159,17 @@ def solve_top(
         return [[] for _ in range(n_veh)]
     xy = np.vstack([depot_xy, cand])
 
-    # The finest scale that keeps (total prize) x (length of all routes) below _MAX_COST.
-    total_budget = max(float(b.sum()), 1e-9)
+    # The finest scale at which (total prize) x (length of all routes) stays below _MAX_COST and
+    # the distance penalty (up to the largest prize per unit of excess, so that no excess pays)
+    # times an excess (at most every edge of a route) stays in int64.
+    top = max(int(prize_int.max()), 1)
+    per_budget = min(_MAX_ROUTE_INT, np.sqrt(_SAFE_PRODUCT / (top * n_veh * (len(cand) + 2))))
     room = _MAX_COST / max(int(prize_int.sum()), 1) - 1
-    scale = min(_MAX_ROUTE_INT / max(float(b.max()), 1e-9), room / total_budget)
-    budget_int = np.floor(b * scale).astype(np.int64)
+    scale = min(per_budget / max(float(b.max()), 1e-9), room / max(float(b.sum()), 1e-9))
+    budget_int = np.floor(b * scale * (1 + _EXACT)).astype(np.int64)
     dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
     cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
-    dist_int = np.minimum(np.ceil(dist * scale * (1 + 1e-12)), cap).astype(np.int64)
+    dist_int = np.minimum(np.ceil(dist * scale * (1 - _EXACT)), cap).astype(np.int64)
     np.fill_diagonal(dist_int, 0)
     unit = int(budget_int.sum()) + 1  # one prize unit outweighs every route's length together
 
@@ -183,7 +203,9 @@ def solve_top(
     stop = MaxRuntime(time_limit_s)
     if iterations is not None:
         stop = MultipleCriteria([MaxIterations(iterations), stop])
-    best = pyvrp.solve(data, stop, seed=seed, collect_stats=False, display=False).best
+    params = SolveParams(penalty=_Penalty(max_penalty=float(top * unit)))
+    best = pyvrp.solve(data, stop, seed=seed, collect_stats=False, display=False, params=params)
+    best = best.best
 
     routes: list[Route] = [[] for _ in range(n_veh)]
     if best.is_feasible():
