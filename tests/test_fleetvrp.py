@@ -147,3 +147,11 @@ def test_a_chao_instance_routes_check_out():
     _check_routes(routes, groups, starts, ends, [tmax] * m)
     got = reward(rows, m, tmax, routes)
     assert got >= 0.95 * 190  # the reference reward of p7.2.d is 190
+
+
+def test_a_route_exactly_at_its_budget_is_within_it():
+    # start -> (3, 4) -> end is 5 + 5 = 10 m, the budget; the other point is 0.001 m too far
+    groups = [np.array([[3.0, 4.0]]), np.array([[3.0, -4.0005]])]
+    starts, ends = np.array([[0.0, 0.0], [0.0, 0.0]]), np.array([[6.0, 0.0], [6.0, 0.0]])
+    routes = solve_top(groups, [1.0, 5.0], starts, ends, [10.0, 10.0], time_limit_s=5)
+    assert sorted(i for r in routes for i, _ in r) == [0]
