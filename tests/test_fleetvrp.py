@@ -153,5 +153,7 @@ def test_a_route_exactly_at_its_budget_is_within_it():
     # start -> (3, 4) -> end is 5 + 5 = 10 m, the budget; the other point is 0.001 m too far
     groups = [np.array([[3.0, 4.0]]), np.array([[3.0, -4.0005]])]
     starts, ends = np.array([[0.0, 0.0], [0.0, 0.0]]), np.array([[6.0, 0.0], [6.0, 0.0]])
-    routes = solve_top(groups, [1.0, 5.0], starts, ends, [10.0, 10.0], time_limit_s=5)
+    routes = solve_top(
+        groups, [1.0, 5.0], starts, ends, [10.0, 10.0], time_limit_s=5, iterations=200
+    )
     assert sorted(i for r in routes for i, _ in r) == [0]
