@@ -24,6 +24,7 @@ import pyvrp
 from pyvrp import PenaltyParams
 from pyvrp.solve import SolveParams
 from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+from scipy.spatial.distance import cdist
 
 from mavplan.errors import InputError, PlannerBugError
 
@@ -167,7 +168,7 @@ def solve_top(
     room = _MAX_COST / max(int(prize_int.sum()), 1) - 1
     scale = min(per_budget / max(float(b.max()), 1e-9), room / max(float(b.sum()), 1e-9))
     budget_int = np.floor(b * scale * (1 + _EXACT)).astype(np.int64)
-    dist = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=2)
+    dist = cdist(xy, xy)
     cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
     dist_int = np.minimum(np.ceil(dist * scale * (1 - _EXACT)), cap).astype(np.int64)
     np.fill_diagonal(dist_int, 0)
