@@ -99,6 +99,20 @@ def summary(rows: list[dict]) -> list[object]:
     ]
 
 
+def verdict(rows: list[dict]) -> str:
+    """One line: each target of issue 19 against what this run measured."""
+    done = [r for r in rows if not r["skipped"]]
+    at = 100 * sum(r["reward"] >= r["ref"] for r in done) / max(len(done), 1)
+    pct = np.mean([100.0 if r["ref"] == 0 else 100.0 * r["reward"] / r["ref"] for r in done])
+    slow = max((r["time"] for r in done), default=0.0)
+    ok = {True: "met", False: "missed"}
+    return (
+        f"Targets: at/above on {at:.0f} % of instances (>= 90 %: {ok[at >= 90]}), mean "
+        f"{pct:.2f} % (>= 99.5 %: {ok[pct >= 99.5]}), slowest {slow:.1f} s "
+        f"(<= 10 s: {ok[slow <= 10]})."
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--time", type=float, default=10.0, help="time limit per instance (s)")
@@ -113,7 +127,9 @@ def main() -> None:
     body = [[s, *summary([r for r in res if r["name"].startswith(s + ".")])] for s in SETS]
     body.append(["all", *summary(res)])
     skipped = sum(r["skipped"] for r in res)
-    which = "every instance" if args.every == 1 else f"every {args.every}th instance (sorted)"
+    which = (
+        "every instance" if args.every == 1 else f"one instance in {args.every} (sorted by name)"
+    )
     text = (
         "## Team orienteering (Chao, Golden and Wasil sets 4-7), `benchmarks/fleet_top.py`\n\n"
         f"PyVRP engine `solve_top`, {which} of sets 4-7, {args.time:g} s each, seed "
@@ -122,7 +138,7 @@ def main() -> None:
         "there: not necessarily the best known today). Targets of issue 19: at or above the "
         "best-known reward on >= 90 % of instances, >= 99.5 % of it on average, <= 10 s each. "
         f"{skipped} instance(s) whose end is out of the start's reach in tmax (reward 0) left "
-        f"out; {load_average(load0)}.\n\n" + table(header, body)
+        f"out; {load_average(load0)}.\n\n" + table(header, body) + "\n\n" + verdict(res)
     )
     print(text)
     write_section("fleet_top", text)
