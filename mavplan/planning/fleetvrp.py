@@ -37,6 +37,9 @@ _MAX_ROUTE_INT = 1e7  # finest integer resolution of one budget
 _SAFE_PRODUCT = 9.2e17  # a tenth of int64: bound on (distance penalty) x (excess distance)
 _PRIZE_RES = 1e4  # prizes that are not small integers are scaled so the largest is this
 _LENGTH_RTOL = 1e-9  # relative slack of the float check on returned routes (summation order)
+# Independent PyVRP runs, each with its share of the time and iterations: on Chao's hardest
+# instances two runs of 4 s collected more than one of 8 s (PyVRP's own restarts come later).
+_RUNS = 2
 _EXACT = 1e-12  # relative: a length or budget this close to an integer count is that integer
 
 
@@ -137,9 +140,10 @@ def solve_top(
     chosen point) of routes from ``starts[v]`` to ``ends[v]`` no longer than ``budgets_m[v]``
     (m), each sensor visited at most once in all, maximising the total prize.
 
-    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search stops after
-    ``iterations`` PyVRP iterations or ``time_limit_s`` seconds, whichever comes first; with the
-    iteration count binding, the answer depends only on the inputs and ``seed``.
+    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (_RUNS
+    PyVRP runs, the best kept) stops after ``iterations`` PyVRP iterations or ``time_limit_s``
+    seconds in all, whichever comes first; with the iteration count binding, the answer depends
+    only on the inputs and ``seed``.
     """
     pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m, time_limit_s)
     n_veh = len(s)
@@ -201,16 +205,21 @@ def solve_top(
         locations, clients, depots, vehicle_types, [dist_int], [zero], client_groups
     )
 
-    stop = MaxRuntime(time_limit_s)
-    if iterations is not None:
-        stop = MultipleCriteria([MaxIterations(iterations), stop])
     params = SolveParams(penalty=_Penalty(max_penalty=float(top * unit)))
-    best = pyvrp.solve(data, stop, seed=seed, collect_stats=False, display=False, params=params)
-    best = best.best
+    found = []
+    for run in range(_RUNS):
+        stop = MaxRuntime(time_limit_s / _RUNS)
+        if iterations is not None:
+            stop = MultipleCriteria([MaxIterations(max(iterations // _RUNS, 1)), stop])
+        sol = pyvrp.solve(
+            data, stop, seed=seed * _RUNS + run, collect_stats=False, display=False, params=params
+        ).best
+        if sol.is_feasible():
+            found.append((sol.prizes(), -sol.distance(), -run, sol))
 
     routes: list[Route] = [[] for _ in range(n_veh)]
-    if best.is_feasible():
-        for r in best.routes():
+    if found:
+        for r in max(found, key=lambda f: f[:3])[3].routes():
             visits = [a.idx for a in r if a.is_client()]
             routes[r.vehicle_type()] = [(int(owner[c]), xy[n_dep + c].copy()) for c in visits]
     for v, route in enumerate(routes):
