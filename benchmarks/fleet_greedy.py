@@ -1,5 +1,6 @@
-"""The fleet greedy (issue 19) on the paper's setup scaled: what the joint rounds and the
-sequential plans collect, what is kept, against one vehicle alone, and the time to plan.
+"""The fleet greedy and search (issue 19) on the paper's setup scaled: what the joint rounds and
+the sequential plans collect, what is kept, against one vehicle alone, what the search adds,
+and the time to plan.
 
 Cases: missions/fleet-3.yaml (three copters, 36 sensors); N = 200 in 8 km × 8 km with 4
 vehicles flying at once (the paper's corner-to-corner uav, launch points 30 m apart); N = 1000
@@ -57,6 +58,9 @@ def run(name: str, sc: S.Scenario) -> list[object]:
     t0 = time.perf_counter()
     alone = planning.plan(sc.vehicle_scenario(sc.fleet_ids[0]))
     alone_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    searched = planning.plan(sc, "search")
+    search_s = time.perf_counter() - t0
     w = fleet.stats["candidate_weights"]
     (sequential,) = (v for k, v in w.items() if k.startswith("sequential"))
     return [
@@ -67,6 +71,9 @@ def run(name: str, sc: S.Scenario) -> list[object]:
         f"{sequential:g}",
         f"**{fleet.k}** ({fleet.stats['kept']})",
         f"{fleet_s:.1f}",
+        f"{searched.stats['search_weight']:g}",
+        f"**{searched.k}** ({searched.stats['kept']})",
+        f"{search_s:.1f}",
     ]
 
 
@@ -76,14 +83,17 @@ def main() -> None:
     args = ap.parse_args()
     before = os.getloadavg()[0]
     rows = [run(name, sc) for name, sc in cases(args.quick)]
-    header = ["case", "N", "one vehicle: K (time)", "joint K", "sequential K", "kept K", "s"]
+    header = ["case", "N", "one vehicle: K (time)", "joint K", "sequential K", "greedy K", "s",
+              "orienteering K", "search K", "s"]  # fmt: skip
     body = (
         "## Fleet greedy (benchmarks/fleet_greedy.py)\n\n"
         "K of the joint rounds (each round the cheapest insertion over every route) and of the "
         "sequential plan (first the vehicle whose own single greedy collects most, then each "
         "other the whole single greedy over what the ones before it left); the fleet keeps "
         "the better. One vehicle: "
-        "the fleet's first vehicle alone. s: the whole fleet plan, wall clock.\n\n"
+        "the fleet's first vehicle alone. *Search* (`--method search`, its default 10 s): "
+        "PyVRP's team orienteering over points of each disk, (P4) per route, the better of "
+        "that (*orienteering K*) and the greedy kept. s: the whole fleet plan, wall clock.\n\n"
         + table(header, rows)
         + f"\n\n{load_average(before)}."
     )

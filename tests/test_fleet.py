@@ -246,8 +246,8 @@ def test_a_fleet_in_wind_or_with_turns_is_refused_for_now(fleet_sc):
         planning.plan(windy)
     with pytest.raises(InputError, match="fleet vehicle 'a' has a turn radius"):
         planning.plan(fleet_sc.with_overrides(turn_radius_m=50.0))
-    with pytest.raises(InputError, match="a fleet plans with greedy"):
-        planning.plan(fleet_sc, "search")
+    with pytest.raises(InputError, match="a fleet in a wind is not planned yet"):
+        planning.plan(windy, "search")
 
 
 def test_margin_plans_smaller_disks_and_judges_the_true_ones(fleet_sc, fleet_plan):
@@ -348,3 +348,62 @@ def test_cli_layer_flag(tmp_path, capsys):
     S.save(S.load(EXAMPLE).vehicle_scenario("a"), single)
     assert main(["plan", str(single), "-o", str(out), "--layer-m", "5"]) == 2
     assert "--layer-m 5 needs a fleet scenario" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- search
+
+
+@pytest.fixture(scope="module")
+def searched(fleet_sc) -> FleetPlan:
+    return planning.plan(fleet_sc, "search", iterations=300, seed=1)
+
+
+def test_fleet_search_is_never_worse_than_greedy_and_claims_nothing_twice(searched, fleet_plan):
+    assert searched.method == "search"
+    assert searched.weight >= fleet_plan.weight
+    st = searched.stats
+    assert st["greedy_weight"] == fleet_plan.weight
+    assert st["kept"] in ("search", "greedy") and st["iterations"] == 300
+    kept = st["search_weight"] if st["kept"] == "search" else st["greedy_weight"]
+    assert searched.weight == kept == max(st["search_weight"], st["greedy_weight"])
+    claims = [s for r in searched.routes for s in r.waypoint_sensors if s]
+    assert len(claims) == len(set(claims))
+    for route in searched.routes:
+        assert route.length_m <= route.scenario.uav.budget_m * (1 + 1e-9)
+
+
+def test_fleet_search_bounded_by_iterations_is_reproduced_by_its_seed(fleet_sc, searched):
+    again = planning.plan(fleet_sc, "search", iterations=300, seed=1)
+    assert again.to_dict()["routes"] == searched.to_dict()["routes"]
+
+
+def test_the_orienteering_routes_alone_are_refereed_and_fit(fleet_sc):
+    from mavplan.planning.fleetsearch import plan_fleet_search
+
+    routes, stats = plan_fleet_search(fleet_sc, iterations=300, seed=1)
+    found = finish_fleet(fleet_sc, "search", routes, 0.0)  # the referee, again
+    assert found.weight == max(stats["search_weight"], stats["greedy_weight"])
+
+
+@pytest.mark.parametrize(
+    ("options", "says"),
+    [
+        ({"method": "strip"}, "a fleet: greedy or search"),
+        ({"method": "search", "objective": "min-time"}, "a fleet plans max-weight"),
+        ({"method": "search", "iterations": 0}, "--iterations must be a whole number"),
+    ],
+)
+def test_a_fleet_refuses_what_it_cannot_plan(fleet_sc, options, says):
+    options = dict(options)
+    with pytest.raises(InputError, match=says):
+        planning.plan(fleet_sc, options.pop("method"), **options)
+
+
+def test_cli_plans_a_fleet_by_search(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["plan", str(EXAMPLE), "--method", "search", "--iterations", "200", "-o", str(out)]
+    assert main(argv) == 0
+    assert "method     search (fleet)" in capsys.readouterr().out
+    fleet = load_fleet_plan(out / "plan.json")
+    assert fleet.method == "search" and fleet.k == 36
+    assert all((out / vid / "mission.plan").is_file() for vid in fleet.ids)

@@ -173,7 +173,8 @@ def plan_fleet(
     layer_m: float = LAYER_M,
     **options: Any,
 ) -> FleetPlan:
-    """Plan a fleet scenario with ``method`` (only ``"greedy"`` so far: fleetgreedy.py), its
+    """Plan a fleet scenario with ``method`` (``"greedy"``: fleetgreedy.py; ``"search"``:
+    fleetsearch.py), its
     vehicles flying at once in layers ``layer_m`` metres apart (``layered``), against disks
     shrunk by ``margin_m`` metres (as ``planning.plan``); each route is refereed against the
     true disks."""
@@ -181,17 +182,21 @@ def plan_fleet(
 
     if not scenario.fleet:
         raise InputError("plan_fleet needs a fleet scenario (fleet: or uav: with sorties:)")
-    if method != "greedy":
-        raise InputError(f"method {method!r} plans one vehicle; a fleet plans with greedy")
+    if method not in ("greedy", "search"):
+        raise InputError(f"method {method!r} plans one vehicle; a fleet: greedy or search")
     solver = options.pop("solver", "fast")
     if solver != "fast":
         raise InputError(f"--solver {solver} plans one vehicle; a fleet plans with fast")
+    if options.pop("objective", "max-weight") != "max-weight":
+        raise InputError("--objective min-time plans one vehicle; a fleet plans max-weight")
     from mavplan.planning.fleetgreedy import plan_fleet_greedy
+    from mavplan.planning.fleetsearch import plan_fleet_search
 
     t0 = time.perf_counter()
     scenario = layered(scenario, layer_m)
     inner = shrink_radii(scenario, margin_m) if margin_m else scenario
-    routes, stats = plan_fleet_greedy(inner, **options)
+    planner = plan_fleet_search if method == "search" else plan_fleet_greedy
+    routes, stats = planner(inner, **options)
     if margin_m:
         routes = [
             refinish(scenario.vehicle_scenario(vid), r, margin_m)

@@ -74,7 +74,7 @@ def _points(name: str, value, rows: int | None = None) -> np.ndarray:
     return a
 
 
-def _check(groups, prizes, starts, ends, budgets_m, time_limit_s):
+def _check(groups, prizes, starts, ends, budgets_m, time_limit_s, iterations):
     pts = [_points(f"groups[{i}]", g) for i, g in enumerate(groups)]
     w = np.asarray(prizes, dtype=float)
     if w.shape != (len(pts),):
@@ -94,8 +94,11 @@ def _check(groups, prizes, starts, ends, budgets_m, time_limit_s):
         raise InputError(
             f"vehicle {v} cannot reach its end: {direct[v]:.1f} m direct, budget {b[v]:.1f} m"
         )
-    if not np.isfinite(time_limit_s) or time_limit_s <= 0:
-        raise InputError(f"time_limit_s must be > 0, got {time_limit_s!r}")
+    bounded = iterations is not None and time_limit_s == np.inf
+    if not (np.isfinite(time_limit_s) or bounded) or not time_limit_s > 0:
+        raise InputError(
+            f"time_limit_s must be > 0 (inf only with iterations), got {time_limit_s!r}"
+        )
     return pts, w, s, e, b
 
 
@@ -145,7 +148,7 @@ def solve_top(
     seconds in all, whichever comes first; with the iteration count binding, the answer depends
     only on the inputs and ``seed``.
     """
-    pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m, time_limit_s)
+    pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m, time_limit_s, iterations)
     n_veh = len(s)
     prize_int = _integer_prizes(w)
 
@@ -208,9 +211,10 @@ def solve_top(
     params = SolveParams(penalty=_Penalty(max_penalty=float(top * unit)))
     found = []
     for run in range(_RUNS):
-        stop = MaxRuntime(time_limit_s / _RUNS)
+        stops = [] if time_limit_s == np.inf else [MaxRuntime(time_limit_s / _RUNS)]
         if iterations is not None:
-            stop = MultipleCriteria([MaxIterations(max(iterations // _RUNS, 1)), stop])
+            stops.append(MaxIterations(max(iterations // _RUNS, 1)))
+        stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
         sol = pyvrp.solve(
             data, stop, seed=seed * _RUNS + run, collect_stats=False, display=False, params=params
         ).best

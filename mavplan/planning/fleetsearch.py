@@ -1,0 +1,93 @@
+"""The fleet search: PyVRP's team orienteering (fleetvrp.solve_top) over points of each disk,
+then each route's waypoints placed by (P4) in its visiting order, and the better of that and
+the fleet greedy kept (weight, then the sum of the routes' times), so it is never worse.
+
+Each disk is its centre and a ring of points at its edge (``fleetvrp.disk_points``): the
+orienteering picks which disks each vehicle visits, in which order, at one of those points; the
+route's length there bounds what (P4) then makes of it, so every route fits its V_max·T.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from mavplan.planning.fastp4 import shortest_path_through_disks
+from mavplan.planning.fleet import finish_fleet
+from mavplan.planning.fleetgreedy import Progress, plan_fleet_greedy
+from mavplan.planning.problem import check_options, limit_stat
+from mavplan.planning.result import Plan, finish_plan
+from mavplan.scenario import Scenario
+
+DEFAULT_TIME_LIMIT_S = 10.0
+"""Seconds the orienteering may search by default (issue 19: 10 s per benchmark instance)."""
+
+
+def plan_fleet_search(
+    scenario: Scenario,
+    *,
+    seed: int = 0,
+    time_limit_s: float | None = None,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    **_: object,
+) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet search (module docstring): the refereed routes in the fleet's order and stats
+    (the orienteering's and the greedy's weights, which was kept). ``iterations`` alone bounds
+    the orienteering by its iteration count, so a loaded machine plans the same."""
+    if time_limit_s is None:
+        time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
+    check_options(time_limit_s, iterations, seed)
+    greedy, greedy_stats = plan_fleet_greedy(scenario, progress=progress)
+    from mavplan.planning.fleetvrp import disk_points, solve_top
+
+    if progress is not None:
+        progress(0.5, "team orienteering")
+    groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
+    vehicles = [scenario.vehicle_scenario(vid) for vid in scenario.fleet_ids]
+    visits = solve_top(
+        groups,
+        scenario.weights,
+        np.array([v.start for v in vehicles]),
+        np.array([v.end for v in vehicles]),
+        [v.uav.budget_m for v in vehicles],
+        time_limit_s=time_limit_s,
+        seed=seed,
+        iterations=iterations,
+    )
+    found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
+    fleets = {
+        "search": finish_fleet(scenario, "search", found, 0.0),
+        "greedy": finish_fleet(scenario, "search", greedy, 0.0),
+    }
+    time_s = {name: sum(p.duration_s for p in f.routes) for name, f in fleets.items()}
+    kept = max(fleets, key=lambda name: (fleets[name].weight, -time_s[name]))
+    stats = {
+        "kept": kept,
+        "search_weight": fleets["search"].weight,
+        "greedy_weight": fleets["greedy"].weight,
+        "greedy_kept": greedy_stats["kept"],
+        "seed": seed,
+        "time_limit_s": limit_stat(time_limit_s),
+        **({} if iterations is None else {"iterations": iterations}),
+    }
+    routes = found if kept == "search" else [replace(p, method="search") for p in greedy]
+    return routes, stats
+
+
+def _route(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:
+    """One vehicle's refereed route through the disks of ``visits``, in their order, the
+    waypoints placed by (P4) from the orienteering's points."""
+    order = [i for i, _ in visits]
+    if not order:
+        path = np.vstack([vehicle.start, vehicle.end])
+    else:
+        x0 = np.array([p for _, p in visits], float)
+        q, _ = shortest_path_through_disks(
+            vehicle.start, vehicle.end, vehicle.centers[order], vehicle.radii[order], x0=x0
+        )
+        path = np.vstack([vehicle.start, q, vehicle.end])
+    return finish_plan(vehicle, "search", path, [None, *order, None], 0.0, {"solver": "pyvrp"})
