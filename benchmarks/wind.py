@@ -16,6 +16,8 @@ Sections (``--sections``, default all; each rewrites its own part of RESULTS.md)
 - ``jet``: real ArduPlane plane-jet, the paper scenario at 50 m/s, turn-aware (the default
   30° bank), 15 m/s of wind from eight directions, the mission's airspeed per leg: issue 18's
   target row.
+- ``plane``: real ArduPlane ``plane``, 15 sensors at 20 m/s, T = 240 s, 8 m/s of wind from four
+  directions, turn-aware: issue 18's ArduPlane row.
 
 The SITL sections need MAVPLAN_SITL_DIR (a folder of builds as ../shared/sitl) and are skipped,
 with that message, without it; they fly one SITL at a time and take minutes each.
@@ -54,10 +56,10 @@ from mavplan.geodesy import Origin  # noqa: E402
 from mavplan.planning import plan  # noqa: E402
 from mavplan.planning.greedy import plan_greedy  # noqa: E402
 from mavplan.planning.result import Plan  # noqa: E402
-from mavplan.scenario import Scenario, random_scenario, save  # noqa: E402
+from mavplan.scenario import Scenario, load, random_scenario, save  # noqa: E402
 from mavplan.wind import LegTimer, Wind  # noqa: E402
 
-SECTIONS = ("k", "speed", "copter", "jet")
+SECTIONS = ("k", "speed", "copter", "jet", "plane")
 T_PAPER_S = 200.0
 WIND_SPEEDS_M_S = (5.0, 10.0, 15.0)
 WIND_FROM_DEG = (45.0, 135.0, 225.0, 0.0)
@@ -620,9 +622,25 @@ JET_WIND_FROM_DEG = (0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0)
 JET_PLAN_FLAGS = ("--vehicle", "fixedwing", "--end-action", "loiter")
 JET_AIRSPEED_MIN_M_S = 25.0
 """plane-jet's AIRSPEED_MIN (its SITL defaults): the bottom of its airspeed window."""
+PLANE_AIRSPEED_M_S = (10.0, 28.0)
+"""ArduPlane ``plane``'s airspeed window given to the plan: its AIRSPEED_MIN (SITL defaults),
+and a top that flies 20 m/s over the ground into 8 m/s of wind (the uploader raises
+AIRSPEED_MAX to it)."""
+PLANE_WIND_FROM_DEG = (45.0, 135.0, 225.0, 315.0)
 
 
-def _jet_row(f: Flown) -> list[object]:
+def plane_scenario() -> Scenario:
+    """Issue 18's ArduPlane row: 15 sensors in 1.6 km (seed 3), r = 80 m, V_max 20 m/s, T =
+    240 s, H 100 m, airspeed 10-28 m/s, at CMAC."""
+    sc = random_scenario(
+        15, 1600.0, 3, v_max_m_s=20.0, flight_time_s=240.0, radius_m=80.0, altitude_m=100.0
+    )
+    lo, hi = PLANE_AIRSPEED_M_S
+    uav = replace(sc.uav, min_airspeed_m_s=lo, max_airspeed_m_s=hi)
+    return replace(sc, name="plane-n15-v20", origin=Origin(*HOME_CMAC), uav=uav)
+
+
+def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
     """The jet's flight judged up to its closest pass of qF (a plane flies past its end point;
     a plan of straight lines is judged arrived only within 3 m of it)."""
     p = f.planned.plan
@@ -653,7 +671,7 @@ def _jet_row(f: Flown) -> list[object]:
         and legs_s <= t
         and abs(legs_s / pred_legs - 1) <= 0.05
         and ground.max() <= 1.05 * v
-        and air.min() >= JET_AIRSPEED_MIN_M_S
+        and air.min() >= airspeed_min_m_s
         and air.max() <= 1.05 * p.scenario.uav.airspeed_max_m_s
     )
     return [
@@ -692,25 +710,43 @@ JET_HEADER = [
 ]
 
 
-def section_jet(directions: list[float], keep: Path | None, timeout_s: float) -> None:
+def _fixed_wing_flights(
+    name: str,
+    sc_file: Path,
+    winds: list[Wind],
+    work: Path,
+    speedup: float,
+    timeout_s: float,
+    airspeed_min_m_s: float,
+) -> tuple[list[list[object]], list[str]]:
+    """Plan ``sc_file`` turn-aware in each wind and fly it by real ``name`` SITL in the same:
+    the table's rows and a note per plan."""
     rows, notes = [], []
+    n = load(sc_file).n
+    for w in winds:
+        planned = plan_cli(sc_file, work / f"{name}-{w.from_deg:g}", w, *JET_PLAN_FLAGS)
+        if planned.plan is None:
+            notes.append(f"{w.describe()}: refused: {planned.refusal}")
+            continue
+        air = planned.plan.leg_airspeeds_m_s
+        notes.append(
+            f"{w.describe()}: K = {planned.plan.k} of {n}, predicted "
+            f"{planned.plan.duration_s:.1f} s, legs planned at {air.min():.1f}-"
+            f"{air.max():.1f} m/s of airspeed"
+        )
+        f = fly_cli(name, planned, w, speedup, timeout_s)
+        rows.append(_fixed_wing_row(f, airspeed_min_m_s))
+        print(rows[-1], flush=True)
+    return rows, notes
+
+
+def section_jet(directions: list[float], keep: Path | None, timeout_s: float) -> None:
     paper = ROOT / "missions" / "paper-n40.yaml"
     with workdir(keep, "jet") as work:
-        for d in directions:
-            w = Wind(15.0, d)
-            planned = plan_cli(paper, work / f"jet-{d:g}", w, *JET_PLAN_FLAGS)
-            if planned.plan is None:
-                notes.append(f"{w.describe()}: refused: {planned.refusal}")
-                continue
-            air = planned.plan.leg_airspeeds_m_s
-            notes.append(
-                f"{w.describe()}: K = {planned.plan.k} of 40, predicted "
-                f"{planned.plan.duration_s:.1f} s, legs planned at {air.min():.1f}-"
-                f"{air.max():.1f} m/s of airspeed"
-            )
-            f = fly_cli("arduplane-jet", planned, w, JET_SPEEDUP, timeout_s)
-            rows.append(_jet_row(f))
-            print(rows[-1], flush=True)
+        rows, notes = _fixed_wing_flights(
+            "arduplane-jet", paper, [Wind(15.0, d) for d in directions], work, JET_SPEEDUP,
+            timeout_s, JET_AIRSPEED_MIN_M_S,
+        )  # fmt: skip
     body = "\n\n".join(
         [
             "## Wind: ArduPlane plane-jet SITL (`benchmarks/wind.py --sections jet`)",
@@ -742,6 +778,42 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
         ]
     )
     print(f"wrote {write_section('wind_jet', body)}")
+
+
+def section_plane(directions: list[float], keep: Path | None, timeout_s: float) -> None:
+    with workdir(keep, "plane") as work:
+        sc_file = save(plane_scenario(), work / "plane-n15-v20.yaml")
+        rows, notes = _fixed_wing_flights(
+            "arduplane", sc_file, [Wind(8.0, d) for d in directions], work, JET_SPEEDUP,
+            timeout_s, PLANE_AIRSPEED_M_S[0],
+        )  # fmt: skip
+    body = "\n\n".join(
+        [
+            "## Wind: ArduPlane plane SITL (`benchmarks/wind.py --sections plane`)",
+            "Issue 18's ArduPlane `plane` row: `plane_scenario()` (15 sensors in 1.6 km, r = 80 "
+            "m, V_max 20 m/s, T = 240 s, H 100 m, airspeed 10-28 m/s) planned with `--firmware "
+            "ardupilot --vehicle fixedwing --end-action loiter --wind-speed-m-s 8 --wind-from-deg"
+            " D` (the default 30° bank's turn radius, 70.6 m at 20 m/s; the default margin, 30 m "
+            "for a fixed wing) and flown by real ArduPlane 4.7 `plane` SITL at speed-up "
+            f"{JET_SPEEDUP:g} in the same wind, measured as the jet's rows above. Targets: no "
+            "planned disk missed, legs within T and within 5 % of the prediction, ground speed on"
+            f" the legs ≤ 1.05 V_max, airspeed within [{PLANE_AIRSPEED_M_S[0]:g}, 1.05 × "
+            f"{PLANE_AIRSPEED_M_S[1]:g}].",
+            "Plans: " + "; ".join(notes) + ".",
+            table(JET_HEADER, rows),
+            "With 28 m/s of airspeed the plane holds 20 m/s over the ground in 8 m/s from any "
+            "direction, so the plan is the still-air one in every wind, its legs flown at "
+            "12-28 m/s through the air. Every planned disk was entered and the legs kept T, but "
+            "the plane flew them 5-7 % faster than predicted and touched 1.13-1.16 V_max over "
+            "the ground: where its airspeed items step down for a downwind stretch (to 14 m/s "
+            "and less) it runs 2-3 m/s over the plan's ground speed for some seconds, and it "
+            "cuts the short chords of its turns. Not met: the prediction's 5 % and the speed "
+            "cap's 5 %; next, the lead and the size of a step for an airframe this light (the "
+            "jet's 4 s lead is tuned on the jet), or airspeed items that ask less than the plan "
+            "by the overshoot the airframe shows.",
+        ]
+    )
+    print(f"wrote {write_section('wind_plane', body)}")
 
 
 # =================================================================== main
@@ -788,6 +860,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{FLY_TIMEOUT_S:g})",
     )  # fmt: skip
     ap.add_argument(
+        "--plane-directions", type=_degrees, default=list(PLANE_WIND_FROM_DEG),
+        help="section plane: directions (from, degrees) of 8 m/s (default 45,135,225,315)",
+    )  # fmt: skip
+    ap.add_argument(
         "--jet-directions", type=_degrees, default=list(JET_WIND_FROM_DEG),
         help="section jet: directions (from, degrees) of 15 m/s (default every 45°)",
     )  # fmt: skip
@@ -800,7 +876,7 @@ def main(argv: list[str] | None = None) -> int:
         section_k(args.layouts, args.workers)
     if "speed" in chosen:
         section_speed(args.repeats)
-    sitl_sections = [s for s in chosen if s in ("copter", "jet")]
+    sitl_sections = [s for s in chosen if s in ("copter", "jet", "plane")]
     if sitl_sections and not os.environ.get(SITL_ENV):
         print(f"skipped {', '.join(sitl_sections)}: set {SITL_ENV} to a folder of SITL builds "
               "(as ../shared/sitl) to fly them")  # fmt: skip
@@ -809,6 +885,8 @@ def main(argv: list[str] | None = None) -> int:
         section_copter(args.directions, args.contrast, args.keep, args.fly_timeout)
     if "jet" in chosen:
         section_jet(args.jet_directions, args.keep, args.fly_timeout)
+    if "plane" in chosen:
+        section_plane(args.plane_directions, args.keep, args.fly_timeout)
     return 0
 
 
