@@ -34,7 +34,12 @@ def test_sim_takes_a_southern_home_as_a_separate_word(home):
         first = proc.stdout.readline()
     finally:
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()  # a failed test leaves no vehicle behind
+            proc.communicate()
+            raise
     lat, lon, alt = (float(v) for v in home.split(","))
     assert first.startswith(f"mavplan sim: px4 multirotor at {lat:.6f},{lon:.6f},{alt:g} "), err
     assert proc.returncode == 0 and "mavplan sim: stopped" in out

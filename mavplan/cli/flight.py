@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import threading
 import time
 from pathlib import Path
 
@@ -22,7 +23,10 @@ from mavplan.errors import InputError
 def cmd_sim(args: argparse.Namespace) -> int:
     from mavplan.sim import SimVehicle, parse_home
 
+    announced = threading.Event()  # the vehicle's texts come after the line that says it runs
+
     def show(t_s: float, severity: int, text: str) -> None:
+        announced.wait()
         print(f"[{t_s:9.1f} s] {text}", flush=True)
 
     if args.mission and args.home:
@@ -57,9 +61,12 @@ def cmd_sim(args: argparse.Namespace) -> int:
                 f"speedup {args.speedup:g}, loss {args.loss:g}{_air_text(args)} (Ctrl-C stops)",
                 flush=True,
             )
+            announced.set()
             sim.join()
         except KeyboardInterrupt:
             print("mavplan sim: stopped", flush=True)
+        finally:
+            announced.set()  # a vehicle thread waiting to say something can stop
     return 0
 
 
