@@ -107,6 +107,17 @@ def finish_fleet(
     return FleetPlan(scenario, method, tuple(routes), ids, float(runtime_s), stats)
 
 
+def best_fleet(fleets: dict[str, FleetPlan]) -> str:
+    """The name of the fleet plan that collects the most weight, then flies the least time in
+    all (the sum of its routes' durations, s); the first of equals."""
+
+    def value(name: str) -> tuple[float, float]:
+        f = fleets[name]
+        return f.weight, -sum(p.duration_s for p in f.routes)
+
+    return max(fleets, key=value)
+
+
 def layered(scenario: Scenario, layer_m: float = LAYER_M) -> Scenario:
     """The fleet with vehicles that fly at once in altitude layers ``layer_m`` metres apart:
     the i-th vehicle (from 0) at the first one's altitude + i·layer_m, unless its own altitude

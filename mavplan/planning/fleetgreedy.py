@@ -26,7 +26,7 @@ import numpy as np
 
 from mavplan.errors import InputError
 from mavplan.planning.fastgreedy import RETRY, FastGreedy, Progress, limit_for, path_plan
-from mavplan.planning.fleet import finish_fleet
+from mavplan.planning.fleet import best_fleet, finish_fleet
 from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario
 
@@ -145,7 +145,6 @@ def plan_fleet_greedy(
     fleets = {
         name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
     }
-    time_s = {name: sum(p.duration_s for p in f.routes) for name, f in fleets.items()}
-    kept = max(fleets, key=lambda name: (fleets[name].weight, -time_s[name]))
+    kept = best_fleet(fleets)
     stats = {"kept": kept, "candidate_weights": {name: f.weight for name, f in fleets.items()}}
     return candidates[kept], stats

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.planning.fastp4 import shortest_path_through_disks
-from mavplan.planning.fleet import finish_fleet
+from mavplan.planning.fleet import best_fleet, finish_fleet
 from mavplan.planning.fleetgreedy import Progress, plan_fleet_greedy
 from mavplan.planning.problem import check_options, limit_stat
 from mavplan.planning.result import Plan, finish_plan
@@ -63,8 +63,7 @@ def plan_fleet_search(
         "search": finish_fleet(scenario, "search", found, 0.0),
         "greedy": finish_fleet(scenario, "search", greedy, 0.0),
     }
-    time_s = {name: sum(p.duration_s for p in f.routes) for name, f in fleets.items()}
-    kept = max(fleets, key=lambda name: (fleets[name].weight, -time_s[name]))
+    kept = best_fleet(fleets)
     stats = {
         "kept": kept,
         "search_weight": fleets["search"].weight,
