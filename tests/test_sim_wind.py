@@ -71,19 +71,18 @@ class Flight:
 def _vehicle(side: str, s: Setup):
     """The vehicle of ``s`` on ``side``: yields a probe connected to it, wind blowing."""
     if side == "sitl":
-        with sitl.autopilot(s.name, HOME, speedup=SITL_SPEEDUP, heading_deg=s.wind.from_deg) as ap:
-            probe = wp.Probe(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}", ap.home)
-            try:
-                probe.wait(lambda: probe.heartbeat is not None, 20.0, "heartbeat")
-                for name, value in (
-                    ("SIM_WIND_SPD", s.wind.speed_m_s),
-                    ("SIM_WIND_DIR", s.wind.from_deg),
-                    ("SIM_WIND_TURB", s.gust_m_s),
-                ):
-                    probe.set_param(name, value)
-                yield probe
-            finally:
-                probe.close()
+        with (
+            sitl.autopilot(s.name, HOME, speedup=SITL_SPEEDUP, heading_deg=s.wind.from_deg) as ap,
+            wp.Probe(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}", ap.home) as probe,
+        ):
+            probe.wait(lambda: probe.heartbeat is not None, 20.0, "heartbeat")
+            for name, value in (
+                ("SIM_WIND_SPD", s.wind.speed_m_s),
+                ("SIM_WIND_DIR", s.wind.from_deg),
+                ("SIM_WIND_TURB", s.gust_m_s),
+            ):
+                probe.set_param(name, value)
+            yield probe
         return
     port = free_udp_port()
     with SimVehicle(
@@ -98,12 +97,9 @@ def _vehicle(side: str, s: Setup):
         gust_m_s=s.gust_m_s,
     ) as sim:
         assert sim.wait_for(lambda st: st.ready, 30.0)
-        probe = wp.Probe(f"udpin:0.0.0.0:{port}", HOME)
-        try:
+        with wp.Probe(f"udpin:0.0.0.0:{port}", HOME) as probe:
             probe.wait(lambda: probe.heartbeat is not None, 20.0, "heartbeat")
             yield probe
-        finally:
-            probe.close()
 
 
 def fly(side: str, s: Setup) -> Flight:
@@ -245,8 +241,7 @@ def _px4_flight(vehicle: str, wind: Wind, seconds: float) -> wp.Record:
         wind=wind,
     ) as sim:
         assert sim.wait_for(lambda st: st.ready, 30.0)
-        p = wp.Probe(f"udpin:0.0.0.0:{port}", home)
-        try:
+        with wp.Probe(f"udpin:0.0.0.0:{port}", home) as p:
             p.wait(lambda: bool(p.rec.position), 20.0, "position")
             p.set_param("MIS_TAKEOFF_ALT", 80.0)  # above SITL's weaker wind near the ground
             assert p.command(wp.MAV_CMD_DO_SET_MODE, 1, 4, 2) == 0  # AUTO.TAKEOFF
@@ -254,8 +249,6 @@ def _px4_flight(vehicle: str, wind: Wind, seconds: float) -> wp.Record:
             t_end = p.t + seconds
             p.wait(lambda: p.t > t_end, 60.0, "flight")
             p.rec.texts.append(f"WIND_COV every {p.interval_us(231)} us")
-        finally:
-            p.close()
     return p.rec
 
 
@@ -306,12 +299,11 @@ def _px4_plane(side: str):
     port."""
     home = (47.397742, 8.545594, 488.0)
     if side == "sitl":
-        with sitl.autopilot("px4-plane", home, speedup=PX4_SPEEDUP) as ap:
-            probe = wp.Probe(f"udpin:0.0.0.0:{14540 + ap.instance}", ap.home)
-            try:
-                yield probe
-            finally:
-                probe.close()
+        with (
+            sitl.autopilot("px4-plane", home, speedup=PX4_SPEEDUP) as ap,
+            wp.Probe(f"udpin:0.0.0.0:{14540 + ap.instance}", ap.home) as probe,
+        ):
+            yield probe
         return
     port = free_udp_port()
     with SimVehicle(
@@ -322,11 +314,8 @@ def _px4_plane(side: str):
         home=home,
     ) as sim:
         assert sim.wait_for(lambda st: st.ready, 30.0)
-        probe = wp.Probe(f"udpin:0.0.0.0:{port}", home)
-        try:
+        with wp.Probe(f"udpin:0.0.0.0:{port}", home) as probe:
             yield probe
-        finally:
-            probe.close()
 
 
 @pytest.fixture(scope="module", params=SIDES)

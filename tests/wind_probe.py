@@ -65,6 +65,12 @@ class Probe:
     def close(self) -> None:
         self.conn.close()
 
+    def __enter__(self) -> Probe:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
     # ------------------------------------------------------------------ receiving
     def pump(self, wall_s: float = 0.05) -> None:
         """Read what arrives for ``wall_s`` wall seconds."""
