@@ -20,11 +20,13 @@ import sitl
 from mavplan import formats, mission, planning, scenario
 from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
+from mavplan.geodesy import LocalFrame, Origin
 from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.vehicle.flight import standing_note
 from mavplan.vehicle.link import Link
 
 HOME = (-35.363261, 149.165230, 584.0)
+HOME_TOL_M = 3.0
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -106,10 +108,12 @@ def test_a_launcher_refuses_a_bad_setup_with_the_reason(script, args, env, says)
 @pytest.mark.sitl
 @pytest.mark.parametrize("name", sorted(sitl.BUILDS))
 def test_each_real_build_starts_through_its_launcher_at_the_home_asked_for(name):
+    """Within HOME_TOL_M: PX4 takes its home from its first GPS fixes, which SIH's GPS noise
+    moves (0.94 m seen)."""
     with sitl.autopilot(name, HOME, speedup=5) as ap:
         lat, lon, alt = ap.home
-        assert math.isclose(lat, HOME[0], abs_tol=1e-5)
-        assert math.isclose(lon, HOME[1], abs_tol=1e-5)
+        east, north = LocalFrame(Origin(*HOME)).to_enu(lat, lon)
+        assert math.hypot(east, north) < HOME_TOL_M, (east, north)
         assert abs(alt - HOME[2]) < 2.0
     assert ap.process.poll() is not None
 
