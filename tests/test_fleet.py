@@ -343,7 +343,8 @@ def test_cli_layer_flag(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["plan", str(EXAMPLE), "-o", str(out), "--layer-m", "25", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert [r["scenario_spec"]["uav"]["altitude_m"] for r in doc["routes"]] == [40.0, 65.0, 90.0]
+    assert [v["altitude_m"] for v in doc["scenario_spec"]["fleet"]] == [40.0, 65.0, 90.0]
+    assert not any("scenario_spec" in r for r in doc["routes"])  # one copy of the sensors
     single = tmp_path / "one.yaml"
     S.save(S.load(EXAMPLE).vehicle_scenario("a"), single)
     assert main(["plan", str(single), "-o", str(out), "--layer-m", "5"]) == 2

@@ -50,7 +50,7 @@ class FleetPlan(Collected):
 
     def to_dict(self) -> dict[str, Any]:
         """The plan.json document: fleet totals and ``routes``, each a single plan.json's keys
-        with the vehicle's ``id``."""
+        but its ``scenario_spec`` (the fleet's, for vehicle ``id``), with the vehicle's ``id``."""
         sc = self.scenario
         return {
             "scenario": sc.name,
@@ -62,8 +62,8 @@ class FleetPlan(Collected):
             "mse": None if math.isinf(self.mse) else self.mse,
             "runtime_s": round(self.runtime_s, 4),
             "stats": self.stats,
-            "routes": [
-                {"id": vid, **route.to_dict()}
+            "routes": [  # each route's scenario is the fleet's vehicle_scenario(id)
+                {"id": vid, **_without_spec(route.to_dict())}
                 for vid, route in zip(self.ids, self.routes, strict=True)
             ],
             "scenario_spec": sc.to_dict(),
@@ -73,6 +73,10 @@ class FleetPlan(Collected):
         from mavplan.ioutil import write_json_atomic
 
         return write_json_atomic(path, self.to_dict())
+
+
+def _without_spec(doc: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in doc.items() if k != "scenario_spec"}
 
 
 def finish_fleet(
@@ -244,7 +248,7 @@ def load_fleet_plan(path: str | Path) -> FleetPlan:
     plans = []
     for i, r in enumerate(routes):
         try:
-            plans.append(plan_from_dict(r, path))
+            plans.append(plan_from_dict(r, path, scenario.vehicle_scenario(ids[i])))
         except InputError as exc:
             raise InputError(f"routes[{i}] (id {ids[i]!r}): {exc}") from None
     stats, runtime = doc.get("stats") or {}, doc.get("runtime_s", 0.0)

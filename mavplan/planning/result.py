@@ -303,15 +303,17 @@ def load_plan(path: str | Path) -> Plan:
     return plan_from_dict(doc, path)
 
 
-def plan_from_dict(doc: Any, path: Path | str, base_dir: Path | None = None) -> Plan:
-    """The Plan of a plan.json document ``doc`` read from ``path`` (named in every error;
-    sensor files relative to ``base_dir``, default its folder), refereed again."""
+def plan_from_dict(doc: Any, path: Path | str, scenario: Scenario | None = None) -> Plan:
+    """The Plan of a plan.json document ``doc`` read from ``path`` (named in every error),
+    refereed again, for ``scenario`` (a fleet's route) or the document's ``scenario_spec``."""
     path = Path(path)
     try:
-        spec, wps, labels = doc["scenario_spec"], doc["waypoints_m"], doc["waypoint_sensors"]
+        wps, labels = doc["waypoints_m"], doc["waypoint_sensors"]
+        if scenario is None:
+            spec = doc["scenario_spec"]
+            scenario = from_dict(spec, path.parent, source=f"{path}:scenario_spec")
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: not a mavplan plan.json (missing key {exc})") from None
-    scenario = from_dict(spec, base_dir or path.parent, source=f"{path}:scenario_spec")
     if not (
         isinstance(wps, list)
         and len(wps) >= 2
