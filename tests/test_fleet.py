@@ -25,6 +25,8 @@ from mavplan.planning.fleet import (
     timed_positions,
 )
 from mavplan.planning.fleetgreedy import Fleet
+from mavplan.planning.windfit import cut_short, fit_fleet
+from mavplan.wind import CALM, Wind
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "missions" / "fleet-3.yaml"
@@ -240,14 +242,67 @@ def test_sorties_plan_one_after_another(tmp_path):
     assert "min_separation_m" not in f.stats  # never in the air together
 
 
-def test_a_fleet_in_wind_or_with_turns_is_refused_for_now(fleet_sc):
-    windy = replace(fleet_sc, wind=replace(fleet_sc.wind, speed_m_s=5.0))
-    with pytest.raises(InputError, match="a fleet in a wind is not planned yet"):
-        planning.plan(windy)
+def test_a_fleet_with_turns_is_refused_for_now(fleet_sc):
     with pytest.raises(InputError, match="fleet vehicle 'a' has a turn radius"):
         planning.plan(fleet_sc.with_overrides(turn_radius_m=50.0))
-    with pytest.raises(InputError, match="a fleet in a wind is not planned yet"):
-        planning.plan(windy, "search")
+
+
+WIND = Wind(5.0, 45.0)
+
+
+@pytest.fixture(scope="module")
+def windy_sc() -> S.Scenario:
+    return replace(S.load(EXAMPLE), wind=WIND)
+
+
+@pytest.mark.parametrize("method", ["greedy", "search"])
+def test_a_fleet_in_wind_fits_every_route_in_it_and_beats_its_best_vehicle_alone(windy_sc, method):
+    fleet = planning.plan(windy_sc, method, iterations=200, seed=0)
+    claims = [[s for s in r.waypoint_sensors if s] for r in fleet.routes]
+    assert len({s for c in claims for s in c}) == sum(map(len, claims))
+    for vid, r in zip(fleet.ids, fleet.routes, strict=True):
+        assert r.scenario == fleet.scenario.vehicle_scenario(vid)
+        assert r.scenario.wind == WIND  # refereed in the wind
+        assert r.duration_s == pytest.approx(r.scenario.leg_timer().path_time(r.waypoints_m))
+        assert r.duration_s <= r.scenario.uav.flight_time_s
+    alone = max(planning.plan(windy_sc.vehicle_scenario(v)).weight for v in fleet.ids)
+    assert fleet.weight >= alone
+    calm = planning.plan(replace(windy_sc, wind=CALM), method, iterations=200, seed=0)
+    assert fleet.k < calm.k  # a copter at its airspeed limit gets less done in a 5 m/s wind
+
+
+def test_fitting_still_air_routes_to_a_wind_keeps_at_least_each_route_cut_short(
+    windy_sc,
+):
+    calm = planning.plan(replace(windy_sc, wind=CALM))
+    fitted = fit_fleet(
+        windy_sc, [replace(r, scenario=replace(r.scenario, wind=WIND)) for r in calm.routes]
+    )
+    index = {sid: i for i, sid in enumerate(windy_sc.ids)}
+    cut = 0
+    for vid, r in zip(calm.ids, calm.routes, strict=True):
+        sc = windy_sc.vehicle_scenario(vid)
+        seq = [index[s] for s in r.waypoint_sensors[1:-1]]
+        cut += len(cut_short(sc, (r.waypoints_m, seq))[1])
+        assert fitted[calm.ids.index(vid)].duration_s <= sc.uav.flight_time_s
+    own = [{s for s in r.waypoint_sensors if s} for r in fitted]
+    assert sum(map(len, own)) == len(set().union(*own)) >= cut
+
+
+def test_cli_plans_a_fleet_in_wind_and_its_plan_reloads(tmp_path, capsys):
+    out = tmp_path / "o"
+    args = ["plan", str(EXAMPLE), "-o", str(out), "--wind-speed-m-s", "5", "--wind-from-deg", "45"]
+    assert main(args) == 0
+    said = capsys.readouterr().out
+    assert "wind       5 m/s from 45°: every leg of every route timed in it" in said
+    doc = json.loads((out / "plan.json").read_text())
+    assert all(r["wind"] == {"speed_m_s": 5.0, "from_deg": 45.0} for r in doc["routes"])
+    back = load_fleet_plan(out / "plan.json")  # refereed again, in the wind
+    assert [r.duration_s for r in back.routes] == pytest.approx(
+        [r["predicted_flight_s"] for r in doc["routes"]]
+    )
+    assert main([*args[:-4], "--wind-speed-m-s", "12", "--wind-from-deg", "45"]) == 2
+    assert "fleet vehicle 'a': wind 12 m/s from 45° is not slower than" in capsys.readouterr().err
 
 
 def test_margin_plans_smaller_disks_and_judges_the_true_ones(fleet_sc, fleet_plan):

@@ -241,13 +241,17 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
     margin = fleet.routes[0].stats.get("margin_m")
     if margin:
         lines.append(f"margin     {margin:g} m (every disk planned that much smaller)")
+    speed, at = "at", "at V_max"
+    if not sc.wind.calm:
+        lines.append(f"wind       {sc.wind.describe()}: every leg of every route timed in it")
+        speed, at = "in the wind, ground speed at most", "as timed in the wind"
     for vid, r in zip(fleet.ids, fleet.routes, strict=True):
         u = r.scenario.uav
         own = len({s for s in r.waypoint_sensors if s is not None})
         lines.append(
             f"route {vid:<5s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
-            f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s at {u.v_max_m_s:g} m/s, "
-            f"altitude {u.altitude_m:g} m"
+            f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s {speed} "
+            f"{u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
         )
     times = [r.duration_s for r in fleet.routes]
     lines.append(
@@ -260,7 +264,7 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
         gap = st["min_separation_m"]
         lines.append(
             f"separation {gap:.1f} m at least, horizontally ({a} and {b}, "
-            f"{st['min_separation_at_s']:.1f} s after a common departure at V_max)"
+            f"{st['min_separation_at_s']:.1f} s after a common departure {at})"
         )
         if gap < SEPARATION_WARN_M:
             lines.append(

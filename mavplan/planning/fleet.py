@@ -145,15 +145,17 @@ def layered(scenario: Scenario, layer_m: float = LAYER_M) -> Scenario:
 
 def timed_positions(route: Plan, times_s: np.ndarray) -> np.ndarray:
     """Where ``route``'s vehicle is (m, (len(times_s), 2)) at each time (s from departure),
-    flying its polyline at V_max and waiting at its end once there."""
+    flying its polyline at V_max (in a wind, as timed in it) and waiting at its end once
+    there."""
     p, t = route.waypoints_m, _vertex_times(route)
     return np.column_stack([np.interp(times_s, t, p[:, 0]), np.interp(times_s, t, p[:, 1])])
 
 
 def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str, str], float]:
     """The smallest horizontal distance (m) between two vehicles at equal times, each flying
-    its route at V_max from a common departure (``timed_positions``): the distance, the pair and
-    the time (s). Exact: between the vertex times of both routes the two move linearly."""
+    its route at V_max (in a wind, as timed in it) from a common departure
+    (``timed_positions``): the distance, the pair and the time (s). Exact: between the vertex
+    times of both routes the two move linearly."""
     best = (math.inf, ("", ""), 0.0)
     for a in range(len(routes)):
         for b in range(a + 1, len(routes)):
@@ -174,7 +176,10 @@ def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str
 
 
 def _vertex_times(route: Plan) -> np.ndarray:
-    """Seconds from departure to each vertex of ``route``'s polyline at V_max."""
+    """Seconds from departure to each vertex of ``route``'s polyline at V_max (in a wind, as
+    each leg is timed in it)."""
+    if not route.scenario.wind.calm:
+        return np.concatenate(([0.0], np.cumsum(route.leg_times_s)))
     p = route.waypoints_m
     legs = np.hypot(*np.diff(p, axis=0).T)
     return np.concatenate(([0.0], np.cumsum(legs))) / route.scenario.uav.v_max_m_s

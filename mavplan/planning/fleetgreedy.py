@@ -15,11 +15,13 @@ each other vehicle in turn, round the fleet's order, gets the whole single greed
 ones before it left. The better of the two is kept, so a fleet never collects less than its
 best vehicle's own greedy plan.
 
-Still air and straight lines only: a fleet in a wind or with a turn radius is refused.
+Straight lines only: a fleet with a turn radius is refused. In a wind, the still-air plan's
+routes are fitted to it (``windfit.fit_fleet``).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -27,8 +29,9 @@ import numpy as np
 from mavplan.errors import InputError
 from mavplan.planning.fastgreedy import RETRY, FastGreedy, Progress, limit_for, path_plan
 from mavplan.planning.fleet import best_fleet, finish_fleet
-from mavplan.planning.result import Plan
+from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
+from mavplan.wind import CALM
 
 
 class Fleet:
@@ -113,9 +116,7 @@ def plan_fleet_greedy(
     fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
     each candidate plan as it starts."""
     if not scenario.wind.calm:
-        raise InputError(
-            "a fleet in a wind is not planned yet: plan each vehicle alone (uav:) in the wind"
-        )
+        return _in_wind(scenario, progress)
     turning = [v.id for v in scenario.fleet if v.uav.turn_radius_m > 0]
     if turning:
         raise InputError(
@@ -148,3 +149,44 @@ def plan_fleet_greedy(
     kept = best_fleet(fleets)
     stats = {"kept": kept, "candidate_weights": {name: f.weight for name, f in fleets.items()}}
     return candidates[kept], stats
+
+
+def _in_wind(scenario: Scenario, progress: Progress | None) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet greedy in ``scenario``'s wind: the better of its still-air plan fitted to the
+    wind (``windfit.fit_fleet``) and the sequential plan made in the wind (each vehicle's own
+    single greedy in the wind, the best first, then each other in the fleet's order over the
+    sensors the ones before it left)."""
+    from mavplan.planning import plan
+    from mavplan.planning.windfit import fit_fleet
+
+    routes, stats = plan_fleet_greedy(replace(scenario, wind=CALM), progress=progress)
+    candidates = {"fitted": fit_fleet(scenario, routes)}
+    vehicles = [scenario.vehicle_scenario(v) for v in scenario.fleet_ids]
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    firsts: dict[Any, int] = {}
+    for i, v in enumerate(scenario.fleet):
+        firsts.setdefault(v.uav, i)
+    own = {i: plan(vehicles[i], "greedy") for i in firsts.values()}
+    first = max(own, key=lambda i: (own[i].weight, -own[i].duration_s))
+    made = {first: own[first]}
+    held = {s for s in own[first].waypoint_sensors if s is not None}
+    for k in range(1, len(vehicles)):
+        i = (first + k) % len(vehicles)
+        left = replace(vehicles[i], sensors=tuple(s for s in scenario.sensors if s.id not in held))
+        p = plan(left, "greedy")
+        labels = [None if s is None else index[s] for s in p.waypoint_sensors]
+        made[i] = finish_plan(vehicles[i], "greedy", p.waypoints_m, labels, p.runtime_s, p.stats)
+        held |= {s for s in p.waypoint_sensors if s is not None}
+    candidates[f"sequential-in-wind-{scenario.fleet[first].id}"] = [
+        made[i] for i in range(len(vehicles))
+    ]
+    fleets = {
+        name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
+    }
+    kept = best_fleet(fleets)
+    weights = {**stats["candidate_weights"], **{name: f.weight for name, f in fleets.items()}}
+    return candidates[kept], {
+        "kept": kept,
+        "still_air_kept": stats["kept"],
+        "candidate_weights": weights,
+    }

@@ -1,6 +1,7 @@
 """The fleet search: PyVRP's team orienteering (fleetvrp.solve_top) over points of each disk,
 then each route's waypoints placed by (P4) in its visiting order, and the better of that and
-the fleet greedy kept (weight, then the sum of the routes' times), so it is never worse.
+the fleet greedy kept (weight, then the sum of the routes' times), so it is never worse; in a
+wind, after both are fitted to it (``windfit.fit_fleet``).
 
 Each disk is its centre and a ring of points at its edge (``fleetvrp.disk_points``): the
 orienteering picks which disks each vehicle visits, in which order, at one of those points; the
@@ -21,6 +22,7 @@ from mavplan.planning.fleetgreedy import Progress, plan_fleet_greedy
 from mavplan.planning.problem import check_options, limit_stat
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
+from mavplan.wind import CALM
 
 DEFAULT_TIME_LIMIT_S = 10.0
 """Seconds the orienteering may search by default (issue 19: 10 s per benchmark instance)."""
@@ -47,7 +49,8 @@ def plan_fleet_search(
     if progress is not None:
         progress(0.5, "team orienteering")
     groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
-    vehicles = [scenario.vehicle_scenario(vid) for vid in scenario.fleet_ids]
+    calm = replace(scenario, wind=CALM)  # the orienteering prices length: fitted to a wind after
+    vehicles = [calm.vehicle_scenario(vid) for vid in scenario.fleet_ids]
     visits = solve_top(
         groups,
         scenario.weights,
@@ -59,6 +62,10 @@ def plan_fleet_search(
         iterations=iterations,
     )
     found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
+    if not scenario.wind.calm:
+        from mavplan.planning.windfit import fit_fleet
+
+        found = fit_fleet(scenario, found)
     fleets = {
         "search": finish_fleet(scenario, "search", found, 0.0),
         "greedy": finish_fleet(scenario, "search", greedy, 0.0),

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import replace
 
 import numpy as np
@@ -196,12 +196,12 @@ def cut_short(scenario: Scenario, route: Route) -> Route:
     return cut, seq[: m - 1]
 
 
-def reshape(scenario: Scenario, route: Route) -> Route:
+def reshape(scenario: Scenario, route: Route, taken: Collection[int] = ()) -> Route:
     """``route`` made to fit T in ``scenario``'s wind and filled: while it does not fit, the
     waypoint saving most seconds per weight is taken out; then, while one fits, the sensor
-    adding least seconds per weight is put in at its cheapest insertion (``_prices``); the
-    waypoints are re-placed by (P4) in the wind after the cuts and whenever nothing more fits,
-    until that frees no room."""
+    adding least seconds per weight is put in at its cheapest insertion (``_prices``), of those
+    not ``taken`` (by another route); the waypoints are re-placed by (P4) in the wind after the
+    cuts and whenever nothing more fits, until that frees no room."""
     timer, t_max, weight = scenario.leg_timer(), scenario.uav.flight_time_s, scenario.weights
     p, seq = route[0].copy(), list(route[1])
     while seq and timer.path_time(p) > t_max:
@@ -210,7 +210,7 @@ def reshape(scenario: Scenario, route: Route) -> Route:
         k = int(np.argmax(saved / weight[seq]))
         p, seq = np.delete(p, k + 1, axis=0), seq[:k] + seq[k + 1 :]
     p, replaced = _replaced(scenario, p, seq), True
-    cand = np.setdiff1d(np.flatnonzero(weight > 0), seq)
+    cand = np.setdiff1d(np.arange(scenario.n), [*seq, *taken]).astype(int)
     table = _prices(scenario, p, cand)
     while len(cand):
         entered, added, point = table
@@ -239,12 +239,19 @@ def reshape(scenario: Scenario, route: Route) -> Route:
 
 
 def best_route(
-    scenario: Scenario, method: str, routes: dict[str, Route], runtime_s: float, stats: dict
+    scenario: Scenario,
+    method: str,
+    routes: dict[str, Route],
+    runtime_s: float,
+    stats: dict,
+    taken: Collection[int] = (),
 ) -> Plan:
-    """The route of most weight (the disks it enters), then least flight time, of ``routes``
-    that fit T in ``scenario``'s wind (named by how they were made: its ``wind_plan`` stat),
-    refereed in the wind."""
-    timer, r, weight = scenario.leg_timer(), scenario.radii, scenario.weights
+    """The route of most weight (the disks it enters, but those ``taken`` by another route),
+    then least flight time, of ``routes`` that fit T in ``scenario``'s wind (named by how they
+    were made: its ``wind_plan`` stat), refereed in the wind."""
+    timer, r = scenario.leg_timer(), scenario.radii
+    weight = scenario.weights
+    weight[list(taken)] = 0.0
     scored = {}
     for name, (p, _) in routes.items():
         # the disks it enters, as the referee counts them (geometry.first_entries)
@@ -254,3 +261,42 @@ def best_route(
     p, seq = routes[name]
     stats = {**stats, "wind_plan": name, **{f"k_{n}": k for n, (_, k) in scored.items()}}
     return finish_plan(scenario, method, p, [None, *seq, None], runtime_s, stats)
+
+
+def fit_fleet(scenario: Scenario, routes: list[Plan]) -> list[Plan]:
+    """A fleet's still-air routes (in the fleet's order) fitted to ``scenario``'s wind: each in
+    turn the better (``best_route``) of itself cut short and reshaped over the sensors no other
+    route holds, then, while that collects more, each again over the sensors the others let go.
+    Each is refereed for its vehicle's scenario in the wind."""
+    t0 = time.perf_counter()
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    scenarios = [scenario.vehicle_scenario(vid) for vid in scenario.fleet_ids]
+    fitted: list[Route] = []
+    for r in routes:
+        keep = [k for k, s in enumerate(r.waypoint_sensors[1:-1], 1) if s is not None]
+        fitted.append((r.waypoints_m[[0, *keep, -1]], [index[r.waypoint_sensors[k]] for k in keep]))
+    names = ["still-air"] * len(routes)
+    collected = -1.0
+    while True:
+        for i, sc in enumerate(scenarios):
+            taken = {u for j, (_, seq) in enumerate(fitted) if j != i for u in seq}
+            options = {"cut": cut_short(sc, fitted[i]), "reshaped": reshape(sc, fitted[i], taken)}
+            name = best_route(sc, "", options, 0.0, {}, taken).stats["wind_plan"]
+            if not np.array_equal(options[name][0], fitted[i][0]):
+                names[i], fitted[i] = name, options[name]
+        total = float(sum(scenario.weights[seq].sum() for _, seq in fitted))
+        if total <= collected:
+            break
+        collected = total
+    runtime = time.perf_counter() - t0
+    return [
+        finish_plan(
+            sc,
+            r.method,
+            p,
+            [None, *seq, None],
+            r.runtime_s + runtime / len(routes),
+            {**r.stats, "wind_plan": name},
+        )
+        for sc, r, (p, seq), name in zip(scenarios, routes, fitted, names, strict=True)
+    ]
