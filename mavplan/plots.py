@@ -165,7 +165,7 @@ def save_fleet_figure(fleet: FleetPlan, path: str | Path) -> Path:
     draw_scenario(ax, fleet.scenario, fleet.visited)
     colours = [f"C{i % 10}" for i in range(len(fleet.routes))]
     for vid, route, colour in zip(fleet.ids, fleet.routes, colours, strict=True):
-        draw_path(ax, route.waypoints_m, color=colour, label=f"{vid}: K = {route.k}")
+        draw_path(ax, route.timing_points, color=colour, label=f"{vid}: K = {route.k}")
         ax.plot(*route.scenario.start, marker="^", ms=7, color=colour, ls="none", zorder=4)
         ax.plot(*route.scenario.end, marker="s", ms=6, color=colour, ls="none", zorder=4)
     sc = fleet.scenario

@@ -242,9 +242,30 @@ def test_sorties_plan_one_after_another(tmp_path):
     assert "min_separation_m" not in f.stats  # never in the air together
 
 
-def test_a_fleet_with_turns_is_refused_for_now(fleet_sc):
-    with pytest.raises(InputError, match="fleet vehicle 'a' has a turn radius"):
-        planning.plan(fleet_sc.with_overrides(turn_radius_m=50.0))
+@pytest.fixture(scope="module")
+def turning_sc() -> S.Scenario:
+    """fleet-3's first 16 sensors and two of its vehicles, fixed wings: 20 m/s, turn radius
+    60 m, T = 120 s."""
+    sc = S.load(EXAMPLE)
+    uav = {"v_max_m_s": 20.0, "turn_radius_m": 60.0, "flight_time_s": 120.0}
+    fleet = tuple(replace(v, uav=replace(v.uav, **uav)) for v in sc.fleet[:2])
+    return replace(sc, uav=fleet[0].uav, fleet=fleet, sensors=sc.sensors[:16])
+
+
+def test_a_turning_fleet_flies_curves_and_beats_its_best_vehicle_alone(turning_sc):
+    greedy = planning.plan(turning_sc)
+    searched = planning.plan(turning_sc, "search", iterations=10)
+    for fleet in (greedy, searched):
+        claims = [[s for s in r.pose_sensors if s] for r in fleet.routes]
+        assert len({s for c in claims for s in c}) == sum(map(len, claims))
+        assert all(r.poses is not None and r.turn_radius_m == 60.0 for r in fleet.routes)
+        assert all(r.duration_s <= 120.0 * (1 + 1e-9) for r in fleet.routes)
+    alone = max(planning.plan(turning_sc.vehicle_scenario(v)).weight for v in greedy.ids)
+    assert greedy.weight >= alone
+    assert (searched.weight, -sum(r.duration_s for r in searched.routes)) >= (
+        greedy.weight,
+        -sum(r.duration_s for r in greedy.routes),
+    )
 
 
 WIND = Wind(5.0, 45.0)

@@ -252,6 +252,7 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
             f"route {vid:<5s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
             f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s {speed} "
             f"{u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
+            + (f", turns of radius {u.turn_radius_m:g} m" if u.turn_radius_m > 0 else "")
         )
     times = [r.duration_s for r in fleet.routes]
     lines.append(

@@ -31,7 +31,7 @@ from typing import Any
 
 from mavplan.errors import InputError
 from mavplan.planning.fleet import FleetPlan, load_fleet_plan, plan_fleet
-from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
+from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan, rejudge
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
 
@@ -174,7 +174,6 @@ def plan(
 def refinish(scenario: Scenario, inner: Plan, margin_m: float) -> Plan:
     """The plan ``inner``, made for ``scenario`` with radii shrunk by ``margin_m`` metres,
     refereed against the true radii of ``scenario``."""
-    index = {sid: i for i, sid in enumerate(scenario.ids)}
     # a visit-all plan sets its own T (its minimum flight time): keep it
     t = inner.scenario.uav.flight_time_s
     if t != scenario.uav.flight_time_s:
@@ -185,19 +184,7 @@ def refinish(scenario: Scenario, inner: Plan, margin_m: float) -> Plan:
         "k_within_margin": inner.k,
         "visited_within_margin": list(inner.visited),
     }
-    if inner.poses is not None:
-        labels = [None if s is None else index[s] for s in inner.pose_sensors]
-        return finish_dubins_plan(
-            scenario, inner.method, inner.poses, labels, inner.runtime_s, stats
-        )
-    return finish_plan(
-        scenario,
-        inner.method,
-        inner.waypoints_m,
-        [None if s is None else index[s] for s in inner.waypoint_sensors],
-        inner.runtime_s,
-        stats,
-    )
+    return rejudge(scenario, inner, stats)
 
 
 def shrink_radii(scenario: Scenario, margin_m: float) -> Scenario:

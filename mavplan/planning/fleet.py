@@ -145,22 +145,20 @@ def layered(scenario: Scenario, layer_m: float = LAYER_M) -> Scenario:
 
 def timed_positions(route: Plan, times_s: np.ndarray) -> np.ndarray:
     """Where ``route``'s vehicle is (m, (len(times_s), 2)) at each time (s from departure),
-    flying its polyline at V_max (in a wind, as timed in it) and waiting at its end once
-    there."""
-    p, t = route.waypoints_m, _vertex_times(route)
+    flying its path (a curve sampled every degree) at V_max (in a wind, as timed in it) and
+    waiting at its end once there."""
+    p, t = _track(route)
     return np.column_stack([np.interp(times_s, t, p[:, 0]), np.interp(times_s, t, p[:, 1])])
 
 
 def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str, str], float]:
     """The smallest horizontal distance (m) between two vehicles at equal times, each flying
-    its route at V_max (in a wind, as timed in it) from a common departure
-    (``timed_positions``): the distance, the pair and the time (s). Exact: between the vertex
-    times of both routes the two move linearly."""
+    its route as ``timed_positions`` has it from a common departure: the distance, the pair and
+    the time (s). Exact: between the vertex times of both paths the two move linearly."""
     best = (math.inf, ("", ""), 0.0)
     for a in range(len(routes)):
         for b in range(a + 1, len(routes)):
-            ta, tb = (_vertex_times(routes[i]) for i in (a, b))
-            t = np.union1d(ta, tb)
+            t = np.union1d(_track(routes[a])[1], _track(routes[b])[1])
             d = timed_positions(routes[a], t) - timed_positions(routes[b], t)
             d0, d1 = d[:-1], d[1:]
             v = d1 - d0
@@ -175,14 +173,16 @@ def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str
     return best
 
 
-def _vertex_times(route: Plan) -> np.ndarray:
-    """Seconds from departure to each vertex of ``route``'s polyline at V_max (in a wind, as
-    each leg is timed in it)."""
+def _track(route: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """``route``'s path (m: its polyline, a curve sampled every degree) and the seconds from
+    departure to each of its points at V_max (in a wind, each leg as timed in it)."""
+    p = route.timing_points
     if not route.scenario.wind.calm:
-        return np.concatenate(([0.0], np.cumsum(route.leg_times_s)))
-    p = route.waypoints_m
+        return p, np.concatenate(
+            ([0.0], np.cumsum(route.scenario.leg_timer().times(np.diff(p, axis=0))))
+        )
     legs = np.hypot(*np.diff(p, axis=0).T)
-    return np.concatenate(([0.0], np.cumsum(legs))) / route.scenario.uav.v_max_m_s
+    return p, np.concatenate(([0.0], np.cumsum(legs))) / route.scenario.uav.v_max_m_s
 
 
 def plan_fleet(

@@ -15,8 +15,10 @@ each other vehicle in turn, round the fleet's order, gets the whole single greed
 ones before it left. The better of the two is kept, so a fleet never collects less than its
 best vehicle's own greedy plan.
 
-Straight lines only: a fleet with a turn radius is refused. In a wind, the still-air plan's
-routes are fitted to it (``windfit.fit_fleet``).
+In a wind or with a turn radius the vehicles are planned one after another by the single
+greedy, which plans in the wind and turn-aware (``one_after_another``, the best vehicle first);
+for straight lines in a wind the still-air plan fitted to the wind (``windfit.fit_fleet``: each
+route cut short or reshaped) is the other candidate and the better is kept.
 """
 
 from __future__ import annotations
@@ -26,10 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from mavplan.errors import InputError
 from mavplan.planning.fastgreedy import RETRY, FastGreedy, Progress, limit_for, path_plan
 from mavplan.planning.fleet import best_fleet, finish_fleet
-from mavplan.planning.result import Plan, finish_plan
+from mavplan.planning.result import Plan, rejudge
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
 
@@ -115,13 +116,8 @@ def plan_fleet_greedy(
     """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
     fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
     each candidate plan as it starts."""
-    if not scenario.wind.calm:
-        return _in_wind(scenario, progress)
-    turning = [v.id for v in scenario.fleet if v.uav.turn_radius_m > 0]
-    if turning:
-        raise InputError(
-            f"fleet vehicle {turning[0]!r} has a turn radius: a fleet plans straight lines only"
-        )
+    if not scenario.wind.calm or any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+        return _beyond_still_air(scenario, progress)
     firsts: dict[Any, int] = {}
     for i, v in enumerate(scenario.fleet):
         firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle
@@ -151,42 +147,46 @@ def plan_fleet_greedy(
     return candidates[kept], stats
 
 
-def _in_wind(scenario: Scenario, progress: Progress | None) -> tuple[list[Plan], dict[str, Any]]:
-    """The fleet greedy in ``scenario``'s wind: the better of its still-air plan fitted to the
-    wind (``windfit.fit_fleet``) and the sequential plan made in the wind (each vehicle's own
-    single greedy in the wind, the best first, then each other in the fleet's order over the
-    sensors the ones before it left)."""
+def one_after_another(scenario: Scenario, method: str, **options: Any) -> tuple[str, list[Plan]]:
+    """The fleet planned one vehicle after another by the single planner ``method`` (with
+    ``options``), which plans in the wind and with the turn radius a vehicle has: each distinct
+    vehicle's own plan, the best (weight, then time) first, then each other in the fleet's order
+    over the sensors the ones before it left. Its name and the routes in the fleet's order."""
     from mavplan.planning import plan
-    from mavplan.planning.windfit import fit_fleet
 
-    routes, stats = plan_fleet_greedy(replace(scenario, wind=CALM), progress=progress)
-    candidates = {"fitted": fit_fleet(scenario, routes)}
     vehicles = [scenario.vehicle_scenario(v) for v in scenario.fleet_ids]
-    index = {sid: i for i, sid in enumerate(scenario.ids)}
     firsts: dict[Any, int] = {}
     for i, v in enumerate(scenario.fleet):
         firsts.setdefault(v.uav, i)
-    own = {i: plan(vehicles[i], "greedy") for i in firsts.values()}
+    own = {i: plan(vehicles[i], method, **options) for i in firsts.values()}
     first = max(own, key=lambda i: (own[i].weight, -own[i].duration_s))
     made = {first: own[first]}
-    held = {s for s in own[first].waypoint_sensors if s is not None}
+    held = set(own[first].visited)
     for k in range(1, len(vehicles)):
         i = (first + k) % len(vehicles)
         left = replace(vehicles[i], sensors=tuple(s for s in scenario.sensors if s.id not in held))
-        p = plan(left, "greedy")
-        labels = [None if s is None else index[s] for s in p.waypoint_sensors]
-        made[i] = finish_plan(vehicles[i], "greedy", p.waypoints_m, labels, p.runtime_s, p.stats)
-        held |= {s for s in p.waypoint_sensors if s is not None}
-    candidates[f"sequential-in-wind-{scenario.fleet[first].id}"] = [
-        made[i] for i in range(len(vehicles))
-    ]
+        made[i] = rejudge(vehicles[i], plan(left, method, **options))
+        held |= set(made[i].visited)
+    return f"one-after-another-{scenario.fleet[first].id}", [made[i] for i in range(len(made))]
+
+
+def _beyond_still_air(
+    scenario: Scenario, progress: Progress | None
+) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet greedy in a wind or with a turn radius: the vehicles planned one after another
+    by the single greedy (``one_after_another``) and, for straight lines, the better of that
+    and the still-air fleet greedy's plan fitted to the wind (``windfit.fit_fleet``)."""
+    candidates, stats = {}, {}
+    if not any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+        from mavplan.planning.windfit import fit_fleet
+
+        routes, stats = plan_fleet_greedy(replace(scenario, wind=CALM), progress=progress)
+        candidates["fitted"] = fit_fleet(scenario, routes)
+    name, routes = one_after_another(scenario, "greedy")
+    candidates[name] = routes
     fleets = {
         name: finish_fleet(scenario, "greedy", plans, 0.0) for name, plans in candidates.items()
     }
     kept = best_fleet(fleets)
-    weights = {**stats["candidate_weights"], **{name: f.weight for name, f in fleets.items()}}
-    return candidates[kept], {
-        "kept": kept,
-        "still_air_kept": stats["kept"],
-        "candidate_weights": weights,
-    }
+    weights = {**stats.get("candidate_weights", {}), **{n: f.weight for n, f in fleets.items()}}
+    return candidates[kept], {"kept": kept, "candidate_weights": weights}

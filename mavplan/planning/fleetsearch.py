@@ -6,6 +6,8 @@ wind, after both are fitted to it (``windfit.fit_fleet``).
 Each disk is its centre and a ring of points at its edge (``fleetvrp.disk_points``): the
 orienteering picks which disks each vehicle visits, in which order, at one of those points; the
 route's length there bounds what (P4) then makes of it, so every route fits its V_max·T.
+With a turn radius, the search is the vehicles planned one after another by the single
+turn-aware search (``fleetgreedy.one_after_another``, the time limit shared between them).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 
 from mavplan.planning.fastp4 import shortest_path_through_disks
 from mavplan.planning.fleet import best_fleet, finish_fleet
-from mavplan.planning.fleetgreedy import Progress, plan_fleet_greedy
+from mavplan.planning.fleetgreedy import Progress, one_after_another, plan_fleet_greedy
 from mavplan.planning.problem import check_options, limit_stat
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
@@ -44,28 +46,14 @@ def plan_fleet_search(
         time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
     check_options(time_limit_s, iterations, seed)
     greedy, greedy_stats = plan_fleet_greedy(scenario, progress=progress)
-    from mavplan.planning.fleetvrp import disk_points, solve_top
-
     if progress is not None:
         progress(0.5, "team orienteering")
-    groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
-    calm = replace(scenario, wind=CALM)  # the orienteering prices length: fitted to a wind after
-    vehicles = [calm.vehicle_scenario(vid) for vid in scenario.fleet_ids]
-    visits = solve_top(
-        groups,
-        scenario.weights,
-        np.array([v.start for v in vehicles]),
-        np.array([v.end for v in vehicles]),
-        [v.uav.budget_m for v in vehicles],
-        time_limit_s=time_limit_s,
-        seed=seed,
-        iterations=iterations,
-    )
-    found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
-    if not scenario.wind.calm:
-        from mavplan.planning.windfit import fit_fleet
-
-        found = fit_fleet(scenario, found)
+    if any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+        share = time_limit_s / len(scenario.fleet)
+        options = dict(seed=seed, time_limit_s=share, iterations=iterations)
+        _, found = one_after_another(scenario, "search", **options)
+    else:
+        found = _orienteering(scenario, seed, time_limit_s, iterations)
     fleets = {
         "search": finish_fleet(scenario, "search", found, 0.0),
         "greedy": finish_fleet(scenario, "search", greedy, 0.0),
@@ -82,6 +70,34 @@ def plan_fleet_search(
     }
     routes = found if kept == "search" else [replace(p, method="search") for p in greedy]
     return routes, stats
+
+
+def _orienteering(
+    scenario: Scenario, seed: int, time_limit_s: float, iterations: int | None
+) -> list[Plan]:
+    """PyVRP's team orienteering over points of each disk, each route's waypoints then placed
+    by (P4); in a wind, the routes fitted to it (``windfit.fit_fleet``)."""
+    from mavplan.planning.fleetvrp import disk_points, solve_top
+
+    groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
+    calm = replace(scenario, wind=CALM)  # the orienteering prices length
+    vehicles = [calm.vehicle_scenario(vid) for vid in scenario.fleet_ids]
+    visits = solve_top(
+        groups,
+        scenario.weights,
+        np.array([v.start for v in vehicles]),
+        np.array([v.end for v in vehicles]),
+        [v.uav.budget_m for v in vehicles],
+        time_limit_s=time_limit_s,
+        seed=seed,
+        iterations=iterations,
+    )
+    found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
+    if scenario.wind.calm:
+        return found
+    from mavplan.planning.windfit import fit_fleet
+
+    return fit_fleet(scenario, found)
 
 
 def _route(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:

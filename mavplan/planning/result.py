@@ -84,7 +84,7 @@ class Plan(Collected):
     @property
     def timing_points(self) -> np.ndarray:
         """The path as it is timed in a wind: ``waypoints_m``, a curve sampled every degree."""
-        if self.poses is None:
+        if self.poses is None or not self.curve:  # no curve: start and end at one point
             return self.waypoints_m
         return geometry.sample_curve(self.curve, math.radians(1.0))
 
@@ -301,6 +301,18 @@ def load_plan(path: str | Path) -> Plan:
             "vehicle's mission files are in the folder of its id beside it)"
         )
     return plan_from_dict(doc, path)
+
+
+def rejudge(scenario: Scenario, plan: Plan, stats: dict[str, Any] | None = None) -> Plan:
+    """``plan`` (made for a scenario with other radii or a subset of the sensors) refereed for
+    ``scenario``, with ``stats`` (default its own)."""
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    stats = dict(plan.stats) if stats is None else stats
+    if plan.poses is not None:
+        labels = [None if s is None else index[s] for s in plan.pose_sensors]
+        return finish_dubins_plan(scenario, plan.method, plan.poses, labels, plan.runtime_s, stats)
+    labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
+    return finish_plan(scenario, plan.method, plan.waypoints_m, labels, plan.runtime_s, stats)
 
 
 def plan_from_dict(doc: Any, path: Path | str, scenario: Scenario | None = None) -> Plan:
