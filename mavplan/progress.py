@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import sys
 import time
+from contextvars import ContextVar
 from typing import TextIO
+
+SPEAKER: ContextVar[str] = ContextVar("speaker", default="")
+"""Whose lines ``say`` says: a fleet's vehicle id, set in the asyncio task flying it (and so in
+the tasks that one starts), put before each line; "" for a single vehicle."""
 
 
 class ProgressLine:
@@ -42,6 +47,9 @@ class ProgressLine:
 
 
 def say(text: str) -> None:
-    """A line of live status on stderr that stays when the progress line is redrawn."""
+    """A line of live status on stderr that stays when the progress line is redrawn, after
+    ``SPEAKER``'s id when there is one."""
+    if who := SPEAKER.get():
+        text = f"{who}: {text}"
     sys.stderr.write(f"\r\x1b[K{text}\n" if sys.stderr.isatty() else f"{text}\n")
     sys.stderr.flush()

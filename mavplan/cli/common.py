@@ -64,16 +64,18 @@ def mission_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+DEFAULT_CONNECT = "udpin://0.0.0.0:14540"
+"""Where PX4 SITL and 'mavplan sim' send: the link of every command by default."""
+CONNECT_HELP = (
+    f"MAVLink URL: udpin://HOST:PORT (default {DEFAULT_CONNECT}, where PX4 SITL and 'mavplan "
+    "sim' send), udpout://, tcpout://HOST:PORT (ArduPilot SITL: tcpout://127.0.0.1:5760) or "
+    "serial:///dev/ttyUSB0:57600"
+)
+
+
 def link_options(p: argparse.ArgumentParser, connect: bool = True) -> None:
     if connect:
-        p.add_argument(
-            "--connect",
-            default="udpin://0.0.0.0:14540",
-            metavar="URL",
-            help="MAVLink URL: udpin://HOST:PORT (default udpin://0.0.0.0:14540, where PX4 SITL "
-            "and 'mavplan sim' send), udpout://, tcpout://HOST:PORT (ArduPilot SITL: "
-            "tcpout://127.0.0.1:5760) or serial:///dev/ttyUSB0:57600",
-        )
+        p.add_argument("--connect", default=DEFAULT_CONNECT, metavar="URL", help=CONNECT_HELP)
     p.add_argument(
         "--timeout", type=float, default=10.0, help="seconds to wait for a heartbeat (default 10)"
     )

@@ -9,6 +9,8 @@ import time
 from pathlib import Path
 
 from mavplan.cli.common import (
+    CONNECT_HELP,
+    DEFAULT_CONNECT,
     STARTED,
     check_direction,
     check_number,
@@ -150,19 +152,161 @@ def _fly_and_report(
 
 def cmd_fly(args: argparse.Namespace) -> int:
     from mavplan import vehicle
-    from mavplan.planning import load_plan
+    from mavplan.planning import FleetPlan, load_any_plan
 
-    plan = load_plan(args.plan)
-    out = Path(args.output)
+    plan = load_any_plan(args.plan)
+    connect = _connections(args.connect)
+    if isinstance(plan, FleetPlan):
+        return _fly_fleet(args, plan, connect)
+    if args.mission is None:
+        raise InputError(
+            "give the mission file to fly: the mission.plan (or .waypoints) 'mavplan plan' "
+            f"wrote beside {args.plan}"
+        )
+    if isinstance(connect, dict):
+        raise InputError(
+            f"--connect {', '.join(f'{k}=...' for k in connect)}: a single vehicle's plan "
+            "flies on one connection, --connect URL"
+        )
+    out = Path(args.output or "flight.jsonl")
     return _fly_and_report(
         vehicle.mission_file(args.mission),
         plan,
-        args.connect,
+        connect or DEFAULT_CONNECT,
         out,
         args.timeout,
         args.rate,
         Path(args.report) if args.report else None,
     )
+
+
+def _connections(given: list[str] | None) -> dict[str, str] | str | None:
+    """The ``--connect`` options as one URL, or a mapping id -> URL (``ID=URL`` options, or a
+    YAML file of them); None when none is given. InputError for a malformed one, an id given
+    twice, or a URL beside ID=URLs."""
+    if not given:
+        return None
+    urls, named = [], {}
+    for item in given:
+        before, eq, url = item.partition("=")
+        if eq and "://" not in before:
+            if not before or not url:
+                raise InputError(
+                    f"--connect {item!r}: expected ID=URL, e.g. a=udpin://0.0.0.0:14541"
+                )
+            pairs = {before: url}
+        elif item.lower().endswith((".yaml", ".yml")):
+            pairs = _connection_file(item)
+        else:
+            urls.append(item)
+            continue
+        for vid, url in pairs.items():
+            if vid in named:
+                raise InputError(f"--connect: vehicle {vid!r} is given twice")
+            named[vid] = url
+    if (urls and named) or len(urls) > 1:
+        raise InputError(
+            f"--connect {' '.join(given)}: give one URL (one vehicle, or sorties) or ID=URL "
+            "for each vehicle of a fleet, not both"
+        )
+    return urls[0] if urls else named
+
+
+def _connection_file(path: str) -> dict[str, str]:
+    """The mapping vehicle id -> MAVLink URL of the YAML file ``path``."""
+    import yaml
+
+    from mavplan.ioutil import read_text
+
+    if not Path(path).is_file():
+        raise InputError(f"--connect {path}: the file does not exist")
+    try:
+        doc = yaml.safe_load(read_text(path))
+    except yaml.YAMLError as exc:
+        raise InputError(f"--connect {path}: not valid YAML: {exc}") from None
+    if not (
+        isinstance(doc, dict)
+        and doc
+        and all(isinstance(k, str | int) and isinstance(v, str) for k, v in doc.items())
+    ):
+        raise InputError(
+            f"--connect {path}: expected a mapping of vehicle ids to MAVLink URLs, "
+            "e.g. 'a: udpin://0.0.0.0:14541'"
+        )
+    return {str(k): v for k, v in doc.items()}
+
+
+def _fly_fleet(args: argparse.Namespace, fleet, connect: dict[str, str] | str | None) -> int:
+    """'fly' of a fleet plan: every vehicle's mission beside the plan, <folder>/<id>/mission.plan,
+    on its own connection (sorties: one after another on one), each logged to <-o>/<id>.jsonl."""
+    from mavplan import flightlog, report, vehicle
+
+    folder = Path(args.plan).parent
+    if args.mission is not None:
+        raise InputError(
+            f"{args.mission}: a fleet plan flies each vehicle's own mission, "
+            f"{folder / '<id>' / 'mission.plan'}: give no mission file"
+        )
+    out = Path(args.output) if args.output else folder
+    if out.suffix.lower() == ".jsonl":
+        raise InputError(f"-o {out}: a fleet writes one log per vehicle, DIR/<id>.jsonl: give DIR")
+    sources = {vid: vehicle.mission_file(folder / vid / "mission.plan") for vid in fleet.ids}
+    sorties = bool(fleet.scenario.sorties)
+    result = vehicle.fly_fleet(
+        sources,
+        fleet,
+        connect or DEFAULT_CONNECT,
+        out,
+        timeout_s=args.timeout,
+        rate_hz=args.rate,
+        next_sortie=_battery_swap if sorties else None,
+    )
+    for vid, flight in result.flights.items():
+        log = flight.log
+        if flight.end == "interrupted":
+            print(f"stopped    {vid} by Ctrl-C; its log keeps {log.samples} samples: {log.path}")
+        elif flight.end == "failed":
+            print(f"failed     {vid}: {flight.error}; {log.samples} samples logged to {log.path}")
+        else:
+            print(
+                f"flight     {vid} {flight.end}; {len(log.entries)} SNs entered, {log.samples} "
+                f"samples logged to {log.path}"
+            )
+    left = [vid for vid in fleet.ids if vid not in result.flights]
+    if result.stopped:
+        print(f"stopped    before {', '.join(left)}: not flown")
+    what = "sorties" if sorties else "vehicles"
+    print(
+        f"fleet      {len(result.entered)} SNs entered of the {fleet.k} planned, by "
+        f"{len(result.flights)} of {len(fleet.ids)} {what}"
+    )
+    ends = {f.end for f in result.flights.values()}
+    if "interrupted" in ends:
+        return 130
+    if args.report:
+        for vid, route in zip(fleet.ids, fleet.routes, strict=True):
+            if vid in result.flights and result.flights[vid].end != "failed":
+                where = Path(args.report) / vid
+                track = flightlog.read_flight(result.flights[vid].log.path)
+                print(f"report     {vid}")
+                print(report.summary(report.write_report(track, route, where)))
+                print(f"wrote      {where / 'report.json'}, report.png, report.html")
+    return 1 if "failed" in ends else 0
+
+
+def _battery_swap(flown: str, result, following: str) -> bool:
+    """Between sorties: say that ``flown`` has ended and wait for Enter (True) or the end of
+    the input (False: no more sorties)."""
+    print(
+        f"sortie     {flown} {result.end}; change the battery, then press Enter to fly "
+        f"{following} (Ctrl-D stops)",
+        flush=True,
+    )
+    try:
+        input()
+    except EOFError:
+        return False
+    return True
 
 
 def cmd_log(args: argparse.Namespace) -> int:
@@ -312,11 +456,28 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         description="Upload a mission, arm, take off, fly it and log the flight (JSONL), "
         "optionally writing the coverage report.",
     )
-    fl.add_argument("mission", help="mission file (.plan or .waypoints)")
+    fl.add_argument(
+        "mission",
+        nargs="?",
+        help="mission file (.plan or .waypoints); none for a fleet plan, which flies each "
+        "vehicle's <plan folder>/<id>/mission.plan",
+    )
     fl.add_argument("--plan", required=True, help="plan.json the mission was written from")
-    fl.add_argument("-o", "--output", default="flight.jsonl", help="flight log to write, JSONL")
+    fl.add_argument(
+        "-o",
+        "--output",
+        help="flight log to write, JSONL (default flight.jsonl); for a fleet a folder, one "
+        "<id>.jsonl per vehicle or sortie (default: the plan's folder)",
+    )
     fl.add_argument("--report", metavar="DIR", help="also write the coverage report into DIR")
-    link_options(fl)
+    fl.add_argument(
+        "--connect",
+        action="append",
+        metavar="URL|ID=URL|FILE.yaml",
+        help=f"{CONNECT_HELP}. A fleet flying at once: ID=URL for each vehicle (repeated), or a "
+        "YAML file mapping each id to its URL; sorties: one URL",
+    )
+    link_options(fl, connect=False)
     fl.set_defaults(func=cmd_fly)
 
     lg = sub.add_parser(

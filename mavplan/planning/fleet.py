@@ -10,7 +10,6 @@ equal times (``min_separation``), each flying its route at V_max from departure.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -20,7 +19,13 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InputError, PlannerBugError
-from mavplan.planning.result import Collected, Plan, plan_from_dict
+from mavplan.planning.result import (
+    Collected,
+    Plan,
+    is_fleet_document,
+    plan_from_dict,
+    read_plan_json,
+)
 from mavplan.scenario import Scenario, from_dict
 
 LAYER_M = 10.0
@@ -221,16 +226,23 @@ def plan_fleet(
 def load_fleet_plan(path: str | Path) -> FleetPlan:
     """Read a fleet plan.json written by ``FleetPlan.save``; every route and the fleet are
     refereed again. InputError naming the file for anything else."""
-    from mavplan.ioutil import read_text
-
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"plan file {str(path)!r} does not exist")
+    return fleet_plan_from_dict(read_plan_json(path), path)
+
+
+def load_any_plan(path: str | Path) -> Plan | FleetPlan:
+    """The plan.json at ``path``, one vehicle's (``load_plan``) or a fleet's
+    (``load_fleet_plan``), whichever it is."""
+    path = Path(path)
+    doc = read_plan_json(path)
+    return fleet_plan_from_dict(doc, path) if is_fleet_document(doc) else plan_from_dict(doc, path)
+
+
+def fleet_plan_from_dict(doc: Any, path: Path) -> FleetPlan:
+    """The FleetPlan of a fleet plan.json document ``doc`` read from ``path`` (named in every
+    error), every route and the fleet refereed again."""
     try:
-        doc = json.loads(read_text(path))
         spec, routes = doc["scenario_spec"], doc["routes"]
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON: {exc}") from None
     except (KeyError, TypeError) as exc:
         raise InputError(f"{path}: not a mavplan fleet plan.json (missing key {exc})") from None
     scenario = from_dict(spec, path.parent, source=f"{path}:scenario_spec")

@@ -278,9 +278,9 @@ def finish_dubins_plan(
     )
 
 
-def load_plan(path: str | Path) -> Plan:
-    """Read a plan.json written by ``Plan.save``; the referee checks it again. InputError naming
-    the file for anything that is not such a plan, or that the referee rejects."""
+def read_plan_json(path: str | Path) -> Any:
+    """The JSON document of the plan file ``path``; InputError naming it when it does not
+    exist, is a mission file or is not JSON."""
     from mavplan.ioutil import read_text
 
     path = Path(path)
@@ -292,10 +292,22 @@ def load_plan(path: str | Path) -> Plan:
             "wrote beside it"
         )
     try:
-        doc = json.loads(read_text(path))
+        return json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: not valid JSON: {exc}") from None
-    if isinstance(doc, dict) and "routes" in doc:
+
+
+def is_fleet_document(doc: Any) -> bool:
+    """Whether a plan.json document is a fleet's (``FleetPlan.to_dict``: it has ``routes``)."""
+    return isinstance(doc, dict) and "routes" in doc
+
+
+def load_plan(path: str | Path) -> Plan:
+    """Read a plan.json written by ``Plan.save``; the referee checks it again. InputError naming
+    the file for anything that is not such a plan, or that the referee rejects."""
+    path = Path(path)
+    doc = read_plan_json(path)
+    if is_fleet_document(doc):
         raise InputError(
             f"{path}: a fleet plan, not one vehicle's (read it with load_fleet_plan; each "
             "vehicle's mission files are in the folder of its id beside it)"

@@ -1,8 +1,11 @@
 """The only code that talks to a live MAVLink system (MAVSDK 4.x, asyncio inside).
 
-Three synchronous entry points, one per command: ``upload`` (speed cap + verified mission upload),
-``fly`` (upload, arm, take off, run the mission, log it) and ``log`` (log an ongoing flight).
-Each opens its own ``Link``; failures are LinkError/UploadError with a message naming the cause.
+Synchronous entry points, one per command: ``upload`` (speed cap + verified mission upload),
+``fly`` (upload, arm, take off, run the mission, log it), ``fly_fleet`` (the same for every route
+of a fleet plan: at once, or sortie after sortie) and ``log`` (log an ongoing flight). Each
+opens its own ``Link`` per vehicle; failures are LinkError/UploadError with a message naming the
+cause. ``fly`` and ``fly_fleet`` share one path: a group of flights (one vehicle alone) flown
+phase by phase together (``_fly_at_once``).
 """
 
 from __future__ import annotations
@@ -10,29 +13,38 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING, TypeVar, Union
 
 from mavplan import geometry
-from mavplan.errors import InputError, LinkError
-from mavplan.progress import say
-from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link
+from mavplan.errors import InputError, LinkError, MavplanError
+from mavplan.progress import SPEAKER, say
+from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link, check_url
 from mavplan.vehicle.speed import (
     SpeedSetting,
     apply_acceptance_radius,
     apply_speed_limit,
     set_param,
 )
-from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
+from mavplan.vehicle.telemetry import (
+    DEFAULT_RATE_HZ,
+    FleetTally,
+    LogResult,
+    check_writable,
+    record,
+)
 from mavplan.vehicle.tracking import tracking_note
 from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
 from mavplan.vehicle.windwatch import WindWatch
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
+    from mavplan.planning.fleet import FleetPlan
     from mavplan.planning.result import Plan
+
+T = TypeVar("T")
 
 MissionSource = Union["Mission", Callable[[str, str], "Mission"]]
 """A Mission, or a function (firmware, vehicle) -> Mission called once the autopilot is known."""
@@ -80,12 +92,30 @@ class UploadResult:
 
 @dataclass
 class FlightResult:
-    """A flight: its upload, how it ended ("landed", "loitering" or "interrupted"), and the log."""
+    """A flight: its upload, how it ended ("landed", "loitering", "interrupted", or in a fleet
+    "failed", with its ``error``), and the log."""
 
     log: LogResult
     upload: UploadResult | None = None
     end: str = "interrupted"
     notes: list[str] = field(default_factory=list)
+    error: MavplanError | None = None
+    """What ended the flight early in the air (``fly`` raises it; in a fleet, the others fly on)."""
+
+
+@dataclass
+class FleetResult:
+    """A fleet's flights by vehicle (or sortie) id, in the fleet's order: every vehicle's when
+    they fly at once; the sorties flown, up to where they stopped (``stopped``: the user said
+    no more)."""
+
+    flights: dict[str, FlightResult]
+    stopped: bool = False
+
+    @property
+    def entered(self) -> list[str]:
+        """The distinct sensors whose disks any flight entered (live), in the fleet's order."""
+        return list(dict.fromkeys(s for f in self.flights.values() for s in f.log.entries))
 
 
 def mission_length_m(mission: Mission) -> float:
@@ -240,51 +270,278 @@ def fly(
     flight to ``out`` until it has landed or is loitering at the end, warning when the wind the
     autopilot estimates breaks the plan's T or V_max (``WindWatch``; the lines said are in
     ``log.wind_notes``). Ctrl-C stops and keeps the log (``end`` is then "interrupted")."""
-    from mavplan.vehicle.flight import operate, standing_note
-
     check_writable(out)
-    result = FlightResult(LogResult(Path(out)))
-    uav = plan.scenario.uav
+    flight = _Flight(source, plan, url, Path(out))
+    _fly_at_once([flight], timeout_s, rate_hz)
+    if flight.result.error is not None:
+        raise flight.result.error
+    return flight.result
+
+
+def fly_fleet(
+    sources: Mapping[str, MissionSource],
+    fleet: FleetPlan,
+    connect: Mapping[str, str] | str,
+    out: str | Path,
+    *,
+    timeout_s: float = DEFAULT_TIMEOUT_S,
+    rate_hz: float = DEFAULT_RATE_HZ,
+    next_sortie: Callable[[str, FlightResult, str], bool] | None = None,
+) -> FleetResult:
+    """Fly every route of ``fleet``, each vehicle's mission ``sources[id]`` as ``fly`` flies one,
+    logged to ``out``/<id>.jsonl; each line said starts with the vehicle's id, and each disk
+    entry gives the fleet's running total. Ctrl-C stops and keeps every log.
+
+    Vehicles that fly at once (``fleet:``): ``connect`` maps each id to its own URL. All are
+    connected and uploaded, then all armed, then all missions started together, in one event
+    loop. One failing before take-off stops the fleet before any takes off (those armed are
+    disarmed): its error is raised, naming it. One failing in flight ends "failed" (``error``),
+    and the others fly on.
+
+    Sorties (``uav:`` with ``sorties:``): ``connect`` is the one URL; each sortie is flown on
+    its own connection once the one before has ended and ``next_sortie(flown id, its result,
+    next id)`` returned True (the battery swap; False stops, ``FleetResult.stopped``; None:
+    straight on). A sortie that fails or is interrupted ends the sorties.
+
+    Everything is checked before connecting: InputError for a missing mission, an unknown,
+    missing or shared connection, a log that cannot be written."""
+    ids, out = list(fleet.ids), Path(out)
+    if sorted(sources) != sorted(ids):
+        raise InputError(f"missions for {sorted(sources)}, not for the fleet's {ids}")
+    urls = _fleet_urls(fleet, connect)
+    logs = {vid: out / f"{vid}.jsonl" for vid in ids}
+    for log_path in logs.values():
+        check_writable(log_path)
+    tally = FleetTally(fleet.k)
+    flights = [
+        _Flight(sources[vid], route, urls[vid], logs[vid], vid)
+        for vid, route in zip(ids, fleet.routes, strict=True)
+    ]
+    if not fleet.scenario.sorties:
+        _fly_at_once(flights, timeout_s, rate_hz, tally)
+        return FleetResult({f.vid: f.result for f in flights})
+    result = FleetResult({})
+    for flight in flights:
+        if result.flights:
+            flown, last = next(reversed(result.flights.items()))
+            if last.end not in ("landed", "loitering"):
+                break
+            if next_sortie is not None and not next_sortie(flown, last, flight.vid):
+                result.stopped = True
+                break
+        result.flights[flight.vid] = flight.result
+        _fly_at_once([flight], timeout_s, rate_hz, tally)
+    return result
+
+
+def _fleet_urls(fleet: FleetPlan, connect: Mapping[str, str] | str) -> dict[str, str]:
+    """Each vehicle's URL of ``connect`` (see ``fly_fleet``); InputError for a bad one."""
+    ids = list(fleet.ids)
+    if fleet.scenario.sorties:
+        if not isinstance(connect, str):
+            raise InputError(
+                f"the {len(ids)} sorties fly one after another on one connection: give "
+                "--connect URL, not one per sortie"
+            )
+        return {vid: check_url(connect) for vid in ids}
+    if isinstance(connect, str):
+        raise InputError(
+            f"the fleet's {len(ids)} vehicles fly at once, each on its own connection: give "
+            f"--connect ID=URL for each of {', '.join(ids)} (or a YAML file of them)"
+        )
+    for vid, url in connect.items():
+        if vid not in ids:
+            raise InputError(
+                f"--connect {vid}={url}: no vehicle {vid!r} in the fleet ({', '.join(ids)})"
+            )
+        try:
+            check_url(url)
+        except InputError as exc:
+            raise InputError(f"vehicle {vid}: {exc}") from None
+    missing = [vid for vid in ids if vid not in connect]
+    if missing:
+        raise InputError(
+            f"no connection for {', '.join(missing)}: give --connect ID=URL for each of "
+            f"{', '.join(ids)}"
+        )
+    owner: dict[str, str] = {}
+    for vid in ids:
+        url = connect[vid]
+        if url in owner:
+            raise InputError(
+                f"{owner[url]} and {vid} are both on {url}: each vehicle needs its own"
+            )
+        owner[url] = vid
+    return {vid: connect[vid] for vid in ids}
+
+
+@dataclass(eq=False)
+class _Flight:
+    """One vehicle's flight, in the phases ``_fly_at_once`` runs for all of a group together:
+    connect, prepare (upload and checks), start logging, arm, fly (take off, run the mission,
+    log it to its end). ``vid`` names it in a fleet ("" alone)."""
+
+    source: MissionSource
+    plan: Plan
+    url: str
+    out: Path
+    vid: str = ""
+    result: FlightResult = field(init=False)
+    armed: bool = field(default=False, init=False)
+    link: Link = field(init=False)
+    mission: Mission = field(init=False)
+    logger: asyncio.Task | None = field(default=None, init=False)
+    stop: asyncio.Event = field(default_factory=asyncio.Event, init=False)
+
+    def __post_init__(self) -> None:
+        self.result = FlightResult(LogResult(self.out))
+
+    async def connect(self, stack: contextlib.AsyncExitStack, timeout_s: float) -> None:
+        self.link = await stack.enter_async_context(_connect(self.url, timeout_s))
+
+    async def prepare(self) -> None:
+        from mavplan.vehicle.flight import standing_note
+
+        link, plan, uav = self.link, self.plan, self.plan.scenario.uav
+        self.mission = _resolve(self.source, link)
+        up = await _prepare(
+            link, self.mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s, plan
+        )
+        self.result.upload = up
+        if up.tracking:
+            self.result.notes.append(up.tracking)
+        say(f"uploaded {up.items} mission items, downloaded and verified")
+        note = await standing_note(link, self.mission)
+        if note:
+            say(f"warning: {note}")
+            self.result.notes.append(note)
+
+    async def start_logging(self, rate_hz: float, tally: FleetTally | None) -> None:
+        watch = WindWatch(self.plan, _fixed_wing_airspeeds(self.plan, self.result.upload))
+        self.logger = asyncio.create_task(
+            record(
+                self.link,
+                self.plan,
+                self.out,
+                stop=self.stop,
+                rate_hz=rate_hz,
+                result=self.result.log,
+                watch=watch,
+                tally=tally,
+            )
+        )
+
+    async def arm(self) -> None:
+        from mavplan.vehicle.flight import arm
+
+        await self._beside_logger(arm(self.link))
+        self.armed = True
+        say(f"armed {self.link.name}")
+
+    async def disarm(self) -> None:
+        from mavsdk.plugins.action import ActionError
+
+        try:
+            await self.link.action.disarm()
+            say("disarmed")
+        except ActionError as exc:
+            say(f"warning: {self.link.name} refused to disarm: {exc.result.name}")
+
+    async def fly(self) -> None:
+        """Take off, run the mission and log it to its end; a failure ends the flight "failed"
+        with its error (said in a fleet, raised by ``fly`` alone)."""
+        from mavplan.vehicle.flight import operate
+
+        try:
+            self.result.end = await self._beside_logger(operate(self.link, self.mission))
+            self.stop.set()
+            await self.logger
+        except MavplanError as exc:
+            self.result.end, self.result.error = "failed", exc
+            if self.vid:
+                say(f"failed in flight: {exc}")
+
+    async def _beside_logger(self, step: Awaitable[T]) -> T:
+        """``step``'s result; LinkError when the logger ends first (its own error, if any)."""
+        task = asyncio.ensure_future(step)
+        try:
+            await asyncio.wait({self.logger, task}, return_when=asyncio.FIRST_COMPLETED)
+            if self.logger.done():
+                self.logger.result()  # raises the logger's LinkError
+                raise LinkError("the telemetry logger stopped before the flight ended")
+            return task.result()
+        finally:
+            await _cancel(task)
+
+    def finish(self) -> None:
+        """After the flight: a fixed wing that did not hold its set speed is warned about."""
+        result, uav = self.result, self.plan.scenario.uav
+        fixed_wing = result.upload is not None and result.upload.vehicle == "fixedwing"
+        if not fixed_wing or not self.plan.scenario.wind.calm:
+            return  # in a planned wind each leg has its own airspeed
+        note = held_speed_note(self.out, uav.v_max_m_s, result.upload.speed.effective_m_s)
+        if note and result.end in ("landed", "loitering"):
+            said = SPEAKER.set(self.vid)
+            say(f"warning: {note}")
+            SPEAKER.reset(said)
+            result.notes.append(note)
+
+
+async def _each(flights: list[_Flight], step: Callable[[_Flight], Awaitable[None]]) -> None:
+    """Run ``step`` for every flight at once, each in its vehicle's name (``SPEAKER``); once all
+    have ended, raise the first error, naming every vehicle that failed (in a fleet)."""
+
+    async def named(f: _Flight) -> None:
+        SPEAKER.set(f.vid)
+        await step(f)
+
+    outcomes = await asyncio.gather(*(named(f) for f in flights), return_exceptions=True)
+    failed = [
+        (f, e) for f, e in zip(flights, outcomes, strict=True) if isinstance(e, BaseException)
+    ]
+    if not failed:
+        return
+    first = failed[0][1]
+    if not isinstance(first, MavplanError) or not failed[0][0].vid:
+        raise first
+    raise type(first)("; ".join(f"{f.vid}: {e}" for f, e in failed)) from None
+
+
+def _fly_at_once(
+    flights: list[_Flight], timeout_s: float, rate_hz: float, tally: FleetTally | None = None
+) -> None:
+    """Fly ``flights`` together in one event loop, phase by phase (``_Flight``): every vehicle
+    connected, then every one prepared, then logged, then armed, then flown. A failure before
+    the flight phase stops all of them (those armed are disarmed) and is raised; Ctrl-C stops
+    them and keeps every log."""
 
     async def main() -> None:
-        async with _connect(url, timeout_s) as link:
-            mission = _resolve(source, link)
-            result.upload = await _prepare(
-                link, mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s, plan
-            )
-            if result.upload.tracking:
-                result.notes.append(result.upload.tracking)
-            say(f"uploaded {result.upload.items} mission items, downloaded and verified")
-            note = await standing_note(link, mission)
-            if note:
-                say(f"warning: {note}")
-                result.notes.append(note)
-            stop = asyncio.Event()
-            watch = WindWatch(plan, _fixed_wing_airspeeds(plan, result.upload))
-            logger = asyncio.create_task(
-                record(link, plan, out, stop=stop, rate_hz=rate_hz, result=result.log, watch=watch)
-            )
-            flight = asyncio.create_task(operate(link, mission))
+        async with contextlib.AsyncExitStack() as stack:
             try:
-                await asyncio.wait({logger, flight}, return_when=asyncio.FIRST_COMPLETED)
-                if logger.done():
-                    logger.result()  # raises the logger's LinkError
-                    raise LinkError("the telemetry logger stopped before the flight ended")
-                result.end = flight.result()
-                stop.set()
-                await logger
+                try:
+                    await _each(flights, lambda f: f.connect(stack, timeout_s))
+                    await _each(flights, _Flight.prepare)
+                    await _each(flights, lambda f: f.start_logging(rate_hz, tally))
+                    await _each(flights, _Flight.arm)
+                except MavplanError as exc:
+                    armed = [f for f in flights if f.armed]
+                    await _each(armed, _Flight.disarm)
+                    if len(flights) == 1:
+                        raise
+                    again = f", {', '.join(f.vid for f in armed)} disarmed again" if armed else ""
+                    raise type(exc)(f"{exc}: no vehicle of the fleet took off{again}") from None
+                await _each(flights, _Flight.fly)
             finally:
-                await _cancel(flight, logger)
+                await _cancel(*(f.logger for f in flights if f.logger is not None))
 
-    with contextlib.suppress(KeyboardInterrupt):
-        asyncio.run(main())
-    fixed_wing = result.upload is not None and result.upload.vehicle == "fixedwing"
-    if fixed_wing and plan.scenario.wind.calm:  # in a planned wind each leg has its own airspeed
-        note = held_speed_note(out, uav.v_max_m_s, result.upload.speed.effective_m_s)
-        if note and result.end != "interrupted":
-            say(f"warning: {note}")
-            result.notes.append(note)
-    return result
+    try:
+        with contextlib.suppress(KeyboardInterrupt):
+            asyncio.run(main())
+    finally:
+        if tally is not None:
+            tally.line.close()
+    for f in flights:
+        f.finish()
 
 
 def _fixed_wing_airspeeds(plan: Plan, upload: UploadResult):
@@ -354,12 +611,14 @@ def log(
 
 
 __all__ = [
+    "FleetResult",
     "FlightResult",
     "Link",
     "LogResult",
     "MissionSource",
     "UploadResult",
     "fly",
+    "fly_fleet",
     "log",
     "mission_file",
     "upload",

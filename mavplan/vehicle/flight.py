@@ -309,11 +309,10 @@ async def standing_note(link: Link, mission: mv.Mission) -> str | None:
 
 
 async def operate(link: Link, mission: mv.Mission) -> str:
-    """Arm, take off (ArduCopter), start the uploaded ``mission`` and wait for its end."""
+    """On an armed vehicle: take off (ArduCopter), start the uploaded ``mission`` and wait for
+    its end."""
     from mavsdk.plugins.mission_raw import MissionRawError
 
-    await arm(link)
-    say(f"armed {link.name}")
     if link.vehicle == "multirotor" and link.firmware == "ardupilot":
         alt = mission.altitude_m
         await take_off(link, alt)

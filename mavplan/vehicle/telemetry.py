@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import json
 import os
 from dataclasses import dataclass, field
@@ -27,7 +28,7 @@ from typing import TYPE_CHECKING, TextIO
 
 from mavplan.errors import InputError, LinkError
 from mavplan.flightlog import FlightSample, wind_of_message
-from mavplan.progress import ProgressLine, say
+from mavplan.progress import SPEAKER, ProgressLine, say
 from mavplan.report import Coverage
 
 if TYPE_CHECKING:
@@ -92,6 +93,31 @@ class LogResult:
     reached_end: bool = False
     wind_notes: list[str] = field(default_factory=list)
     """What the wind check said during the flight (warnings and notes), in order."""
+
+
+class FleetTally:
+    """The disks a fleet's flights enter, counted together (distinct sensors, whichever vehicle
+    entered them) against the fleet's ``planned`` K, and one live line for all of them: each
+    vehicle's state after its id, the bar their mean progress."""
+
+    def __init__(self, planned: int) -> None:
+        self.planned = planned
+        self.entered: set[str] = set()
+        self._states: dict[str, tuple[float, str]] = {}
+        self.line = ProgressLine("fleet")
+
+    def enter(self, sensor_id: str) -> str:
+        """Count ``sensor_id`` in; the running total to say after its entry."""
+        self.entered.add(sensor_id)
+        return f" (fleet {len(self.entered)} of {self.planned})"
+
+    def show(self, vehicle_id: str, fraction: float, text: str) -> None:
+        self._states[vehicle_id] = (fraction, text)
+        fractions = [f for f, _ in self._states.values()]
+        self.line(
+            sum(fractions) / len(fractions),
+            "  ".join(f"{vid}: {t}" for vid, (_, t) in self._states.items()),
+        )
 
 
 class _MissionItem:
@@ -161,11 +187,13 @@ async def record(
     stall_timeout_s: float = STALL_TIMEOUT_S,
     result: LogResult | None = None,
     watch: WindWatch | None = None,
+    tally: FleetTally | None = None,
 ) -> LogResult:
     """Log positions to ``out`` until ``stop`` is set (or the task is cancelled, e.g. by Ctrl-C),
     printing each disk entry of ``plan`` as it happens, and what ``watch`` says of the wind.
     LinkError when the stream stalls. ``result``, when given, is filled in even if the task is
-    cancelled."""
+    cancelled. In a fleet (``tally``, and the vehicle's id as ``progress.SPEAKER``), each entry
+    also gives the fleet's running total, and the live line is the fleet's."""
     from mavsdk.plugins.telemetry import TelemetryError
 
     log = FlightLog(out)
@@ -183,8 +211,10 @@ async def record(
     stream = link.mavlink_direct.subscribe_message("GLOBAL_POSITION_INT")
     stopped = asyncio.ensure_future((stop or asyncio.Event()).wait())
     nxt: asyncio.Future | None = None
+    who = SPEAKER.get()
     try:
-        with ProgressLine("flight") as bar:
+        with ProgressLine("flight") if tally is None else contextlib.nullcontext() as line:
+            bar = line if tally is None else functools.partial(tally.show, who)
             while True:
                 nxt = asyncio.ensure_future(anext(stream))
                 done, _ = await asyncio.wait(
@@ -206,7 +236,9 @@ async def record(
                 x, y = frame.to_enu(sample.lat_deg, sample.lon_deg)
                 for sid, t in coverage.update(sample.t_s, float(x), float(y)):
                     tag = "" if sid in plan.visited else " (not planned)"
-                    say(f"entered SN {sid} at t={t:.1f} s — {len(coverage.entries)}/{plan.k}{tag}")
+                    total = "" if tally is None else tally.enter(sid)
+                    n = len(coverage.entries)
+                    say(f"entered SN {sid} at t={t:.1f} s — {n}/{plan.k}{tag}{total}")
                 departed = coverage.t_departure is not None and not coverage.done
                 if watch is not None and departed:
                     since = coverage.since_departure(sample.t_s)
