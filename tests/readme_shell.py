@@ -7,8 +7,10 @@ copy of that root (the repository's files linked in, its outputs kept apart), wi
 
 - ``# terminal 1 ...``: the vehicle. It runs in the background, is waited for until it says it
   is up (the launchers' ``ready`` line, the built-in vehicle's first line), and runs until the
-  next vehicle starts or the shell closes; it is then stopped as a user stops it, by a Ctrl-C
-  (SIGINT) to its process group.
+  next vehicle in terminal 1 starts or the shell closes; it is then stopped as a user stops it,
+  by a Ctrl-C (SIGINT) to its process group.
+- ``# terminal N: vehicle ...`` (N > 1): one more vehicle of a fleet, beside those running, started
+  and stopped as the one in terminal 1.
 - ``... Ctrl-C ...``: a command that runs until the user stops it (``mavplan log``). It runs
   until it says that it is running (its line naming Ctrl-C), a few seconds more, and is then
   interrupted; it must exit 0.
@@ -63,13 +65,18 @@ class Command:
         return f"README.md:{self.line}"
 
     @property
+    def beside(self) -> bool:
+        """A vehicle that starts beside those running (a fleet's, not in terminal 1)."""
+        return not re.search(r"\bterminal 1\b", self.comment)
+
+    @property
     def kind(self) -> str:
         """ "vehicle", "interrupted", "example", "make" or "run" (see the module docstring)."""
         if self.comment.lower().startswith("example"):
             return "example"
         if re.match(r"make\s", self.text):
             return "make"
-        if re.search(r"\bterminal 1\b", self.comment):
+        if re.search(r"\bterminal (1\b|\d+: vehicle\b)", self.comment):
             return "vehicle"
         if "Ctrl-C" in self.comment:
             return "interrupted"
@@ -157,7 +164,7 @@ class Shell:
             "PATH": f"{bin_dir}{os.pathsep}{base.get('PATH', '')}",
             "PYTHONPATH": os.pathsep.join(python_path),
         }
-        self.vehicle: subprocess.Popen | None = None
+        self.vehicles: list[subprocess.Popen] = []
         self.outputs: dict[str, str] = {}
         """The output of each command run, by the name it was run under."""
         self._logs = work / ".logs"
@@ -211,25 +218,26 @@ class Shell:
         assert code == 0, f"{text!r} exited {code} after Ctrl-C:\n{_tail(log)}"
         return self.outputs[name]
 
-    def start_vehicle(self, text: str, name: str = "vehicle") -> str:
-        """Stop the running vehicle, start ``text`` in the background, and wait until it says it
-        is up; its output so far."""
-        self.stop_vehicle()
-        self.vehicle, log = self._start(text, name)
+    def start_vehicle(self, text: str, name: str = "vehicle", beside: bool = False) -> str:
+        """Start ``text`` in the background, after stopping the running vehicles unless it runs
+        ``beside`` them (a fleet's), and wait until it says it is up; its output so far."""
+        if not beside:
+            self.stop_vehicle()
+        vehicle, log = self._start(text, name)
+        self.vehicles.append(vehicle)
         deadline = time.monotonic() + READY_TIMEOUT_S
         while not VEHICLE_READY.search(log.read_text()):
-            if self.vehicle.poll() is not None or time.monotonic() > deadline:
-                code = self.vehicle.poll()
+            if vehicle.poll() is not None or time.monotonic() > deadline:
+                code = vehicle.poll()
                 self.stop_vehicle()
                 raise AssertionError(f"{text!r} never said it was up (exit {code}):\n{_tail(log)}")
             time.sleep(0.1)
         return log.read_text()
 
     def stop_vehicle(self) -> None:
-        """Ctrl-C the background vehicle, if one runs."""
-        if self.vehicle is not None:
-            _stop(self.vehicle)
-            self.vehicle = None
+        """Ctrl-C the background vehicles, if any run."""
+        while self.vehicles:
+            _stop(self.vehicles.pop())
 
 
 def _stop(process: subprocess.Popen) -> int:

@@ -106,7 +106,7 @@ def test_readme_command(shell: Shell, command: Command) -> None:
         for recipe in make_recipe(command.text.split()[1]):
             shell.run(recipe, command.where)
     elif command.kind == "vehicle":
-        shell.start_vehicle(text, command.where)
+        shell.start_vehicle(text, command.where, beside=command.beside)
     elif command.kind == "interrupted":
         # a PX4 SITL of another test would be heard on 14550 too (and taken for the vehicle)
         with sitl.gcs_port(exclusive=True) if GCS_URL in text else contextlib.nullcontext():

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -66,6 +67,16 @@ def _set_message_timeout(mavsdk: Any, timeout_s: float) -> None:
     set_timeout(handle, timeout_s)
 
 
+@functools.cache
+def _quiet_mavsdk() -> None:
+    """Give MAVSDK ``_quiet_mavsdk_log`` as its log callback, once per process: each
+    ``log_subscribe`` frees the callback before it, which another link's MAVSDK thread may be
+    calling at that moment (a fleet's second link crashed the process so, 1 run in 6)."""
+    from mavsdk import log_subscribe
+
+    log_subscribe(_quiet_mavsdk_log)
+
+
 def _quiet_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> bool:
     """MAVSDK log callback: keep warnings and errors, drop its debug and info chatter (and the
     error a UDP connection logs when it is closed while receiving)."""
@@ -94,10 +105,9 @@ class Link:
         self.system: Any = None
 
     async def __aenter__(self) -> Link:
-        from mavsdk import log_subscribe
         from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError
 
-        log_subscribe(_quiet_mavsdk_log)
+        _quiet_mavsdk()
         config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
         self._mavsdk = Mavsdk(config)
         try:
