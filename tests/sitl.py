@@ -73,13 +73,29 @@ def _free(kind: int, port: int) -> bool:
     return True
 
 
+def _instance_lock(family: str, instance: int) -> Path:
+    """The lock file a test holds while it runs ``family``'s ("px4", "ardupilot") instance."""
+    return Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
+
+
+@contextlib.contextmanager
+def holding_instances(family: str, instances: Sequence[int]) -> Iterator[None]:
+    """Hold ``family``'s SITL ``instances`` (waiting for each) while the block runs: a test
+    whose own vehicles use their ports (the README's fleet of built-in vehicles on PX4's
+    14540+N) keeps every SITL test off them."""
+    with contextlib.ExitStack() as stack:
+        for instance in instances:
+            fh = stack.enter_context(_instance_lock(family, instance).open("w"))
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
+
+
 @contextlib.contextmanager
 def _instance(name: str) -> Iterator[int]:
     """An instance number (1..99) held for us alone, with all its ports free."""
     family = "px4" if name.startswith("px4") else "ardupilot"
     for instance in range(1, 100):
-        lock = Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
-        fh = lock.open("w")
+        fh = _instance_lock(family, instance).open("w")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

@@ -32,9 +32,13 @@ SITL_RUN_ENV = "MAVPLAN_README_SITL"
 SITL_BUILDS = {"PX4_AUTOPILOT_DIR": "px4", "ARDUPILOT_DIR": "arducopter"}
 """The environment variable a README command sets to a SITL tree -> the build (tests/sitl.py)."""
 GCS_URL = "udpin://0.0.0.0:14550"
-PORTS = (14540, 14550)
-"""The udp ports the README's commands listen on: fly's default and a second ground station's
-(ArduPilot SITL's tcp 5760, a server's, is its launcher's to bind, and says so when it cannot)."""
+FLEET_INSTANCES = (1, 2, 3)
+"""The ``--instance`` numbers of the README's fleet of built-in vehicles: PX4 SITL's instances
+1-3 send to the same udp ports (14541-14543), so the README run holds their locks."""
+PORTS = (14540, 14550, *(14540 + i for i in FLEET_INSTANCES))
+"""The udp ports the README's commands listen on: fly's default, a second ground station's and
+the fleet's (ArduPilot SITL's tcp 5760, a server's, is its launcher's to bind, and says so when
+it cannot)."""
 HEARD_S = 2.5
 """Wall seconds udp 14540 is listened to for another vehicle (a heartbeat a second) before."""
 
@@ -75,10 +79,14 @@ def _param(command: Command):
 
 @pytest.fixture(scope="module")
 def shell() -> Iterator[Shell]:
-    """One terminal for the whole README, holding its ports; the vehicle stopped at the end."""
+    """One terminal for the whole README, holding its ports (and the PX4 SITL instances that
+    share them); the vehicles stopped at the end."""
     lock = Path(tempfile.gettempdir()) / "mavplan-readme.lock"
-    with lock.open("w") as held, tempfile.TemporaryDirectory(prefix="readme-") as tmp:
+    with contextlib.ExitStack() as stack:
+        held = stack.enter_context(lock.open("w"))
         fcntl.flock(held, fcntl.LOCK_EX)  # another README run on this machine: wait for it
+        stack.enter_context(sitl.holding_instances("px4", FLEET_INSTANCES))
+        tmp = stack.enter_context(tempfile.TemporaryDirectory(prefix="readme-"))
         busy = [str(p) for p in PORTS if not sitl._free(socket.SOCK_DGRAM, p)]
         assert not busy, f"the README's udp ports are in use on this machine: {', '.join(busy)}"
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
