@@ -10,6 +10,8 @@ origin, times seconds (README.md, "Python", has an example the test suite runs):
     write_mission_files(mission, folder, plan)               -> mission.plan, .waypoints, ...
     read_flight(path)                                        -> Track (.jsonl, .tlog, .BIN, .ulg)
     analyse_flight(track, plan), write_report(track, plan, folder) -> the report document
+    analyse_fleet_flights(tracks, fleet), write_fleet_report(tracks, fleet, folder)
+                                                             -> the fleet's (tracks: id -> Track)
 
 Every name is imported on first use (PEP 562), so ``import mavplan`` loads no numerical
 library: the command line starts through this module too.
@@ -37,6 +39,8 @@ _FACE = {
     "read_flight": ("mavplan.flightlog", "read_flight"),
     "analyse_flight": ("mavplan.report", "analyse"),
     "write_report": ("mavplan.report", "write_report"),
+    "analyse_fleet_flights": ("mavplan.fleetreport", "analyse_fleet"),
+    "write_fleet_report": ("mavplan.fleetreport", "write_fleet_report"),
     "Scenario": ("mavplan.scenario", "Scenario"),
     "Plan": ("mavplan.planning.result", "Plan"),
     "FleetPlan": ("mavplan.planning.fleet", "FleetPlan"),

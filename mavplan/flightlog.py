@@ -22,7 +22,14 @@ estimate. An estimate of exactly zero is none: ArduPilot reports 0 while its EKF
 wind (on the ground, and always on a copter without drag fusion, EK3_DRAG_BCOEF_X/Y = 0).
 
 Times are the vehicle's own boot clock in seconds (``GLOBAL_POSITION_INT.time_boot_ms``;
-``TimeUS``, ``timestamp`` in µs), so a sped-up simulator gives vehicle time. An on-board log that
+``TimeUS``, ``timestamp`` in µs), so a sped-up simulator gives vehicle time. Beside it, each
+sample carries UTC where the log knows it (``utc_s``, UNIX seconds), the clock on which logs of
+vehicles flying at once are put side by side: when a ground station received it (our JSONL: the
+logger's clock; a .tlog: the time stamp before each message) or the autopilot's GPS time
+(ArduPilot's ``GPS`` GWk, GMS of the first receiver once it has a fix; PX4's
+``vehicle_gps_position.time_utc_usec``, 0 without a fix and in SIH). A simulator's GPS time
+runs at its speedup from its start, so only the ground's clock lines up sped-up vehicles.
+An on-board log that
 stops while the vehicle is still armed (a truncated file, or damage the reader cannot pass) or
 that has a hole in its position samples (damage the reader skipped) is read as far as it goes,
 with a warning in ``Track.warnings`` that says where. A message the damage begins inside is read
@@ -59,6 +66,13 @@ MAV_CMD_NAV_LAST = 95
 PX4_ARMING_STATE_ARMED = 2
 """vehicle_status.arming_state when armed."""
 
+GPS_EPOCH_UNIX_S = 315_964_800
+"""The GPS epoch (1980-01-06 00:00 UTC) in UNIX seconds."""
+GPS_UTC_LEAP_S = 18
+"""Seconds GPS time runs ahead of UTC (since 2017-01-01), as pymavlink's DFReader takes it."""
+GPS_FIX_3D = 3
+"""ArduPilot's GPS.Status from a 3D fix on (the GPS week and time are valid)."""
+
 
 def estimate(east_m_s: float, north_m_s: float) -> Wind | None:
     """The wind estimate whose air moves at (east, north) m/s; None when the autopilot estimates
@@ -91,7 +105,8 @@ class FlightSample:
     ``t_s`` is vehicle time (s), ``rel_alt_m`` the altitude above home (m), ``ground_speed_m_s``
     the horizontal speed (m/s) and ``item`` the current mission item (None when unknown). With
     a wind estimate (see module doc): its speed (m/s), the compass direction it blows from (°)
-    and the airspeed it implies (m/s); all three None without one.
+    and the airspeed it implies (m/s); all three None without one. ``utc_s``: UTC of the sample
+    (UNIX seconds, see module doc), None where the log gives none.
     """
 
     t_s: float
@@ -103,6 +118,7 @@ class FlightSample:
     wind_speed_m_s: float | None = None
     wind_from_deg: float | None = None
     airspeed_m_s: float | None = None
+    utc_s: float | None = None
 
     @property
     def wind(self) -> Wind | None:
@@ -112,11 +128,14 @@ class FlightSample:
         return Wind(self.wind_speed_m_s, self.wind_from_deg)
 
     def to_json(self) -> str:
-        """The sample as one JSON line (no newline); without wind fields when it has none."""
+        """The sample as one JSON line (no newline); without wind fields or ``utc_s`` when it
+        has none."""
         doc = asdict(self)
         if self.wind is None:
             for k in WIND_FIELDS:
                 del doc[k]
+        if self.utc_s is None:
+            del doc["utc_s"]
         return json.dumps(doc, allow_nan=False, separators=(",", ":"))
 
     @classmethod
@@ -136,7 +155,7 @@ class FlightSample:
         unknown = [k for k in doc if k not in names]
         if unknown:
             raise ValueError(f"unknown field {unknown[0]!r} (a sample has {', '.join(names)})")
-        for k in required + [k for k in WIND_FIELDS if doc.get(k) is not None]:
+        for k in required + [k for k in (*WIND_FIELDS, "utc_s") if doc.get(k) is not None]:
             if not (is_number(doc[k]) and math.isfinite(doc[k])):
                 raise ValueError(f"{k} must be a finite number, got {json.dumps(doc[k])}")
         item = doc.get("item")
@@ -157,6 +176,7 @@ class FlightSample:
         velocity_en_m_s: tuple[float, float],
         item: int | None,
         wind: Wind | None,
+        utc_s: float | None = None,
     ) -> FlightSample:
         """A sample from the horizontal ground velocity (east, north) m/s and the wind estimate
         (or None) at that time: its ground speed and the airspeed the two imply."""
@@ -169,14 +189,14 @@ class FlightSample:
                 "wind_from_deg": round(float(wind.from_deg), 2),
                 "airspeed_m_s": round(math.hypot(e - we, n - wn), 3),
             }
-        return cls(t_s, lat_deg, lon_deg, rel_alt_m, math.hypot(e, n), item, **extra)
+        return cls(t_s, lat_deg, lon_deg, rel_alt_m, math.hypot(e, n), item, **extra, utc_s=utc_s)
 
     @classmethod
     def from_global_position_int(
-        cls, msg: Any, item: int | None, wind: Wind | None = None
+        cls, msg: Any, item: int | None, wind: Wind | None = None, utc_s: float | None = None
     ) -> FlightSample:
-        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields) and the
-        latest wind estimate (None: none yet)."""
+        """From a GLOBAL_POSITION_INT message (pymavlink object or a dict of its fields), the
+        latest wind estimate (None: none yet) and when it was received (UNIX s, or None)."""
         get = msg.get if isinstance(msg, dict) else lambda k: getattr(msg, k)
         return cls.at(
             get("time_boot_ms") / 1000.0,
@@ -186,6 +206,7 @@ class FlightSample:
             (get("vy") / 100.0, get("vx") / 100.0),
             item,
             wind,
+            utc_s,
         )
 
 
@@ -205,6 +226,8 @@ class Track:
     NaN rows where the log has none."""
     airspeed_m_s: np.ndarray
     """The airspeed the estimate implies per sample (m/s), NaN where there is none."""
+    utc_s: np.ndarray
+    """UTC per sample, UNIX seconds (see module doc), NaN where the log gives none."""
     source: str = ""
     format: str = "jsonl"
     warnings: tuple[str, ...] = ()
@@ -228,6 +251,7 @@ class Track:
         winds = [s.wind for s in kept]
         wind = np.array([[math.nan] * 2 if w is None else w.velocity_m_s for w in winds], float)
         airspeed = np.array([math.nan if s.airspeed_m_s is None else s.airspeed_m_s for s in kept])
+        utc = np.array([math.nan if s.utc_s is None else s.utc_s for s in kept], float)
         return cls(
             col("t_s"),
             col("lat_deg"),
@@ -237,6 +261,7 @@ class Track:
             items,
             wind.reshape(-1, 2),
             airspeed,
+            utc,
             source,
             fmt,
         )
@@ -276,7 +301,7 @@ def read_jsonl(path: str | Path) -> Track:
 
 def read_tlog(path: str | Path) -> Track:
     """Read GLOBAL_POSITION_INT (with MISSION_CURRENT for the item, WIND or WIND_COV for the
-    wind estimate) from a MAVLink .tlog.
+    wind estimate, the log's time stamp for its UTC) from a MAVLink .tlog.
 
     Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
     also holds a ground station's own traffic or a second vehicle is read for one vehicle.
@@ -310,7 +335,9 @@ def read_tlog(path: str | Path) -> Track:
             if source is None:
                 source = sender
             if sender == source:
-                samples.append(FlightSample.from_global_position_int(msg, item, wind))
+                samples.append(
+                    FlightSample.from_global_position_int(msg, item, wind, msg._timestamp)
+                )
     finally:
         mlog.close()
     return Track.from_samples(samples, str(path), "tlog")
@@ -398,7 +425,8 @@ def read_dataflash(path: str | Path) -> Track:
     armed, primary, item = True, 0, None
     velocity: tuple[float, float] | None = None
     wind: Wind | None = None
-    kinds = ["POS", "XKF1", "XKF2", "XKF4", "MISE", "ARM"]
+    utc_offset_s: float | None = None  # UTC − TimeUS of the latest GPS fix
+    kinds = ["POS", "XKF1", "XKF2", "XKF4", "MISE", "ARM", "GPS"]
     with _quiet():
         try:
             log = DFReader.DFReader_binary(str(path))
@@ -419,10 +447,15 @@ def read_dataflash(path: str | Path) -> Track:
                     item = int(msg.CNum)
                 elif kind == "ARM":
                     armed = bool(msg.ArmState)
+                elif kind == "GPS" and getattr(msg, "I", 0) == 0 and msg.Status >= GPS_FIX_3D:
+                    gps_s = GPS_EPOCH_UNIX_S + 604_800 * msg.GWk + msg.GMS / 1e3 - GPS_UTC_LEAP_S
+                    utc_offset_s = gps_s - msg.TimeUS / 1e6
                 elif kind == "POS" and velocity is not None:
+                    t = msg.TimeUS / 1e6
+                    utc = None if utc_offset_s is None else t + utc_offset_s
                     samples.append(
                         FlightSample.at(
-                            msg.TimeUS / 1e6, msg.Lat, msg.Lng, msg.RelHomeAlt, velocity, item, wind
+                            t, msg.Lat, msg.Lng, msg.RelHomeAlt, velocity, item, wind, utc
                         )
                     )
         finally:
@@ -442,6 +475,22 @@ def _latest(log: Any, topic: str, field: str, t_us: np.ndarray, default: float) 
     return np.where(i >= 0, data[field][np.maximum(i, 0)], default)
 
 
+def _utc_offset_s(log: Any, t_us: np.ndarray) -> np.ndarray:
+    """UTC − boot time (s) of the latest ``vehicle_gps_position`` with a UTC time at or before
+    each time (µs); NaN before the first and in a log without one."""
+    gps = next(
+        (d.data for d in log.data_list if d.name == "vehicle_gps_position" and d.multi_id == 0),
+        None,
+    )
+    if gps is None or not (gps["time_utc_usec"] > 0).any():
+        return np.full(len(t_us), math.nan)
+    known = gps["time_utc_usec"] > 0
+    stamp = gps["timestamp"][known]
+    offset = (gps["time_utc_usec"][known].astype(float) - stamp.astype(float)) / 1e6
+    i = np.searchsorted(stamp, t_us, side="right") - 1
+    return np.where(i >= 0, offset[np.maximum(i, 0)], math.nan)
+
+
 def read_ulog(path: str | Path) -> Track:
     """Read a PX4 ULog (.ulg) with pyulog (see module doc). InputError when it is not a ULog or
     holds no position."""
@@ -455,6 +504,7 @@ def read_ulog(path: str | Path) -> Track:
         "mission_result",
         "vehicle_status",
         "wind",
+        "vehicle_gps_position",
     ]
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # pyulog prints what it skips
@@ -471,6 +521,7 @@ def read_ulog(path: str | Path) -> Track:
     home_z = _latest(log, "home_position", "z", t, 0.0)
     item = _latest(log, "mission_result", "seq_current", t, -1)
     wn, we = (_latest(log, "wind", f, t, math.nan) for f in ("windspeed_north", "windspeed_east"))
+    utc = t / 1e6 + _utc_offset_s(log, t)
     samples = [
         FlightSample.at(
             t[k] / 1e6,
@@ -480,6 +531,7 @@ def read_ulog(path: str | Path) -> Track:
             (vy[k], vx[k]),
             None if item[k] < 0 else int(item[k]),
             estimate(we[k], wn[k]),
+            float(utc[k]) if math.isfinite(utc[k]) else None,
         )
         for k in np.flatnonzero(np.isfinite(z)).tolist()
     ]

@@ -176,6 +176,47 @@ def save_fleet_figure(fleet: FleetPlan, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
+def save_fleet_report_figure(
+    fleet: FleetPlan,
+    flown_xy: Mapping[str, ArrayLike],
+    report: Mapping[str, Any],
+    path: str | Path,
+) -> Path:
+    """A fleet's flights over its plan: disks (sensors filled when any vehicle entered them),
+    the missed disks outlined in red, and each route's planned path (broad, pale) and flown
+    track (``flown_xy``: route id → ENU m; none for a route not flown) in that route's colour,
+    as ``save_fleet_figure`` draws the plan."""
+    from matplotlib.patches import Circle
+
+    sc = fleet.scenario
+    fig = new_figure(6.4, 6.4)
+    ax = fig.subplots()
+    draw_scenario(ax, sc, report["flown"])
+    for sid in report["missed"]:
+        i = sc.ids.index(sid)
+        ax.add_patch(Circle(tuple(sc.centers[i]), sc.radii[i], fill=False, ec="tab:red", lw=1.2))
+    for i, (vid, route, section) in enumerate(
+        zip(fleet.ids, fleet.routes, report["routes"], strict=True)
+    ):
+        colour = f"C{i % 10}"
+        draw_path(ax, route.waypoints_m, color=colour, lw=3.5, alpha=0.3)
+        ax.plot(*route.scenario.start, marker="^", ms=7, color=colour, ls="none", zorder=4)
+        ax.plot(*route.scenario.end, marker="s", ms=6, color=colour, ls="none", zorder=4)
+        if vid in flown_xy:
+            label = f"{vid}: K = {section['k_flown']} of {section['k_planned']}"
+            draw_path(ax, flown_xy[vid], color=colour, lw=1.0, label=label)
+        else:
+            ax.plot([], [], color=colour, ls=":", label=f"{vid}: not flown")
+    gap = report["min_separation_m"]
+    ax.set_title(
+        f"fleet flown: K = {report['k_flown']} of {report['k_planned']} planned ({sc.n} SNs)"
+        + ("" if gap is None else f", closest {gap:.0f} m apart"),
+        fontsize=9,
+    )
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=7, frameon=False)
+    return save_figure(fig, path)
+
+
 def save_trajectories_figure(plans: Sequence[Plan], path: str | Path, title: str) -> Path:
     """Several plans of one scenario side by side (the paper's Fig. 2)."""
     fig = new_figure(4.6 * len(plans), 4.8)

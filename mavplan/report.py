@@ -43,7 +43,7 @@ import numpy as np
 
 from mavplan import geometry
 from mavplan.flightlog import Track
-from mavplan.planning.result import Plan
+from mavplan.planning.result import Collected, Plan
 from mavplan.wind import Wind
 
 STATION_RADIUS_M = 3.0
@@ -139,9 +139,10 @@ def track_enu(track: Track, plan: Plan) -> np.ndarray:
     return np.column_stack([x, y])
 
 
-def _mse_of(plan: Plan, ids: list[str]) -> float | None:
-    """The plan's MSE rule (eq. 2 or its weighted form) applied to another visited set."""
-    value = replace(plan, visited=tuple(ids)).mse
+def mse_of(plan: Collected, ids: list[str]) -> float | None:
+    """The MSE of eq. (2) of the plan's (or fleet's) scenario over the sensors ``ids``; None
+    for none collected."""
+    value = plan.scenario.mse(ids)
     return None if math.isinf(value) else value
 
 
@@ -186,17 +187,22 @@ def first_pass_s(t_s: np.ndarray, xy: np.ndarray, point: np.ndarray) -> float | 
     return float(t_s[i] + (t_s[i + 1] - t_s[i]) * u[i])
 
 
+def follow(track: Track, plan: Plan, xy: np.ndarray) -> tuple[Coverage, int]:
+    """``track`` (ENU positions ``xy``) fed to a Coverage of ``plan`` up to its arrival: the
+    Coverage and the index of the last sample it judged."""
+    cov = Coverage(plan)
+    for i, (t, p) in enumerate(zip(track.t_s.tolist(), xy, strict=True)):
+        cov.update(t, p[0], p[1])
+        if cov.done:
+            return cov, i
+    return cov, len(track) - 1
+
+
 def analyse(track: Track, plan: Plan) -> dict[str, Any]:
     """The report.json document for ``track`` flown against ``plan`` (see module docstring)."""
     sc = plan.scenario
     xy = track_enu(track, plan)
-    cov = Coverage(plan)
-    last = len(track) - 1
-    for i, (t, p) in enumerate(zip(track.t_s.tolist(), xy, strict=True)):
-        cov.update(t, p[0], p[1])
-        if cov.done:
-            last = i
-            break
+    cov, last = follow(track, plan, xy)
     t_dep = cov.t_departure if cov.t_departure is not None else float(track.t_s[0])
     first = int(np.searchsorted(track.t_s, t_dep))
     t_legs = None
@@ -242,8 +248,8 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         "missed_by_m": {sid: round(float(g), 3) for sid, g in zip(missed, gaps, strict=True)},
         "extra": [sid for sid in flown if sid not in set(planned)],
         "entries": {sid: round(cov.entries[sid], 3) for sid in flown},
-        "mse_planned": _mse_of(plan, planned),
-        "mse": _mse_of(plan, flown),
+        "mse_planned": mse_of(plan, planned),
+        "mse": mse_of(plan, flown),
         "max_ground_speed_m_s": round(max_speed, 3),
         "mean_ground_speed_m_s": (
             round(flown_len / flight_time, 3) if departed and flight_time > 0 else None
@@ -385,30 +391,38 @@ def _html(report: dict[str, Any], png: bytes) -> str:
         ("log", f"{r['source']} ({r['format']}, {r['samples']} samples)"),
         *(("warning", w) for w in r["warnings"]),
     ]
-    table = "\n".join(
-        f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in rows
-    )
     entries = "\n".join(
         f"<tr><td>{html.escape(s)}</td><td>{t:.1f}</td></tr>" for s, t in r["entries"].items()
     )
+    return html_page(
+        f"Flight report: {r['scenario']}",
+        "planned and flown paths over the sensor disks",
+        png,
+        f"<table>\n{html_rows(rows)}\n</table>\n<h2>Entry times (s after departure)</h2>\n"
+        f"<table><tr><th>SN</th><th>t / s</th></tr>\n{entries}\n</table>\n",
+    )
+
+
+def html_rows(rows: list[tuple[str, str]]) -> str:
+    """Table rows of (heading, text) pairs, escaped."""
+    return "\n".join(
+        f"<tr><th>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in rows
+    )
+
+
+def html_page(heading: str, alt: str, png: bytes, body: str) -> str:
+    """A self-contained report page: ``heading`` (also the title, after "mavplan"), the figure
+    ``png`` described by ``alt``, then the HTML ``body``."""
     img = base64.b64encode(png).decode("ascii")
+    title = html.escape(heading[0].lower() + heading[1:])
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>mavplan flight report: {
-        html.escape(r["scenario"])
-    }</title>
+<html lang="en"><head><meta charset="utf-8"><title>mavplan {title}</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:1em auto}}
 table{{border-collapse:collapse}}th,td{{border:1px solid #ccc;padding:.2em .6em;text-align:left}}
 img{{max-width:100%}}</style></head><body>
-<h1>Flight report: {html.escape(r["scenario"])}</h1>
-<img alt="planned and flown paths over the sensor disks" src="data:image/png;base64,{img}">
-<table>
-{table}
-</table>
-<h2>Entry times (s after departure)</h2>
-<table><tr><th>SN</th><th>t / s</th></tr>
-{entries}
-</table>
-</body></html>
+<h1>{html.escape(heading)}</h1>
+<img alt="{html.escape(alt)}" src="data:image/png;base64,{img}">
+{body}</body></html>
 """
 
 

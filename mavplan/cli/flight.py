@@ -180,14 +180,71 @@ def cmd_log(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from mavplan import flightlog, report
-    from mavplan.planning import load_plan
+    from mavplan.planning import FleetPlan, load_any_plan
 
-    plan = load_plan(args.plan)
-    doc = report.write_report(flightlog.read_flight(args.flight), plan, args.output)
-    print(report.summary(doc))
+    plan = load_any_plan(args.plan)
     out = Path(args.output)
+    if isinstance(plan, FleetPlan):
+        from mavplan import fleetreport
+
+        logs = fleet_logs(plan.ids, args.flight, args.flights or [])
+        tracks = {vid: flightlog.read_flight(path) for vid, path in logs.items()}
+        print(fleetreport.fleet_summary(fleetreport.write_fleet_report(tracks, plan, out)))
+    else:
+        if args.flights:
+            raise InputError(
+                f"--flight ID=PATH ties a log to a route of a fleet plan; {args.plan} is one "
+                "vehicle's: give its log alone"
+            )
+        if len(args.flight) != 1:
+            raise InputError(
+                f"{args.plan} is one vehicle's plan: give one flight log, got {len(args.flight)}"
+            )
+        doc = report.write_report(flightlog.read_flight(args.flight[0]), plan, out)
+        print(report.summary(doc))
     print(f"wrote      {out / 'report.json'}, {out / 'report.png'}, {out / 'report.html'}")
     return 0
+
+
+def fleet_logs(ids: tuple[str, ...], listed: list[str], named: list[str]) -> dict[str, str]:
+    """Each route's log (route id → path) from ``listed`` (one per route, in the fleet's order)
+    or ``named`` (``ID=PATH``; a route left out is not flown), not both. InputError for an
+    unknown id, a route or a log given twice, or a list of the wrong length."""
+    order = ", ".join(ids)
+    if listed and named:
+        raise InputError("give the logs in the fleet's order or as --flight ID=PATH, not both")
+    if listed:
+        if len(listed) != len(ids):
+            raise InputError(
+                f"the fleet's {len(ids)} routes ({order}) take {len(ids)} logs in that order, got "
+                f"{len(listed)}; name each with --flight ID=PATH to leave a route out"
+            )
+        pairs = list(zip(ids, listed, strict=True))
+    elif named:
+        pairs = []
+        for text in named:
+            vid, eq, path = text.partition("=")
+            if not (eq and vid and path):
+                raise InputError(f"--flight {text!r}: expected ID=PATH, one of the routes {order}")
+            if vid not in ids:
+                raise InputError(f"--flight {text!r}: no route {vid!r} in the fleet ({order})")
+            pairs.append((vid, path))
+    else:
+        raise InputError(
+            f"give each route's log: --flight ID=PATH (repeated) or one log per route in the "
+            f"fleet's order ({order})"
+        )
+    logs: dict[str, str] = {}
+    for vid, path in pairs:
+        if vid in logs:
+            raise InputError(f"route {vid!r} is given two logs: {logs[vid]} and {path}")
+        twice = next(
+            (v for v, p in logs.items() if Path(p).resolve() == Path(path).resolve()), None
+        )
+        if twice is not None:
+            raise InputError(f"{path} is given as the log of routes {twice!r} and {vid!r}")
+        logs[vid] = path
+    return logs
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -332,16 +389,28 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 
     rep = sub.add_parser(
         "report",
-        help="coverage report of a flight log",
+        help="coverage report of a flight log, or of a fleet's logs",
         description="The coverage report of a flight log against its plan: report.json, "
-        "report.png and report.html.",
+        "report.png and report.html. With a fleet's plan.json, one report of all its routes: "
+        "each route's log given as --flight ID=PATH (a route without one is reported as not "
+        "flown), or one log per route in the fleet's order.",
     )
     rep.add_argument(
         "flight",
+        nargs="*",
+        metavar="LOG",
         help="flight log: our .jsonl, a MAVLink .tlog (QGC, MAVProxy), or the autopilot's own "
-        "log (ArduPilot .BIN, PX4 .ulg)",
+        "log (ArduPilot .BIN, PX4 .ulg); for a fleet, one per route in the fleet's order",
     )
-    rep.add_argument("--plan", required=True, help="plan.json of the mission flown")
+    rep.add_argument(
+        "--flight",
+        dest="flights",
+        action="append",
+        metavar="ID=PATH",
+        help="a fleet route's log (repeated, any format); a route left out is reported as not "
+        "flown",
+    )
+    rep.add_argument("--plan", required=True, help="plan.json of the mission or fleet flown")
     rep.add_argument("-o", "--output", default="out/report", help="output directory")
     rep.set_defaults(func=cmd_report)
 

@@ -30,7 +30,7 @@ from dataclasses import replace
 from typing import Any
 
 from mavplan.errors import InputError
-from mavplan.planning.fleet import FleetPlan, load_fleet_plan, plan_fleet
+from mavplan.planning.fleet import FleetPlan, load_any_plan, load_fleet_plan, plan_fleet
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, load_plan
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
@@ -216,6 +216,7 @@ __all__ = [
     "Progress",
     "finish_dubins_plan",
     "finish_plan",
+    "load_any_plan",
     "load_fleet_plan",
     "load_plan",
     "plan",

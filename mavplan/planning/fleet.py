@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from mavplan.errors import InputError, PlannerBugError
-from mavplan.planning.result import Collected, Plan, plan_from_dict
+from mavplan.planning.result import Collected, Plan, load_plan, plan_from_dict
 from mavplan.scenario import Scenario, from_dict
 
 LAYER_M = 10.0
@@ -155,18 +155,26 @@ def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str
         for b in range(a + 1, len(routes)):
             ta, tb = (_vertex_times(routes[i]) for i in (a, b))
             t = np.union1d(ta, tb)
-            d = timed_positions(routes[a], t) - timed_positions(routes[b], t)
-            d0, d1 = d[:-1], d[1:]
-            v = d1 - d0
-            vv = np.einsum("ij,ij->i", v, v)
-            s = np.clip(-np.einsum("ij,ij->i", d0, v) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
-            closest = np.hypot(*(d0 + s[:, None] * v).T) if len(v) else np.hypot(*d.T)
-            j = int(np.argmin(closest))
-            gap = float(closest[j])
+            gap, at = closest_approach(
+                t, timed_positions(routes[a], t) - timed_positions(routes[b], t)
+            )
             if gap < best[0]:
-                at = float(t[j] + s[j] * (t[j + 1] - t[j])) if len(v) else 0.0
                 best = (gap, (ids[a], ids[b]), at)
     return best
+
+
+def closest_approach(t_s: np.ndarray, d_m: np.ndarray) -> tuple[float, float]:
+    """The smallest length (m) of a horizontal offset ``d_m`` (len(t_s), 2) between two
+    vehicles, given at the increasing times ``t_s`` (s) and linear between them, and its time."""
+    d0, d1 = d_m[:-1], d_m[1:]
+    v = d1 - d0
+    vv = np.einsum("ij,ij->i", v, v)
+    s = np.clip(-np.einsum("ij,ij->i", d0, v) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
+    if not len(v):
+        return float(np.hypot(*d_m[0])), float(t_s[0])
+    closest = np.hypot(*(d0 + s[:, None] * v).T)
+    j = int(np.argmin(closest))
+    return float(closest[j]), float(t_s[j] + s[j] * (t_s[j + 1] - t_s[j]))
 
 
 def _vertex_times(route: Plan) -> np.ndarray:
@@ -254,3 +262,16 @@ def load_fleet_plan(path: str | Path) -> FleetPlan:
         return finish_fleet(scenario, str(doc.get("method", "unknown")), plans, runtime, stats)
     except PlannerBugError as exc:
         raise InputError(f"{path}: the referee rejects this fleet plan: {exc}") from None
+
+
+def load_any_plan(path: str | Path) -> Plan | FleetPlan:
+    """The plan.json at ``path``: a fleet's (``load_fleet_plan``, a document with ``routes``)
+    or one vehicle's (``load_plan``, which names what is wrong with anything else)."""
+    from mavplan.ioutil import read_text
+
+    path = Path(path)
+    try:
+        doc = json.loads(read_text(path)) if path.is_file() else None
+    except (InputError, ValueError):
+        doc = None
+    return load_fleet_plan(path) if isinstance(doc, dict) and "routes" in doc else load_plan(path)

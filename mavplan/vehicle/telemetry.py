@@ -5,7 +5,9 @@ MavlinkDirect plugin so that each sample carries the vehicle's own ``time_boot_m
 simulator then logs vehicle time, as a .tlog of the same flight would). The stream only flows
 after its rate is requested (``Telemetry.set_rate_position``). Samples before the vehicle has a
 home position are not logged: ArduPilot sends positions about 0°N 0°E until its EKF has an
-origin (ArduCopter exactly 0, 0; ArduPlane drifting near it). Each line is written and flushed
+origin (ArduCopter exactly 0, 0; ArduPlane drifting near it). Each sample also carries when it
+was received (``utc_s``, this computer's clock, as a .tlog stamps each message): the clock on
+which the logs of vehicles flying at once are put side by side. Each line is written and flushed
 on its own: a killed logger leaves every line it wrote.
 
 Each sample carries the autopilot's latest wind estimate: ArduPilot's WIND (#168, ardupilotmega)
@@ -21,6 +23,7 @@ import asyncio
 import contextlib
 import json
 import os
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
@@ -200,7 +203,10 @@ async def record(
                 if not home.known:
                     continue
                 sample = FlightSample.from_global_position_int(
-                    json.loads(nxt.result().fields_json), item.current, wind.latest
+                    json.loads(nxt.result().fields_json),
+                    item.current,
+                    wind.latest,
+                    round(time.time(), 3),
                 )
                 log.write(sample)
                 x, y = frame.to_enu(sample.lat_deg, sample.lon_deg)
