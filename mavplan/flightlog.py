@@ -29,12 +29,12 @@ logger's clock; a .tlog: the time stamp before each message) or the autopilot's 
 (ArduPilot's ``GPS`` GWk, GMS of the first receiver once it has a fix; PX4's
 ``vehicle_gps_position.time_utc_usec``, 0 without a fix and in SIH). A simulator's GPS time
 runs at its speedup from its start, so only the ground's clock lines up sped-up vehicles.
-An on-board log that
-stops while the vehicle is still armed (a truncated file, or damage the reader cannot pass) or
-that has a hole in its position samples (damage the reader skipped) is read as far as it goes,
-with a warning in ``Track.warnings`` that says where. A message the damage begins inside is read
-whole by either reader, its tail as the damage left it: erased flash (0xff bytes) reads as NaN
-floats, so samples with a value no log holds are dropped.
+
+An on-board log that stops while the vehicle is still armed (a truncated file, or damage the
+reader cannot pass) or that has a hole in its position samples (damage the reader skipped) is
+read as far as it goes, with a warning in ``Track.warnings`` that says where. A message the
+damage begins inside is read whole by either reader, its tail as the damage left it: erased
+flash (0xff bytes) reads as NaN floats, so samples with a value no log holds are dropped.
 """
 
 from __future__ import annotations
@@ -179,7 +179,8 @@ class FlightSample:
         utc_s: float | None = None,
     ) -> FlightSample:
         """A sample from the horizontal ground velocity (east, north) m/s and the wind estimate
-        (or None) at that time: its ground speed and the airspeed the two imply."""
+        (or None) at that time: its ground speed and the airspeed the two imply; ``utc_s`` as
+        the log gives it (None: it gives none)."""
         e, n = velocity_en_m_s
         extra: dict[str, float] = {}
         if wind is not None:

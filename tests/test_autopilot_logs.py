@@ -14,6 +14,7 @@ import json
 import re
 import shutil
 import struct
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -21,7 +22,7 @@ import numpy as np
 import pytest
 
 import sitl
-from mavplan import cli, flightlog, mission, planning, report, vehicle
+from mavplan import cli, fleetreport, flightlog, mission, planning, report, vehicle
 from mavplan.errors import InputError
 from mavplan.scenario import random_scenario
 from mavplan.vehicle.flight import first
@@ -125,6 +126,20 @@ def test_the_autopilots_log_gives_the_live_logs_k_entries_and_missed_disks(fligh
     # the speed is the autopilot's own velocity estimate, as GLOBAL_POSITION_INT carries it
     assert onboard["max_ground_speed_m_s"] == pytest.approx(live["max_ground_speed_m_s"], abs=0.2)
     assert onboard["max_rel_alt_m"] == pytest.approx(live["max_rel_alt_m"], abs=0.5)
+
+
+def test_the_autopilots_log_carries_its_gps_time_as_utc_where_its_gps_gives_one(flight):
+    track = flight["track"]
+    if flight["name"] == "px4":  # SIH's simulated GPS sends time_utc_usec 0
+        assert not np.isfinite(track.utc_s).any()
+        assert fleetreport.utc_clock(track) is None
+        return
+    known = np.isfinite(track.utc_s)  # from the first GPS message on (a POS may come before)
+    assert known[int(np.argmax(known)) :].all() and known.mean() > 0.9
+    _, rate, _ = fleetreport.utc_clock(track)
+    assert rate == pytest.approx(1.0, abs=1e-4)  # GPS time runs on the vehicle's clock
+    # SITL's GPS clock starts at the computer's clock of its launch (then runs at its speedup)
+    assert abs(track.utc_s[known][0] - time.time()) < 3600.0
 
 
 def damaged(flight, tmp_path, name: str, change) -> Path:

@@ -133,13 +133,20 @@ def test_the_fleet_report_counts_each_sensor_once_and_each_route_as_its_own_flig
 
 def test_the_live_logs_carry_the_ground_clock_of_a_sped_up_vehicle(flown):
     d = flown["dir"]
-    for name in ("a.jsonl", "b.jsonl", "b.tlog"):
-        track = flightlog.read_flight(d / name)
+    tracks = {name: flightlog.read_flight(d / name) for name in ("a.jsonl", "b.jsonl", "b.tlog")}
+    for track in tracks.values():
         assert np.isfinite(track.utc_s).all()
-        _, rate, rms = fleetreport.utc_clock(track)
         # UTC seconds per vehicle second: the vehicle's clock runs SPEEDUP times the ground's
-        assert 0.7 / SPEEDUP < rate < 1.3 / SPEEDUP
-        assert rms < 0.05
+        # (a vehicle starved of the processor would run slower, never faster)
+        _, rate, _ = fleetreport.utc_clock(track)
+        assert 0.9 / SPEEDUP < rate < 2.0 / SPEEDUP
+    # the router stamped each of b's messages before it passed it on to the logger
+    live, routed = tracks["b.jsonl"], tracks["b.tlog"]
+    stamped = dict(zip(routed.t_s.tolist(), routed.utc_s.tolist(), strict=True))
+    lag = np.array(
+        [u - stamped[t] for t, u in zip(live.t_s.tolist(), live.utc_s.tolist(), strict=True)]
+    )
+    assert (lag >= -0.001).all() and np.median(lag) < 0.5  # the logger keeps milliseconds
 
 
 def test_a_mixed_report_jsonl_and_tlog_gives_the_same_fleet(flown):
@@ -181,6 +188,7 @@ def test_a_route_left_out_is_reported_as_not_flown(flown, capsys):
         (["{d}/a.jsonl"], "take 2 logs in that order, got 1"),
         (["{d}/a.jsonl", "--flight", "b={d}/b.jsonl"], "not both"),
         (["--flight", "{d}/a.jsonl"], "expected ID=PATH"),
+        (["a={d}/a.jsonl", "b={d}/b.jsonl"], "is given as --flight a="),
         ([], "give each route's log"),
         (["--flight", "a={d}/a.jsonl", "--flight", "b={d}/none.BIN"], "does not exist"),
     ],

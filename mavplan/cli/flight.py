@@ -214,6 +214,13 @@ def fleet_logs(ids: tuple[str, ...], listed: list[str], named: list[str]) -> dic
     if listed and named:
         raise InputError("give the logs in the fleet's order or as --flight ID=PATH, not both")
     if listed:
+        named_here = next(
+            (p for p in listed if p.partition("=")[0] in ids and not Path(p).exists()), None
+        )
+        if named_here:
+            raise InputError(
+                f"{named_here}: a log tied to a route is given as --flight {named_here}"
+            )
         if len(listed) != len(ids):
             raise InputError(
                 f"the fleet's {len(ids)} routes ({order}) take {len(ids)} logs in that order, got "
