@@ -305,7 +305,9 @@ def read_tlog(path: str | Path) -> Track:
     wind estimate, the log's time stamp for its UTC) from a MAVLink .tlog.
 
     Only the system and component that sent the first GLOBAL_POSITION_INT are used, so a log that
-    also holds a ground station's own traffic or a second vehicle is read for one vehicle.
+    also holds a ground station's own traffic or a second vehicle is read for one vehicle. As our
+    logger, positions before the vehicle's first HOME_POSITION are dropped when it sends one:
+    ArduPilot sends positions about 0°N 0°E until its EKF has an origin.
     """
     from pymavlink import mavutil
 
@@ -318,7 +320,8 @@ def read_tlog(path: str | Path) -> Track:
     source: tuple[int, int] | None = None
     item: int | None = None
     wind: Wind | None = None
-    kinds = ["GLOBAL_POSITION_INT", "MISSION_CURRENT", "WIND", "WIND_COV"]
+    homed_at: int | None = None  # samples before the first HOME_POSITION
+    kinds = ["GLOBAL_POSITION_INT", "MISSION_CURRENT", "WIND", "WIND_COV", "HOME_POSITION"]
     try:
         while True:
             msg = mlog.recv_match(type=kinds)
@@ -330,6 +333,8 @@ def read_tlog(path: str | Path) -> Track:
                 if source is None or sender == source:
                     if kind == "MISSION_CURRENT":
                         item = int(msg.seq)
+                    elif kind == "HOME_POSITION":
+                        homed_at = len(samples) if homed_at is None else homed_at
                     else:
                         wind = wind_of_message(kind, msg)
                 continue
@@ -341,7 +346,7 @@ def read_tlog(path: str | Path) -> Track:
                 )
     finally:
         mlog.close()
-    return Track.from_samples(samples, str(path), "tlog")
+    return Track.from_samples(samples[homed_at or 0 :], str(path), "tlog")
 
 
 # --------------------------------------------------------------------------- on-board logs

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import struct
 import subprocess
 import threading
 from pathlib import Path
@@ -141,12 +142,51 @@ def test_the_live_logs_carry_the_ground_clock_of_a_sped_up_vehicle(flown):
         _, rate, _ = fleetreport.utc_clock(track)
         assert 0.9 / SPEEDUP < rate < 2.0 / SPEEDUP
     # the router stamped each of b's messages before it passed it on to the logger
-    live, routed = tracks["b.jsonl"], tracks["b.tlog"]
+    lag = logger_lag_s(d)
+    assert (lag >= -0.001).all() and np.median(lag) < 0.5  # the logger keeps milliseconds
+
+
+def test_a_tlog_gives_its_stamps_as_utc_and_no_position_before_home(tmp_path):
+    from pymavlink.dialects.v20 import common
+
+    mav = common.MAVLink(None, srcSystem=1, srcComponent=1)
+    frame = fleet_plan().scenario.frame()
+    lat, lon = frame.to_geodetic(np.arange(5.0), np.zeros(5))
+    with (tmp_path / "f.tlog").open("wb") as fh:
+
+        def put(stamp_s: float, msg) -> None:
+            fh.write(struct.pack(">Q", round(stamp_s * 1e6)) + msg.pack(mav))
+
+        for k in range(3):  # ArduPilot before its EKF has an origin
+            put(
+                1000.0 + k,
+                common.MAVLink_global_position_int_message(k * 1000, 0, 0, 0, 0, 0, 0, 0, 0),
+            )
+        put(
+            1003.0,
+            common.MAVLink_home_position_message(
+                round(lat[0] * 1e7), round(lon[0] * 1e7), 0, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0
+            ),
+        )
+        for k in range(5):
+            put(
+                1003.5 + k,
+                common.MAVLink_global_position_int_message(
+                    (3 + k) * 1000, round(lat[k] * 1e7), round(lon[k] * 1e7), 0, 0, 0, 0, 0, 0
+                ),
+            )
+    track = flightlog.read_flight(tmp_path / "f.tlog")
+    assert track.t_s.tolist() == [3.0, 4.0, 5.0, 6.0, 7.0]
+    assert track.utc_s.tolist() == [1003.5, 1004.5, 1005.5, 1006.5, 1007.5]
+
+
+def logger_lag_s(d: Path) -> np.ndarray:
+    """Per sample of b.jsonl: UTC s from the router's stamp of that message to our logger's."""
+    live, routed = (flightlog.read_flight(d / name) for name in ("b.jsonl", "b.tlog"))
     stamped = dict(zip(routed.t_s.tolist(), routed.utc_s.tolist(), strict=True))
-    lag = np.array(
+    return np.array(
         [u - stamped[t] for t, u in zip(live.t_s.tolist(), live.utc_s.tolist(), strict=True)]
     )
-    assert (lag >= -0.001).all() and np.median(lag) < 0.5  # the logger keeps milliseconds
 
 
 def test_a_mixed_report_jsonl_and_tlog_gives_the_same_fleet(flown):
@@ -156,9 +196,12 @@ def test_a_mixed_report_jsonl_and_tlog_gives_the_same_fleet(flown):
     assert mixed["routes"][1]["format"] == "tlog"
     for key in ("k_flown", "flown", "missed", "entered_by", "mse", "min_separation_between"):
         assert mixed[key] == same[key], key
-    # the router stamped b's messages as it passed them on; our logger as MAVSDK handed them
-    # over: two clocks of the same flight, aligned to within a few metres at 10 m/s
-    assert mixed["min_separation_m"] == pytest.approx(same["min_separation_m"], abs=3.0)
+    # the router stamped b's messages as it passed them on, our logger as MAVSDK handed them
+    # over, later by logger_lag_s: b's two tracks on UTC differ by that lag in vehicle time
+    # (÷ its clock's rate), in which the two vehicles close by at most 2·V_max
+    lag_s = float(logger_lag_s(d).mean()) / same["clocks"]["b"]["utc_s_per_vehicle_s"]
+    off_m = 2 * fleet_plan().scenario.uav.v_max_m_s * lag_s
+    assert mixed["min_separation_m"] == pytest.approx(same["min_separation_m"], abs=off_m + 1.0)
     assert mixed["routes"][1]["entries"] == pytest.approx(same["routes"][1]["entries"], abs=0.5)
 
 
