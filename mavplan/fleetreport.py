@@ -141,11 +141,10 @@ def analyse_fleet(tracks: Mapping[str, Track], fleet: FleetPlan) -> dict[str, An
             sections.append(_not_flown(vid, route))
             continue
         track = tracks[vid]
-        doc = report.analyse(track, route)
+        doc, t_departure = report.analyse_departure(track, route)
         sections.append({"id": vid, **doc})
-        if doc["departed"]:
-            cov, _ = report.follow(track, route, report.track_enu(track, route))
-            departures[vid] = cov.t_departure
+        if t_departure is not None:
+            departures[vid] = t_departure
         for sid in doc["flown"]:
             entered_by.setdefault(sid, []).append(vid)
     entered_by = {sid: entered_by[sid] for sid in sorted(entered_by, key=sc.ids.index)}

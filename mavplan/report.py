@@ -187,22 +187,22 @@ def first_pass_s(t_s: np.ndarray, xy: np.ndarray, point: np.ndarray) -> float | 
     return float(t_s[i] + (t_s[i + 1] - t_s[i]) * u[i])
 
 
-def follow(track: Track, plan: Plan, xy: np.ndarray) -> tuple[Coverage, int]:
-    """``track`` (ENU positions ``xy``) fed to a Coverage of ``plan`` up to its arrival: the
-    Coverage and the index of the last sample it judged."""
+def analyse(track: Track, plan: Plan) -> dict[str, Any]:
+    """The report.json document for ``track`` flown against ``plan`` (see module docstring)."""
+    return analyse_departure(track, plan)[0]
+
+
+def analyse_departure(track: Track, plan: Plan) -> tuple[dict[str, Any], float | None]:
+    """``analyse``'s document and the vehicle time (s) of the departure (None: never)."""
+    sc = plan.scenario
+    xy = track_enu(track, plan)
     cov = Coverage(plan)
+    last = len(track) - 1
     for i, (t, p) in enumerate(zip(track.t_s.tolist(), xy, strict=True)):
         cov.update(t, p[0], p[1])
         if cov.done:
-            return cov, i
-    return cov, len(track) - 1
-
-
-def analyse(track: Track, plan: Plan) -> dict[str, Any]:
-    """The report.json document for ``track`` flown against ``plan`` (see module docstring)."""
-    sc = plan.scenario
-    xy = track_enu(track, plan)
-    cov, last = follow(track, plan, xy)
+            last = i
+            break
     t_dep = cov.t_departure if cov.t_departure is not None else float(track.t_s[0])
     first = int(np.searchsorted(track.t_s, t_dep))
     t_legs = None
@@ -230,7 +230,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
     dt = np.diff(track.t_s)
     v_max, budget = sc.uav.v_max_m_s, sc.uav.flight_time_s
     weight = dict(zip(sc.ids, sc.weights.tolist(), strict=True))
-    return {
+    doc = {
         "source": track.source,
         "format": track.format,
         "samples": len(track),
@@ -270,6 +270,7 @@ def analyse(track: Track, plan: Plan) -> dict[str, Any]:
         **_wind_report(track, plan, window),
         "warnings": list(track.warnings),
     }
+    return doc, cov.t_departure
 
 
 # --------------------------------------------------------------------------- writing

@@ -21,8 +21,10 @@ from mavplan import cli, fleetreport, flightlog, mission, planning, report
 from mavplan import scenario as S
 from mavplan.api import write_mission_files
 from mavplan.errors import InputError
+from mavplan.planning.fleet import SEPARATION_WARN_M
 from mavplan.sim import SimVehicle, free_udp_port
 
+ROOT = Path(__file__).resolve().parent.parent
 SPEEDUP = 10.0
 """Slow enough that two flights started a moment apart overlap for most of their 40 s."""
 FLIGHT_TIMEOUT_S = 90.0
@@ -343,6 +345,26 @@ def test_sorties_have_no_separation_and_a_sensor_off_route_is_named_and_counted_
     assert r["k_flown"] == len(r["flown"]) == len(set(one.visited) | set(two.visited))
     assert "sortie-2: entered " not in fleetreport.fleet_summary(r)
     assert f"off route  {one.visited[0]} by sortie-2" in fleetreport.fleet_summary(r)
+
+
+def test_tracks_flying_the_plan_from_one_departure_fly_its_planned_separation():
+    fleet = planning.plan(S.load(ROOT / "missions" / "fleet-3.yaml"), "greedy", margin_m=10.0)
+    tracks = {
+        vid: flying(r, r.waypoints_m, vid, r.scenario.uav.v_max_m_s)
+        for vid, r in zip(fleet.ids, fleet.routes, strict=True)
+    }
+    r = fleetreport.analyse_fleet(tracks, fleet)
+    assert r["k_flown"] == fleet.k and r["missed"] == []
+    # the plan's separation is exact between the routes' vertices at V_max; so is the flown one
+    # between samples, which hold those vertices
+    assert r["min_separation_m"] == pytest.approx(fleet.stats["min_separation_m"], abs=0.01)
+    assert r["min_separation_between"] == fleet.stats["min_separation_between"]
+    assert r["min_separation_at_utc_s"] == pytest.approx(
+        1000.0 + fleet.stats["min_separation_at_s"], abs=0.01
+    )
+    assert r["separation_kept"] is True
+    close = r["min_separation_m"] < SEPARATION_WARN_M
+    assert any("closer than 20 m" in w for w in r["warnings"]) == close
 
 
 def test_an_unknown_route_id_is_an_input_error_in_python_too():
