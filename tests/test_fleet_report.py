@@ -267,7 +267,7 @@ def test_a_single_vehicle_plan_takes_one_plain_log(flown, tmp_path, capsys):
 # --------------------------------------------------------------------------- hand-made tracks
 
 
-def straight(route, start_m, end_m, boot_s: float, utc0_s: float, rate: float, speed=10.0):
+def straight(route, start_m, end_m, boot_s: float, utc0_s: float, rate: float | None, speed=10.0):
     """A Track flying from ``start_m`` to ``end_m`` (ENU m) at ``speed`` after 2 s on the
     ground, sampled every 0.1 vehicle s from ``boot_s``, whose UTC is utc0_s + rate·(t − boot_s)
     (``rate`` None: no UTC)."""
