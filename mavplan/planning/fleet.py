@@ -164,18 +164,26 @@ def min_separation(routes: list[Plan], ids: list[str]) -> tuple[float, tuple[str
     for a in range(len(routes)):
         for b in range(a + 1, len(routes)):
             t = np.union1d(_track(routes[a])[1], _track(routes[b])[1])
-            d = timed_positions(routes[a], t) - timed_positions(routes[b], t)
-            d0, d1 = d[:-1], d[1:]
-            v = d1 - d0
-            vv = np.einsum("ij,ij->i", v, v)
-            s = np.clip(-np.einsum("ij,ij->i", d0, v) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
-            closest = np.hypot(*(d0 + s[:, None] * v).T) if len(v) else np.hypot(*d.T)
-            j = int(np.argmin(closest))
-            gap = float(closest[j])
+            gap, at = closest_approach(
+                t, timed_positions(routes[a], t) - timed_positions(routes[b], t)
+            )
             if gap < best[0]:
-                at = float(t[j] + s[j] * (t[j + 1] - t[j])) if len(v) else 0.0
                 best = (gap, (ids[a], ids[b]), at)
     return best
+
+
+def closest_approach(t_s: np.ndarray, d_m: np.ndarray) -> tuple[float, float]:
+    """The smallest length (m) of a horizontal offset ``d_m`` (len(t_s), 2) between two
+    vehicles, given at the increasing times ``t_s`` (s) and linear between them, and its time."""
+    d0, d1 = d_m[:-1], d_m[1:]
+    v = d1 - d0
+    vv = np.einsum("ij,ij->i", v, v)
+    s = np.clip(-np.einsum("ij,ij->i", d0, v) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
+    if not len(v):
+        return float(np.hypot(*d_m[0])), float(t_s[0])
+    closest = np.hypot(*(d0 + s[:, None] * v).T)
+    j = int(np.argmin(closest))
+    return float(closest[j]), float(t_s[j] + s[j] * (t_s[j + 1] - t_s[j]))
 
 
 def _track(route: Plan) -> tuple[np.ndarray, np.ndarray]:
