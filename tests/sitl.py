@@ -6,6 +6,9 @@
 directory, in its own process group, on an instance number whose ports are free and which no
 other test process holds (a lock file per instance), and is stopped by its process group. When
 the code using it fails, its logs (PX4's own ``px4.log`` too) are kept: the error names where.
+``autopilots`` starts a fleet side by side the same way (one per mission file, each at its
+mission's home), launched at once and waited for together; all are stopped, each by its own
+process group, and when anything fails every one's logs are kept.
 """
 
 from __future__ import annotations
@@ -21,6 +24,8 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Sequence
+from concurrent import futures
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -121,6 +126,7 @@ class Autopilot:
     instance: int
     output: Path
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    terminated: bool = field(default=False)
     stopped: bool = field(default=False)
 
     @property
@@ -132,13 +138,19 @@ class Autopilot:
         pattern = "log/*/*.ulg" if self.firmware == "px4" else "logs/*.BIN"
         return sorted(self.workdir.glob(pattern))
 
+    def terminate(self) -> None:
+        """Send SIGTERM to its process group once, without waiting (``stop`` waits)."""
+        if not self.terminated:
+            self.terminated = True
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self.process.pid, signal.SIGTERM)
+
     def stop(self) -> None:
         """Stop its process group (SIGTERM, then SIGKILL after 10 s)."""
         if self.stopped:
             return
         self.stopped = True
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(self.process.pid, signal.SIGTERM)
+        self.terminate()
         try:
             self.process.wait(10)
         except subprocess.TimeoutExpired:
@@ -239,62 +251,126 @@ def autopilot(
     ready (unless ``ready`` is False: then only until its MAVLink port is open), yield it, and
     stop it. ``defaults``: parameter files an ArduPilot build loads after its own
     (``ardupilot.sh --defaults``), as SIM_WIND_*."""
+    if mission is not None:
+        where = ["--mission", str(mission)]
+    else:
+        lat, lon, alt = home
+        where = ["--home", f"{lat:.7f},{lon:.7f},{alt:.2f}"]
+        if BUILDS[name][0] == "ardupilot.sh":
+            where[1] += f",{heading_deg:g}"
+    with _started([(name, where)], speedup, ready, defaults) as (ap,):
+        yield ap
+
+
+@contextlib.contextmanager
+def autopilots(
+    name: str, missions: Sequence[Path], *, speedup: float = 5.0, ready: bool = True
+) -> Iterator[list[Autopilot]]:
+    """Several real autopilots ``name`` side by side, one at the home and heading of each mission
+    file of ``missions`` (in that order), each on an instance number of its own: all launched
+    at once and waited for together, yielded, and all stopped (see ``autopilot``)."""
+    with _started([(name, ["--mission", str(m)]) for m in missions], speedup, ready, ()) as aps:
+        yield aps
+
+
+@contextlib.contextmanager
+def _started(
+    starts: Sequence[tuple[str, list[str]]],
+    speedup: float,
+    ready: bool,
+    defaults: Sequence[Path],
+) -> Iterator[list[Autopilot]]:
+    """Each (build name, launcher arguments placing it) of ``starts`` launched, then waited for
+    (in threads: the launches boot at once), yielded and stopped by its process group; when
+    anything fails, every one's logs are kept and the error names where."""
+    with contextlib.ExitStack() as stack:
+        aps: list[Autopilot] = []
+        try:
+            for name, where in starts:
+                aps.append(_launch(stack, name, where, speedup, defaults))
+            if ready:
+                _wait_all(aps, time.monotonic() + READY_TIMEOUT_S)
+            yield aps
+        except Exception as exc:
+            _stop_all(aps)
+            for ap in aps:
+                exc.add_note(f"{ap.name} {ap.instance}'s own logs are kept in {_keep_logs(ap)}")
+            raise
+        finally:
+            _stop_all(aps)
+
+
+def _wait_all(aps: Sequence[Autopilot], deadline: float) -> None:
+    """Until every one of ``aps`` is ready (``_wait_ready``, ``_wait_launcher``), each waited
+    for in a thread of its own; the first to fail stops them all, and its error is raised."""
+
+    def wait(ap: Autopilot) -> None:
+        _wait_ready(ap, deadline)
+        _wait_launcher(ap, deadline)
+
+    with ThreadPoolExecutor(len(aps)) as pool:
+        waits = [pool.submit(wait, ap) for ap in aps]
+        done, _ = futures.wait(waits, return_when=futures.FIRST_EXCEPTION)
+        failed = [w.exception() for w in waits if w in done and w.exception()]
+        if failed:
+            _stop_all(aps)  # the others' waits then end at once
+    if failed:
+        raise failed[0]
+
+
+def _stop_all(aps: Sequence[Autopilot]) -> None:
+    """Stop every autopilot of ``aps``: all told at once, then each waited for."""
+    for ap in aps:
+        ap.terminate()
+    for ap in aps:
+        ap.stop()
+
+
+def _launch(
+    stack: contextlib.ExitStack,
+    name: str,
+    where: list[str],
+    speedup: float,
+    defaults: Sequence[Path],
+) -> Autopilot:
+    """Launch ``name`` through its launcher placed by ``where`` (--home or --mission), on a free
+    instance number and in a working directory that ``stack`` holds and then deletes."""
     launcher, first_args, _, env_name = BUILDS[name]
     if defaults and launcher != "ardupilot.sh":
         raise ValueError(f"{name}: only ArduPilot builds take extra defaults files")
     build = build_dir(name)
-    sends_to_gcs = gcs_port(exclusive=False) if name.startswith("px4") else contextlib.nullcontext()
-    with (
-        _instance(name) as instance,
-        sends_to_gcs,
-        tempfile.TemporaryDirectory(prefix=f"{name}-") as tmp,
-    ):
-        work = Path(tmp)
-        if mission is not None:
-            where = ["--mission", str(mission)]
-        else:
-            lat, lon, alt = home
-            where = ["--home", f"{lat:.7f},{lon:.7f},{alt:.2f}"]
-            if launcher == "ardupilot.sh":
-                where[1] += f",{heading_deg:g}"
-        if launcher == "ardupilot.sh":
-            url = f"tcpout://127.0.0.1:{5760 + 10 * instance}"
-        else:
-            url = f"udpin://0.0.0.0:{14540 + instance}"
-        output = work / "launcher.log"
-        cmd = [
-            "bash",
-            str(LAUNCHERS / launcher),
-            *first_args,
-            *where,
-            *("--speedup", f"{speedup:g}"),
-            *("--instance", str(instance)),
-            *("--workdir", str(work)),
-            *(arg for f in defaults for arg in ("--defaults", str(f))),
-        ]
-        with output.open("w") as out:
-            process = subprocess.Popen(
-                cmd,
-                # the launcher reads a mission with this Python's mavplan
-                env={**os.environ, "PATH": PATH, env_name: str(build)},
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                start_new_session=True,
-            )
-        ap = Autopilot(name, url, work, process, instance, output)
-        try:
-            if ready:
-                deadline = time.monotonic() + READY_TIMEOUT_S
-                _wait_ready(ap, deadline)
-                _wait_launcher(ap, deadline)
-            yield ap
-        except Exception as exc:
-            ap.stop()
-            exc.add_note(f"{name}'s own logs are kept in {_keep_logs(ap)}")
-            raise
-        finally:
-            ap.stop()
+    instance = stack.enter_context(_instance(name))
+    if name.startswith("px4"):
+        stack.enter_context(gcs_port(exclusive=False))
+    work = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix=f"{name}-")))
+    if launcher == "ardupilot.sh":
+        url = f"tcpout://127.0.0.1:{5760 + 10 * instance}"
+    else:
+        url = f"udpin://0.0.0.0:{14540 + instance}"
+    output = work / "launcher.log"
+    cmd = [
+        "bash",
+        str(LAUNCHERS / launcher),
+        *first_args,
+        *where,
+        *("--speedup", f"{speedup:g}"),
+        *("--instance", str(instance)),
+        *("--workdir", str(work)),
+        *(arg for f in defaults for arg in ("--defaults", str(f))),
+    ]
+    with output.open("w") as out:
+        process = subprocess.Popen(
+            cmd,
+            # the launcher reads a mission with this Python's mavplan
+            env={**os.environ, "PATH": PATH, env_name: str(build)},
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    ap = Autopilot(name, url, work, process, instance, output)
+    stack.callback(ap.stop)  # before its folder and instance are let go
+    return ap
 
 
 def _keep_logs(ap: Autopilot) -> Path:

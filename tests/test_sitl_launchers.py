@@ -7,6 +7,7 @@ import asyncio
 import dataclasses
 import math
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -17,7 +18,7 @@ import pytest
 from pymavlink import mavutil
 
 import sitl
-from mavplan import formats, mission, planning, scenario
+from mavplan import cli, formats, mission, planning, scenario, vehicle
 from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
 from mavplan.sim import SimVehicle, free_udp_port
@@ -315,3 +316,45 @@ def test_a_real_px4_plane_that_takes_no_heading_stands_north_and_fly_says_so(pla
     assert note is not None and note.startswith("the plane stands at heading ")
     stands = float(note.split("heading ")[1].split("°")[0])
     assert abs(math.remainder(stands, 360.0)) < 2.0
+
+
+def fleet_missions(out: Path, fleet: int, firmware: str) -> list[Path]:
+    """The vehicles' mission.plan files of tests/data/fleet-sitl-``fleet``.yaml as ``mavplan
+    plan`` writes them into ``out``, in the fleet's order."""
+    scenario_file = ROOT / "tests" / "data" / f"fleet-sitl-{fleet}.yaml"
+    assert cli.main(["plan", str(scenario_file), "-o", str(out), "--firmware", firmware]) == 0
+    return [out / vid / "mission.plan" for vid in "abc"[:fleet]]
+
+
+@pytest.mark.sitl
+@pytest.mark.parametrize(
+    ("name", "firmware", "fleet"), [("arducopter", "ardupilot", 3), ("px4", "px4", 2)]
+)
+def test_a_fleet_of_real_autopilots_starts_side_by_side_each_at_its_missions_home(
+    tmp_path, name, firmware, fleet
+):
+    """``sitl.autopilots``: one real autopilot per vehicle of a fleet plan (tests/data/
+    fleet-sitl-N.yaml, planned by ``mavplan plan``), each launched at its own mission's home on
+    an instance of its own, each taking its mission, and every one stopped afterwards."""
+    files = fleet_missions(tmp_path, fleet, firmware)
+    with sitl.autopilots(name, files, speedup=5) as aps:
+        assert len({ap.instance for ap in aps}) == len({ap.url for ap in aps}) == fleet
+        for ap, f in zip(aps, files, strict=True):
+            m = formats.read(f)
+            assert ap.home[:2] == pytest.approx((m.home_lat_deg, m.home_lon_deg), abs=1e-5)
+            assert abs(ap.home[2] - m.home_alt_m) < 2.0
+            assert vehicle.upload(m, ap.url).items == len(m.items)
+    assert all(ap.process.poll() is not None for ap in aps)
+
+
+@pytest.mark.sitl
+def test_when_the_code_using_a_fleet_fails_every_autopilots_logs_are_kept_and_all_stopped(tmp_path):
+    files = fleet_missions(tmp_path, 2, "px4")
+    with pytest.raises(ZeroDivisionError) as failed, sitl.autopilots("px4", files) as aps:
+        raise ZeroDivisionError
+    kept = [Path(note.rsplit(" ", 1)[1]) for note in failed.value.__notes__]
+    assert len(kept) == 2
+    assert all((k / "launcher.log").is_file() and (k / "px4.log").is_file() for k in kept)
+    assert all(ap.process.poll() is not None for ap in aps)
+    for k in kept:
+        shutil.rmtree(k)
