@@ -6,7 +6,8 @@ sped-up simulator reports vehicle time.
 
 Flight time is measured from *departure* (the last sample within ``STATION_RADIUS_M`` of the first
 position before the vehicle leaves it) to *arrival* (the first later sample within
-``STATION_RADIUS_M`` of the plan's end point; for a plan with a turn radius, which a fixed wing
+``STATION_RADIUS_M`` of the plan's end point once the track has been twice that far from it, so
+that a round trip does not arrive as it leaves; for a plan with a turn radius, which a fixed wing
 flies past its end point rather than stopping on it, the first closest pass of the track within
 ``PASS_RADIUS_M`` once it has been twice that far away, interpolated between samples); coverage,
 speeds and entry times are taken over the track up to arrival, so a return-to-launch leg after the
@@ -78,7 +79,9 @@ class Coverage:
         self.centers, self.radii = sc.centers, sc.radii
         self.end = sc.end
         self.passing = plan.poses is not None
-        self._away = False  # a pass counts once the track has been 2·PASS_RADIUS_M from the end
+        # an arrival counts once the track has been twice its radius (a pass: PASS_RADIUS_M;
+        # else STATION_RADIUS_M) from the end: a round trip's departure is no arrival
+        self._away = False
         self.entries: dict[str, float] = {}
         self.t_departure: float | None = None
         self.t_arrival: float | None = None
@@ -117,11 +120,12 @@ class Coverage:
                 self._todo = np.delete(self._todo, hit)
         if self.t_departure is None:
             return new
+        far = 2 * (PASS_RADIUS_M if self.passing else STATION_RADIUS_M)
+        self._away = self._away or np.linalg.norm(p - self.end) > far
         if not self.passing:
-            if np.linalg.norm(p - self.end) <= STATION_RADIUS_M:
+            if self._away and np.linalg.norm(p - self.end) <= STATION_RADIUS_M:
                 self.t_arrival = t_s
             return new
-        self._away = self._away or np.linalg.norm(p - self.end) > 2 * PASS_RADIUS_M
         d, u = geometry.segment_distances(prev[1], p, self.end)
         # closest on this segment (u < 1), not still closing in
         if self._away and d[0] <= PASS_RADIUS_M and u[0] < 1.0:

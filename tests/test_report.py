@@ -125,6 +125,24 @@ def test_what_happens_after_arrival_does_not_count(plan):
     assert r["flight_time_s"] == pytest.approx(plan.length_m / SPEED, abs=slack)
 
 
+def test_a_round_trip_arrives_back_home_only_after_it_has_been_away():
+    """Start and end at one launch point (a fleet's copters fly home), the vehicle standing a
+    metre behind it: the sample that leaves the start (0.6 m apart) is within STATION_RADIUS_M
+    of the end on the far side, and was taken for the arrival (real PX4 SIH stood 0.2 m off:
+    0 of 16 disks, 0.1 s flown)."""
+    sc = random_scenario(8, 1500.0, seed=3, v_max_m_s=15.0, flight_time_s=400.0, radius_m=120.0)
+    sc = replace(sc, uav=replace(sc.uav, end_m=sc.uav.start_m))
+    pts = np.vstack([sc.start, sc.centers[ORDER], sc.end])
+    home = finish_plan(sc, "hand", pts, [None, *ORDER, None], 0.0)
+    first_leg = pts[1] - pts[0]
+    behind = pts[0] - first_leg / np.linalg.norm(first_leg)
+    dt = 0.05
+    r = report.analyse(track(fly_polyline(home, np.vstack([behind, pts[1:]]), dt=dt)), home)
+    assert r["k_flown"] == home.k and r["missed"] == []
+    slack = (2 * report.STATION_RADIUS_M + 1.0) / SPEED + dt
+    assert r["flight_time_s"] == pytest.approx(home.length_m / SPEED, abs=slack)
+
+
 def test_a_log_cut_short_reports_what_was_flown(plan):
     samples = fly_polyline(plan, plan.waypoints_m)
     r = report.analyse(track(samples[: len(samples) // 3]), plan)
