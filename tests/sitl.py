@@ -78,11 +78,20 @@ def _free(kind: int, port: int) -> bool:
     return True
 
 
+FIRST_INSTANCE = 3
+"""The lowest instance number taken: above those people start by hand (0-2: the README's and
+the fleet examples' ports 14540-14542, 5760-5780: a fleet flown by hand on 14541-14542 once
+started its own missions on a test's two PX4s mid-flight)."""
+LAST_INSTANCE = {"px4": 9, "ardupilot": 99}
+"""PX4 SITL sends the API link of every instance above 9 to one port, 14549 (px4-rc.mavlink)."""
+
+
 @contextlib.contextmanager
 def _instance(name: str) -> Iterator[int]:
-    """An instance number (1..99) held for us alone, with all its ports free."""
+    """An instance number (FIRST_INSTANCE..LAST_INSTANCE) held for us alone, with all its ports
+    free."""
     family = "px4" if name.startswith("px4") else "ardupilot"
-    for instance in range(1, 100):
+    for instance in range(FIRST_INSTANCE, LAST_INSTANCE[family] + 1):
         lock = Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
         fh = lock.open("w")
         try:
@@ -101,6 +110,11 @@ def _instance(name: str) -> Iterator[int]:
 
 PATH = f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"
 """The launchers' PATH: this Python first (the mission reader of sitl/_home.sh runs it)."""
+
+ORPHANED = ["setpriv", "--pdeathsig", "TERM"] if shutil.which("setpriv") else []
+"""Run before each launcher: it is sent SIGTERM when the thread that started it dies, so that
+a test process that crashes (MAVSDK can abort it) leaves no autopilot running (util-linux's
+setpriv, where there is one)."""
 
 GCS_LOCK = Path(tempfile.gettempdir()) / "mavplan-udp-14550.lock"
 """Every PX4 SITL instance sends its ground-station link to udp 14550, QGroundControl's port:
@@ -349,6 +363,7 @@ def _launch(
         url = f"udpin://0.0.0.0:{14540 + instance}"
     output = work / "launcher.log"
     cmd = [
+        *ORPHANED,
         "bash",
         str(LAUNCHERS / launcher),
         *first_args,

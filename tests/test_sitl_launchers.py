@@ -18,7 +18,7 @@ import pytest
 from pymavlink import mavutil
 
 import sitl
-from mavplan import cli, formats, mission, planning, scenario, vehicle
+from mavplan import cli, formats, mission, planning, scenario
 from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
 from mavplan.sim import SimVehicle, free_udp_port
@@ -318,39 +318,19 @@ def test_a_real_px4_plane_that_takes_no_heading_stands_north_and_fly_says_so(pla
     assert abs(math.remainder(stands, 360.0)) < 2.0
 
 
-def fleet_missions(out: Path, fleet: int, firmware: str) -> list[Path]:
-    """The vehicles' mission.plan files of tests/data/fleet-sitl-``fleet``.yaml as ``mavplan
-    plan`` writes them into ``out``, in the fleet's order."""
-    scenario_file = ROOT / "tests" / "data" / f"fleet-sitl-{fleet}.yaml"
-    assert cli.main(["plan", str(scenario_file), "-o", str(out), "--firmware", firmware]) == 0
-    return [out / vid / "mission.plan" for vid in "abc"[:fleet]]
-
-
 @pytest.mark.sitl
-@pytest.mark.parametrize(
-    ("name", "firmware", "fleet"), [("arducopter", "ardupilot", 3), ("px4", "px4", 2)]
-)
-def test_a_fleet_of_real_autopilots_starts_side_by_side_each_at_its_missions_home(
-    tmp_path, name, firmware, fleet
-):
-    """``sitl.autopilots``: one real autopilot per vehicle of a fleet plan (tests/data/
-    fleet-sitl-N.yaml, planned by ``mavplan plan``), each launched at its own mission's home on
-    an instance of its own, each taking its mission, and every one stopped afterwards."""
-    files = fleet_missions(tmp_path, fleet, firmware)
-    with sitl.autopilots(name, files, speedup=5) as aps:
-        assert len({ap.instance for ap in aps}) == len({ap.url for ap in aps}) == fleet
+def test_when_the_code_using_a_fleet_fails_every_autopilots_logs_are_kept_and_all_stopped(tmp_path):
+    """``sitl.autopilots``: two PX4 SIH side by side, each at its own mission's home (a fleet
+    plan of tests/data/fleet-sitl-2.yaml); the code using them fails, and both are stopped
+    with their logs kept (flights: test_real_fleet.py)."""
+    scenario_file = ROOT / "tests" / "data" / "fleet-sitl-2.yaml"
+    assert cli.main(["plan", str(scenario_file), "-o", str(tmp_path)]) == 0
+    files = [tmp_path / vid / "mission.plan" for vid in "ab"]
+    with pytest.raises(ZeroDivisionError) as failed, sitl.autopilots("px4", files) as aps:
+        assert len({ap.instance for ap in aps}) == 2
         for ap, f in zip(aps, files, strict=True):
             m = formats.read(f)
             assert ap.home[:2] == pytest.approx((m.home_lat_deg, m.home_lon_deg), abs=1e-5)
-            assert abs(ap.home[2] - m.home_alt_m) < 2.0
-            assert vehicle.upload(m, ap.url).items == len(m.items)
-    assert all(ap.process.poll() is not None for ap in aps)
-
-
-@pytest.mark.sitl
-def test_when_the_code_using_a_fleet_fails_every_autopilots_logs_are_kept_and_all_stopped(tmp_path):
-    files = fleet_missions(tmp_path, 2, "px4")
-    with pytest.raises(ZeroDivisionError) as failed, sitl.autopilots("px4", files) as aps:
         raise ZeroDivisionError
     kept = [Path(note.rsplit(" ", 1)[1]) for note in failed.value.__notes__]
     assert len(kept) == 2

@@ -1,9 +1,10 @@
 # Three copters flown at once by real ArduCopter SITL (tests/test_real_fleet.py,
 # benchmarks/fleet_flights.py): 36 sensors in 600 m x 600 m, r = 30 m, three launch points at
 # corners of the field, each copter back to its own; T = 100 s at 10 m/s keeps a sped-up flight
-# short. The sensors (fleet-sitl.csv, seed 8 of 20 tried) were picked so that the planned
-# separation (at equal times from a common departure) is within 3 m of the closest approach of
-# the routes themselves: the separation flown then hardly depends on when each copter departs.
+# short. The sensors (fleet-sitl.csv: uniform, numpy seed 15 of 80 tried) were picked so that
+# the planned separation (at equal times from a common departure) is within 0.3 m of the closest
+# approach of the routes themselves, for both fleets: the separation flown then hardly depends
+# on when each copter departs or how much longer than planned it takes.
 name: fleet-sitl-3
 origin: {lat_deg: 47.397742, lon_deg: 8.545594, alt_m: 488.0}
 area_m: [-300.0, -300.0, 300.0, 300.0]
