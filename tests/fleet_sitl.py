@@ -55,8 +55,9 @@ class Fleet:
 
 
 ARDUCOPTERS = Fleet("arducopter", "ardupilot", 3, 20.0)
-"""Three ArduCopter SITL instances: idle they hold 20x on two busy cores (40 % of a core each;
-asked for 40 they reach 15-16x), and the whole flight takes about 20 s of wall time."""
+"""Three ArduCopter SITL instances: idle on the ground they hold 20x on two shared cores (40 %
+of a core each; asked for 40 they reach 15-16x); the flight takes 10 s of wall time on a quiet
+machine, 70 s with both cores busy (they then run at about 4x)."""
 PX4S = Fleet("px4", "px4", 2, 5.0)
 """Two PX4 SIH instances: at 8x one of two mission transfers timed out on two busy cores (PX4
 keeps its transfer timeouts in its own sped-up time), and at 8 they ran at about 5 anyway."""
