@@ -210,6 +210,28 @@ def builtin_px4():
         yield f"udpin://127.0.0.1:{port}"
 
 
+def test_a_link_opened_beside_another_keeps_the_mavsdk_log_callback_it_may_be_calling(
+    builtin_px4,
+):
+    """A fleet's links open at once: each subscribing MAVSDK's log again freed the callback
+    another link's MAVSDK thread was calling, and the process segfaulted (real ArduCopters and
+    PX4 SIH, 2 fleets of 3 runs)."""
+    from mavsdk import logging as mavsdk_logging
+
+    port = free_udp_port()
+    url = f"udpout://127.0.0.1:{port}"
+
+    async def main() -> tuple[object, object]:
+        async with Link(builtin_px4, 30.0):
+            first = mavsdk_logging._log_callback_ref
+            async with Link(f"udpin://127.0.0.1:{port}", 30.0):
+                return first, mavsdk_logging._log_callback_ref
+
+    with SimVehicle(autopilot="px4", url=url, speedup=10, home=px4_facts.HOME):
+        first, second = asyncio.run(main())
+    assert first is not None and second is first
+
+
 def test_the_builtin_px4_hands_a_mission_back_as_real_px4_stores_it(builtin_px4):
     got = px4_facts.mission_round_trip(builtin_px4)
     assert px4_facts.same_items(got, px4_facts.PX4_HANDS_BACK)

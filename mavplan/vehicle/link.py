@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import math
 from typing import TYPE_CHECKING, Any
 
@@ -74,6 +75,16 @@ def _quiet_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> 
     return level < LogLevel.WARN or "Bad file descriptor" in message
 
 
+@functools.cache
+def _filter_mavsdk_log() -> None:
+    """MAVSDK's log through ``_quiet_mavsdk_log``, subscribed once per process: subscribing
+    again frees the callback that another link's MAVSDK thread may be calling (the fleet's
+    links, opened at once, segfaulted in it)."""
+    from mavsdk import log_subscribe
+
+    log_subscribe(_quiet_mavsdk_log)
+
+
 class Link:
     """``async with Link(url, timeout_s) as link``: a connected autopilot with its plugins.
 
@@ -94,10 +105,9 @@ class Link:
         self.system: Any = None
 
     async def __aenter__(self) -> Link:
-        from mavsdk import log_subscribe
         from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError
 
-        log_subscribe(_quiet_mavsdk_log)
+        _filter_mavsdk_log()
         config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
         self._mavsdk = Mavsdk(config)
         try:
