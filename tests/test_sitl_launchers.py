@@ -7,6 +7,7 @@ import asyncio
 import dataclasses
 import math
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -17,7 +18,7 @@ import pytest
 from pymavlink import mavutil
 
 import sitl
-from mavplan import formats, mission, planning, scenario
+from mavplan import cli, formats, mission, planning, scenario
 from mavplan.cli.flight import _mission_home
 from mavplan.formats import write
 from mavplan.geodesy import LocalFrame, Origin
@@ -319,3 +320,25 @@ def test_a_real_px4_plane_that_takes_no_heading_stands_north_and_fly_says_so(pla
     assert note is not None and note.startswith("the plane stands at heading ")
     stands = float(note.split("heading ")[1].split("°")[0])
     assert abs(math.remainder(stands, 360.0)) < 2.0
+
+
+@pytest.mark.sitl
+def test_when_the_code_using_a_fleet_fails_every_autopilots_logs_are_kept_and_all_stopped(tmp_path):
+    """``sitl.autopilots``: two PX4 SIH side by side, each at its own mission's home (a fleet
+    plan of tests/data/fleet-sitl-2.yaml); the code using them fails, and both are stopped
+    with their logs kept (flights: test_real_fleet.py)."""
+    scenario_file = ROOT / "tests" / "data" / "fleet-sitl-2.yaml"
+    assert cli.main(["plan", str(scenario_file), "-o", str(tmp_path)]) == 0
+    files = [tmp_path / vid / "mission.plan" for vid in "ab"]
+    with pytest.raises(ZeroDivisionError) as failed, sitl.autopilots("px4", files) as aps:
+        assert len({ap.instance for ap in aps}) == 2
+        for ap, f in zip(aps, files, strict=True):
+            m = formats.read(f)
+            assert ap.home[:2] == pytest.approx((m.home_lat_deg, m.home_lon_deg), abs=1e-5)
+        raise ZeroDivisionError
+    kept = [Path(note.rsplit(" ", 1)[1]) for note in failed.value.__notes__]
+    assert len(kept) == 2
+    assert all((k / "launcher.log").is_file() and (k / "px4.log").is_file() for k in kept)
+    assert all(ap.process.poll() is not None for ap in aps)
+    for k in kept:
+        shutil.rmtree(k)
