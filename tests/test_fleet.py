@@ -389,7 +389,7 @@ def test_the_orienteering_routes_alone_are_refereed_and_fit(fleet_sc):
     ("options", "says"),
     [
         ({"method": "strip"}, "a fleet: greedy or search"),
-        ({"method": "search", "objective": "min-time"}, "a fleet plans max-weight"),
+        ({"method": "greedy", "objective": "min-time"}, "min-time needs --method search"),
         ({"method": "search", "iterations": 0}, "--iterations must be a whole number"),
     ],
 )

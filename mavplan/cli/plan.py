@@ -238,6 +238,8 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
         f"method     {fleet.method} (fleet)",
         f"collected  K = {fleet.k} of {sc.n}, weight {fleet.weight:.6g} of {sum(sc.weights):.6g}",
     ]
+    if st.get("objective") == "min-time":
+        lines.append(_min_time_line(fleet))
     margin = fleet.routes[0].stats.get("margin_m")
     if margin:
         lines.append(f"margin     {margin:g} m (every disk planned that much smaller)")
@@ -270,7 +272,28 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
     lines.append(f"runtime    {fleet.runtime_s:.3f} s")
     if startup_s is not None:
         lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
+    if "iterations" in st:
+        lines.append(
+            f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
+            f"--iterations {st['iterations']} reproduces it)"
+        )
     return "\n".join(lines)
+
+
+def _min_time_line(fleet) -> str:
+    """The summary line of a fleet's min-time plan: sorties and the longest flight, each with
+    its lower bound."""
+    st = fleet.stats
+    longest = (
+        f"the longest flight {st['makespan_s']:.1f} s (lower bound "
+        f"{st['makespan_lower_bound_s']:.1f} s)"
+    )
+    if not fleet.scenario.sorties:
+        return f"min-time   every sensor collected, {longest}"
+    return (
+        f"min-time   every sensor in {fleet.scenario.sorties} sorties (lower bound "
+        f"{st['sorties_lower_bound']}, at most {st['sorties_allowed']} allowed), {longest}"
+    )
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -390,7 +413,8 @@ def plan_options(p: argparse.ArgumentParser) -> None:
         choices=("max-weight", "min-time"),
         default="max-weight",
         help="max-weight: collect the most weight within T (default); min-time: the shortest "
-        "flight that collects every sensor (ignores T; implies --method search)",
+        "flight that collects every sensor (ignores T; implies --method search); for a fleet, "
+        "every sensor in the fewest sorties, then the shortest longest flight, each within T",
     )
     p.add_argument("--seed", type=int, help="random seed of --method search (default 0)")
     p.add_argument(

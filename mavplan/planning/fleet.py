@@ -185,10 +185,10 @@ def plan_fleet(
     **options: Any,
 ) -> FleetPlan:
     """Plan a fleet scenario with ``method`` (``"greedy"``: fleetgreedy.py; ``"search"``:
-    fleetsearch.py), its
-    vehicles flying at once in layers ``layer_m`` metres apart (``layered``), against disks
-    shrunk by ``margin_m`` metres (as ``planning.plan``); each route is refereed against the
-    true disks."""
+    fleetsearch.py, or fleetmintime.py for ``objective="min-time"``), its vehicles flying at
+    once in layers ``layer_m`` metres apart (``layered``), against disks shrunk by ``margin_m``
+    metres (as ``planning.plan``); each route is refereed against the true disks. A min-time
+    plan of sorties has as many as it uses."""
     from mavplan.planning import refinish, shrink_radii
 
     if not scenario.fleet:
@@ -198,16 +198,26 @@ def plan_fleet(
     solver = options.pop("solver", "fast")
     if solver != "fast":
         raise InputError(f"--solver {solver} plans one vehicle; a fleet plans with fast")
-    if options.pop("objective", "max-weight") != "max-weight":
-        raise InputError("--objective min-time plans one vehicle; a fleet plans max-weight")
+    from mavplan.planning.problem import OBJECTIVES
+
+    objective = options.pop("objective", "max-weight")
+    if objective not in OBJECTIVES:
+        raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
+    if objective == "min-time" and method != "search":
+        raise InputError(f"--objective min-time needs --method search, not {method!r}")
     from mavplan.planning.fleetgreedy import plan_fleet_greedy
+    from mavplan.planning.fleetmintime import plan_fleet_min_time
     from mavplan.planning.fleetsearch import plan_fleet_search
 
     t0 = time.perf_counter()
     scenario = layered(scenario, layer_m)
     inner = shrink_radii(scenario, margin_m) if margin_m else scenario
-    planner = plan_fleet_search if method == "search" else plan_fleet_greedy
+    planner = {"greedy": plan_fleet_greedy, "search": plan_fleet_search}[method]
+    if objective == "min-time":
+        planner = plan_fleet_min_time
     routes, stats = planner(inner, **options)
+    if scenario.sorties and len(routes) < scenario.sorties:  # min-time: the sorties it needs
+        scenario = replace(scenario, fleet=scenario.fleet[: len(routes)], sorties=len(routes))
     if margin_m:
         routes = [
             refinish(scenario.vehicle_scenario(vid), r, margin_m)

@@ -106,12 +106,9 @@ class Fleet:
         return [path_plan(sc, g, 0.0) for sc, g in zip(self.scenarios, self.routes, strict=True)]
 
 
-def plan_fleet_greedy(
-    scenario: Scenario, *, progress: Progress | None = None, **_: object
-) -> tuple[list[Plan], dict[str, Any]]:
-    """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
-    fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
-    each candidate plan as it starts."""
+def check_still_air_straight(scenario: Scenario) -> None:
+    """InputError for a fleet in a wind or with a vehicle that has a turn radius (not planned
+    yet)."""
     if not scenario.wind.calm:
         raise InputError(
             "a fleet in a wind is not planned yet: plan each vehicle alone (uav:) in the wind"
@@ -121,6 +118,15 @@ def plan_fleet_greedy(
         raise InputError(
             f"fleet vehicle {turning[0]!r} has a turn radius: a fleet plans straight lines only"
         )
+
+
+def plan_fleet_greedy(
+    scenario: Scenario, *, progress: Progress | None = None, **_: object
+) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
+    fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
+    each candidate plan as it starts."""
+    check_still_air_straight(scenario)
     firsts: dict[Any, int] = {}
     for i, v in enumerate(scenario.fleet):
         firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle

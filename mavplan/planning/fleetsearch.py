@@ -58,7 +58,7 @@ def plan_fleet_search(
         seed=seed,
         iterations=iterations,
     )
-    found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
+    found = [route_plan(v, route) for v, route in zip(vehicles, visits, strict=True)]
     fleets = {
         "search": finish_fleet(scenario, "search", found, 0.0),
         "greedy": finish_fleet(scenario, "search", greedy, 0.0),
@@ -77,7 +77,7 @@ def plan_fleet_search(
     return routes, stats
 
 
-def _route(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:
+def route_plan(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:
     """One vehicle's refereed route through the disks of ``visits``, in their order, the
     waypoints placed by (P4) from the orienteering's points."""
     order = [i for i, _ in visits]

@@ -5,7 +5,10 @@ one point when the radius is 0) whose prize is the sensor's weight; each vehicle
 type of its own with its start and end depot and its budget as the maximum route length. PyVRP
 minimises distance cost plus uncollected prizes; the prizes here are scaled so that one unit of
 prize outweighs the length of every route together, so the objective is the total prize and the
-length only breaks ties (shorter routes leave room for more sensors).
+length only breaks ties (shorter routes leave room for more sensors). The same model has a
+second form, the cover (``Model.cover``): every group required, the total length minimised,
+which the fleet's min-time planner (fleetmintime.py) searches with tighter limits per route.
+A vehicle type may have several vehicles (the sorties of one vehicle).
 
 PyVRP works in integers. Lengths are scaled conservatively: every edge is rounded *up* and every
 budget *down* (a value within 1e-12 relative of an integer counting as that integer, so that a
@@ -26,7 +29,7 @@ from pyvrp.solve import SolveParams
 from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 from scipy.spatial.distance import cdist
 
-from mavplan.errors import InputError, PlannerBugError
+from mavplan.errors import InfeasibleError, InputError, PlannerBugError
 
 Route = list[tuple[int, np.ndarray]]
 
@@ -74,13 +77,16 @@ def _points(name: str, value, rows: int | None = None) -> np.ndarray:
     return a
 
 
-def _check(groups, prizes, starts, ends, budgets_m, time_limit_s, iterations):
+def _check(groups, prizes, starts, ends, budgets_m):
+    """The inputs as arrays (prizes None: none), or InputError naming the bad one."""
     pts = [_points(f"groups[{i}]", g) for i, g in enumerate(groups)]
-    w = np.asarray(prizes, dtype=float)
-    if w.shape != (len(pts),):
-        raise InputError(f"{w.size} prizes for {len(pts)} sensors (groups)")
-    if not np.all(np.isfinite(w)) or np.any(w < 0):
-        raise InputError("prizes must be finite and >= 0")
+    w = None
+    if prizes is not None:
+        w = np.asarray(prizes, dtype=float)
+        if w.shape != (len(pts),):
+            raise InputError(f"{w.size} prizes for {len(pts)} sensors (groups)")
+        if not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise InputError("prizes must be finite and >= 0")
     s = _points("starts", starts)
     e = _points("ends", ends, len(s))
     b = np.asarray(budgets_m, dtype=float)
@@ -94,12 +100,15 @@ def _check(groups, prizes, starts, ends, budgets_m, time_limit_s, iterations):
         raise InputError(
             f"vehicle {v} cannot reach its end: {direct[v]:.1f} m direct, budget {b[v]:.1f} m"
         )
+    return pts, w, s, e, b
+
+
+def _check_stop(time_limit_s: float, iterations: int | None) -> None:
     bounded = iterations is not None and time_limit_s == np.inf
     if not (np.isfinite(time_limit_s) or bounded) or not time_limit_s > 0:
         raise InputError(
             f"time_limit_s must be > 0 (inf only with iterations), got {time_limit_s!r}"
         )
-    return pts, w, s, e, b
 
 
 def _integer_prizes(w: np.ndarray) -> np.ndarray:
@@ -128,6 +137,152 @@ def route_length(start: np.ndarray, points: Sequence[np.ndarray], end: np.ndarra
     return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
 
 
+class Model:
+    """The PyVRP model of sensors as mutually exclusive groups of candidate points (prize
+    ``prizes[i]``) and of vehicle types (``counts[v]`` vehicles from ``s[v]`` to ``e[v]``, each
+    route at most ``b[v]`` m), in two forms sharing the distances: ``data``, the team
+    orienteering (every group optional and worth its prize, one prize unit outweighing every
+    route's length together), and ``cover``, every group required (the least length in all).
+    Points no vehicle reaches within its budget are left out (``missing``: the sensors left
+    with none)."""
+
+    def __init__(self, pts, prizes, s, e, b, counts) -> None:
+        self.s, self.e, self.b, self.counts = s, e, b, np.asarray(counts, np.int64)
+        prize_int = _integer_prizes(prizes)
+        depot_xy = np.unique(np.vstack([s, e]), axis=0)
+        self.start_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in s]
+        self.end_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in e]
+        cand = np.vstack(pts)
+        owner = np.repeat(np.arange(len(pts)), [len(p) for p in pts])
+        # a point no vehicle can visit within its budget is left out of the model
+        via = np.linalg.norm(cand[:, None] - s[None], axis=2) + np.linalg.norm(
+            cand[:, None] - e[None], axis=2
+        )
+        keep = (via <= b[None]).any(axis=1)
+        self.owner = owner[keep]
+        self.missing = np.setdiff1d(np.arange(len(pts)), self.owner)
+        self.n_dep = len(depot_xy)
+        self.xy = np.vstack([depot_xy, cand[keep]])
+        if not keep.any():
+            return
+
+        # The finest scale at which (total prize) x (length of all routes) stays below
+        # _MAX_COST and the distance penalty (up to the largest prize per unit of excess, so
+        # that no excess pays) times an excess (at most every edge of a route) stays in int64.
+        top = max(int(prize_int.max()), 1)
+        total = max(int(prize_int.sum()), int(self.counts.sum()) + 1)
+        per_budget = min(
+            _MAX_ROUTE_INT,
+            np.sqrt(_SAFE_PRODUCT / (top * self.counts.sum() * (len(self.owner) + 2))),
+        )
+        room = _MAX_COST / total - 1
+        fleet_m = max(float((self.counts * b).sum()), 1e-9)
+        self.scale = min(per_budget / max(float(b.max()), 1e-9), room / fleet_m)
+        budget_int = self.integer(b)
+        dist = cdist(self.xy, self.xy)
+        cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
+        dist_int = np.minimum(np.ceil(dist * self.scale * (1 - _EXACT)), cap).astype(np.int64)
+        np.fill_diagonal(dist_int, 0)
+        unit = int((self.counts * budget_int).sum()) + 1  # outweighs every route's length
+        self.penalty = _Penalty(max_penalty=float(top * unit))
+
+        locations = [pyvrp.Location(x=float(x), y=float(y)) for x, y in self.xy]
+        depots = [pyvrp.Depot(location=k) for k in range(self.n_dep)]
+        sensors, group_of = np.unique(self.owner, return_inverse=True)
+        forms = {}
+        for required in (False, True):
+            groups = [pyvrp.ClientGroup(required=required) for _ in sensors]
+            clients = []
+            for c, (i, g) in enumerate(zip(self.owner, group_of, strict=True)):
+                prize = 0 if required else int(prize_int[i]) * unit
+                clients.append(
+                    pyvrp.Client(location=self.n_dep + c, prize=prize, required=False, group=int(g))
+                )
+                groups[g].add_client(c)
+            forms[required] = (clients, groups)
+        zero = np.zeros_like(dist_int)
+        types = self.vehicle_types(b, self.counts)
+        self.data = pyvrp.ProblemData(
+            locations, forms[False][0], depots, types, [dist_int], [zero], forms[False][1]
+        )
+        self.cover = self.data.replace(clients=forms[True][0], groups=forms[True][1])
+
+    def integer(self, lengths_m: np.ndarray) -> np.ndarray:
+        """Lengths (m) in PyVRP's integer units, rounded down (within _EXACT: up)."""
+        return np.floor(np.asarray(lengths_m) * self.scale * (1 + _EXACT)).astype(np.int64)
+
+    def vehicle_types(self, limits_m: np.ndarray, counts) -> list[pyvrp.VehicleType]:
+        """The vehicle types, ``counts[v]`` of type v, each route at most ``limits_m[v]`` m."""
+        return [
+            pyvrp.VehicleType(
+                num_available=int(counts[v]),
+                start_depot=self.start_depot[v],
+                end_depot=self.end_depot[v],
+                max_distance=int(lim),
+            )
+            for v, lim in enumerate(self.integer(limits_m))
+        ]
+
+    def search(
+        self,
+        limits_m: np.ndarray,
+        counts: Sequence[int],
+        *,
+        cover: bool,
+        time_limit_s: float,
+        iterations: int | None,
+        seed: int,
+        runs: int = 1,
+        initial: list[list[list[int]]] | None = None,
+    ) -> list[list[list[int]]] | None:
+        """The best feasible solution of ``runs`` independent PyVRP runs (most prize, then
+        least length, then the earlier run), each with its share of ``time_limit_s`` and
+        ``iterations``, of the team orienteering or (``cover``) the cover, with at most
+        ``counts[v]`` routes of type v, each at most ``limits_m[v]`` m (at most the budgets),
+        from ``initial`` (as returned); per type its routes' client indices, or None if none
+        found is feasible."""
+        _check_stop(time_limit_s, iterations)
+        types = self.vehicle_types(np.minimum(limits_m, self.b), counts)
+        data = (self.cover if cover else self.data).replace(vehicle_types=types)
+        warm = None
+        if initial is not None:
+            warm = pyvrp.Solution(
+                data, [pyvrp.Route(data, r, v) for v, rs in enumerate(initial) for r in rs if r]
+            )
+        found = []
+        for run in range(runs):
+            stops = [] if time_limit_s == np.inf else [MaxRuntime(time_limit_s / runs)]
+            if iterations is not None:
+                stops.append(MaxIterations(max(iterations // runs, 1)))
+            stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
+            sol = pyvrp.solve(
+                data,
+                stop,
+                seed=seed * runs + run,
+                collect_stats=False,
+                display=False,
+                params=SolveParams(penalty=self.penalty),
+                initial_solution=warm,
+            ).best
+            if sol.is_feasible():
+                found.append((sol.prizes(), -sol.distance(), -run, sol))
+        if not found:
+            return None
+        routes: list[list[list[int]]] = [[] for _ in self.s]
+        for r in max(found, key=lambda f: f[:3])[3].routes():
+            routes[r.vehicle_type()].append([a.idx for a in r if a.is_client()])
+        return routes
+
+    def visits(self, clients: list[int], v: int, limit_m: float) -> Route:
+        """The visits (sensor, point) of a route of type v by ``clients``, checked in floating
+        point to be at most ``limit_m`` m long."""
+        route = [(int(self.owner[c]), self.xy[self.n_dep + c].copy()) for c in clients]
+        length = route_length(self.s[v], [p for _, p in route], self.e[v])
+        if length > limit_m * (1 + _LENGTH_RTOL):
+            raise PlannerBugError(f"vehicle {v}: route {length:.6f} m over its {limit_m:.6f} m")
+        return route
+
+
 def solve_top(
     groups: Sequence[np.ndarray],
     prizes: Sequence[float],
@@ -148,86 +303,38 @@ def solve_top(
     seconds in all, whichever comes first; with the iteration count binding, the answer depends
     only on the inputs and ``seed``.
     """
-    pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m, time_limit_s, iterations)
-    n_veh = len(s)
-    prize_int = _integer_prizes(w)
+    pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m)
+    _check_stop(time_limit_s, iterations)
+    ones = np.ones(len(s), np.int64)
+    model = Model(pts, w, s, e, b, ones)
+    routes: list[list[int]] = [[] for _ in range(len(s))]
+    if len(model.owner):
+        stop = {"time_limit_s": time_limit_s, "iterations": iterations, "seed": seed}
+        found = model.search(b, ones, cover=False, runs=_RUNS, **stop)
+        if found is not None:
+            routes = [r[0] if r else [] for r in found]
+    return [model.visits(r, v, b[v]) for v, r in enumerate(routes)]
 
-    depot_xy = np.unique(np.vstack([s, e]), axis=0)
-    start_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in s]
-    end_depot = [int(np.flatnonzero((depot_xy == p).all(axis=1))[0]) for p in e]
-    cand = np.vstack(pts)
-    owner = np.repeat(np.arange(len(pts)), [len(p) for p in pts])
-    # a point no vehicle can visit within its budget is left out of the model
-    via = np.linalg.norm(cand[:, None] - s[None], axis=2) + np.linalg.norm(
-        cand[:, None] - e[None], axis=2
-    )
-    keep = (via <= b[None]).any(axis=1)
-    cand, owner = cand[keep], owner[keep]
-    if not len(cand):
-        return [[] for _ in range(n_veh)]
-    xy = np.vstack([depot_xy, cand])
 
-    # The finest scale at which (total prize) x (length of all routes) stays below _MAX_COST and
-    # the distance penalty (up to the largest prize per unit of excess, so that no excess pays)
-    # times an excess (at most every edge of a route) stays in int64.
-    top = max(int(prize_int.max()), 1)
-    per_budget = min(_MAX_ROUTE_INT, np.sqrt(_SAFE_PRODUCT / (top * n_veh * (len(cand) + 2))))
-    room = _MAX_COST / max(int(prize_int.sum()), 1) - 1
-    scale = min(per_budget / max(float(b.max()), 1e-9), room / max(float(b.sum()), 1e-9))
-    budget_int = np.floor(b * scale * (1 + _EXACT)).astype(np.int64)
-    dist = cdist(xy, xy)
-    cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
-    dist_int = np.minimum(np.ceil(dist * scale * (1 - _EXACT)), cap).astype(np.int64)
-    np.fill_diagonal(dist_int, 0)
-    unit = int(budget_int.sum()) + 1  # one prize unit outweighs every route's length together
-
-    n_dep = len(depot_xy)
-    locations = [pyvrp.Location(x=float(x), y=float(y)) for x, y in xy]
-    depots = [pyvrp.Depot(location=k) for k in range(n_dep)]
-    sensors, group_of = np.unique(owner, return_inverse=True)
-    client_groups = [pyvrp.ClientGroup(required=False) for _ in sensors]
-    clients = []
-    for c, (i, g) in enumerate(zip(owner, group_of, strict=True)):
-        clients.append(
-            pyvrp.Client(
-                location=n_dep + c, prize=int(prize_int[i]) * unit, required=False, group=int(g)
-            )
+def model(
+    groups: Sequence[np.ndarray],
+    starts: np.ndarray,
+    ends: np.ndarray,
+    budgets_m: Sequence[float],
+    counts: Sequence[int],
+) -> Model:
+    """The model (``Model``) of every sensor worth 1, at one of its ``groups[i]`` points (m),
+    for ``counts[v]`` vehicles of type v from ``starts[v]`` to ``ends[v]``, each route at most
+    ``budgets_m[v]`` m. InfeasibleError naming a sensor none of whose points any vehicle
+    reaches."""
+    pts, _, s, e, b = _check(groups, None, starts, ends, budgets_m)
+    c = np.asarray(counts)
+    if c.shape != (len(s),) or np.any(c < 1) or not np.all(c == np.round(c)):
+        raise InputError(f"counts must be one whole number >= 1 per vehicle type, got {counts!r}")
+    found = Model(pts, np.ones(len(pts)), s, e, b, c.astype(np.int64))
+    if len(found.missing):
+        raise InfeasibleError(
+            f"sensor {int(found.missing[0])}: no vehicle reaches any of its points within "
+            "its budget"
         )
-        client_groups[g].add_client(c)
-    vehicle_types = [
-        pyvrp.VehicleType(
-            num_available=1,
-            start_depot=start_depot[v],
-            end_depot=end_depot[v],
-            max_distance=int(budget_int[v]),
-        )
-        for v in range(n_veh)
-    ]
-    zero = np.zeros_like(dist_int)
-    data = pyvrp.ProblemData(
-        locations, clients, depots, vehicle_types, [dist_int], [zero], client_groups
-    )
-
-    params = SolveParams(penalty=_Penalty(max_penalty=float(top * unit)))
-    found = []
-    for run in range(_RUNS):
-        stops = [] if time_limit_s == np.inf else [MaxRuntime(time_limit_s / _RUNS)]
-        if iterations is not None:
-            stops.append(MaxIterations(max(iterations // _RUNS, 1)))
-        stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
-        sol = pyvrp.solve(
-            data, stop, seed=seed * _RUNS + run, collect_stats=False, display=False, params=params
-        ).best
-        if sol.is_feasible():
-            found.append((sol.prizes(), -sol.distance(), -run, sol))
-
-    routes: list[Route] = [[] for _ in range(n_veh)]
-    if found:
-        for r in max(found, key=lambda f: f[:3])[3].routes():
-            visits = [a.idx for a in r if a.is_client()]
-            routes[r.vehicle_type()] = [(int(owner[c]), xy[n_dep + c].copy()) for c in visits]
-    for v, route in enumerate(routes):
-        length = route_length(s[v], [p for _, p in route], e[v])
-        if length > b[v] * (1 + _LENGTH_RTOL):
-            raise PlannerBugError(f"vehicle {v}: route {length:.6f} m over budget {b[v]:.6f} m")
-    return routes
+    return found

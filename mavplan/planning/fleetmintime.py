@@ -1,0 +1,339 @@
+"""Min-time for a fleet (``--objective min-time``): every sensor collected, each route within
+its vehicle's V_max·T, and lower bounds on what that takes.
+
+Sorties (``uav:`` with ``sorties: M``): the fewest sorties, then the shortest longest flight;
+M is the most allowed. Vehicles at once (``fleet:``): the shortest longest flight (makespan).
+
+The engine is PyVRP (``fleetvrp.cover_model``): each disk a required, mutually exclusive group
+of points (``fleetvrp.disk_points``), each route at most its vehicle's budget.
+
+1. Sorties: up to N routes (one per disk is always enough) with a fixed cost per route that
+   outweighs every route's length together, so PyVRP minimises the number of sorties, then
+   their total length; then, while the sortie bound allows, one fewer is tried from the same
+   routes without the shortest. Vehicles at once: each vehicle one route, the total length
+   minimised.
+2. The makespan by bisection on a common flight time L between its lower bound and the best so
+   far: every route at most min(V_max·T, V_max·L) long, each run started from the best routes;
+   a run that finds none feasible raises the lower end.
+3. Each route's waypoints are placed by (P4) in its visiting order (``fleetsearch.route_plan``),
+   which only shortens it; its duration there is what the makespan counts.
+
+Each PyVRP run has a share of ``time_limit_s`` and of ``iterations`` (``SHARES``); bounded by
+the iterations alone, the plan depends only on the scenario and the seed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.sparse.csgraph import minimum_spanning_tree
+from scipy.spatial.distance import cdist
+
+from mavplan.errors import InfeasibleError
+from mavplan.planning.fleetgreedy import Progress, check_still_air_straight
+from mavplan.planning.fleetsearch import DEFAULT_TIME_LIMIT_S, route_plan
+from mavplan.planning.problem import check_options, limit_stat
+from mavplan.planning.result import Plan
+from mavplan.scenario import Scenario
+
+FEWER = 2
+"""Attempts at one sortie fewer than the first run found."""
+BISECTIONS = 5
+"""Steps of the makespan's bisection (each stops early within BISECT_RTOL)."""
+BISECT_RTOL = 0.005
+SHARES = {"first": 0.4, "next": 0.6 / (1 + FEWER + BISECTIONS)}
+"""Each PyVRP run's share of the time limit and of the iterations: the first, then each of at
+most one cover of what it missed, FEWER and BISECTIONS."""
+_ROUND = 1e-9  # relative: a bound computed in floating point is lowered by this much
+
+
+# --------------------------------------------------------------------------- lower bounds
+
+
+def _gap(c1: np.ndarray, r1: np.ndarray, c2: np.ndarray, r2: np.ndarray) -> np.ndarray:
+    """Least distance (m) between a point of disk 1 and one of disk 2, (len(c1), len(c2)):
+    max(0, |c1 − c2| − r1 − r2); a point is a disk of radius 0."""
+    return np.maximum(cdist(c1, c2) - r1[:, None] - r2[None, :], 0.0)
+
+
+def reach_m(start: np.ndarray, end: np.ndarray, centers: np.ndarray, radii: np.ndarray):
+    """For each disk, a lower bound (m) on the shortest path start → end that enters it:
+    max(|end − start|, gap(start, disk) + gap(disk, end)). Valid: the path passes a point p of
+    the disk, and |start − p| ≥ gap(start, disk), |p − end| ≥ gap(disk, end)."""
+    one = np.zeros(1)
+    ga = _gap(np.reshape(start, (1, 2)), one, centers, radii)[0]
+    gb = _gap(np.reshape(end, (1, 2)), one, centers, radii)[0]
+    return np.maximum(ga + gb, math.dist(start, end)), ga, gb
+
+
+def _pair_reach_m(i: int, js: np.ndarray, ga, gb, centers, radii) -> np.ndarray:
+    """A lower bound (m) on the shortest path start → end entering disk i and each disk of
+    ``js``: whichever it enters first, gap(start, first) + gap(first, second) + gap(second,
+    end) (the path passes a point of each, in that order)."""
+    g = _gap(centers[[i]], radii[[i]], centers[js], radii[js])[0]
+    return np.minimum(ga[i] + g + gb[js], ga[js] + g + gb[i])
+
+
+def walk_bound_m(depots: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:
+    """A lower bound (m) on the length of any walk that passes every point of ``depots`` and
+    enters every disk: the largest, over subsets S of the disks (the disks thinned to centres
+    at least s apart, for several s), of the minimum spanning tree over S and the depots with
+    the gaps (``_gap``) as edge lengths.
+
+    Valid: order the depots and one point of each disk of S by the walk's first pass; the walk
+    is at least the polyline through them in that order (triangle inequality), a spanning path
+    whose every edge is at least its gap, so at least the gaps' minimum spanning tree."""
+    depots = np.unique(np.asarray(depots, float).reshape(-1, 2), axis=0)
+    if len(centers) == 0:
+        nodes_c, nodes_r = depots, np.zeros(len(depots))
+        return _mst(nodes_c, nodes_r)
+    best = 0.0
+    r = float(np.median(radii))
+    for s in (0.0, *(k * r for k in (2, 3, 4, 6, 8, 12))):
+        keep = _thinned(centers, s)
+        nodes_c = np.vstack([depots, centers[keep]])
+        nodes_r = np.concatenate([np.zeros(len(depots)), radii[keep]])
+        best = max(best, _mst(nodes_c, nodes_r))
+    return best
+
+
+def _thinned(centers: np.ndarray, spacing_m: float) -> np.ndarray:
+    """Indices of the centres kept in order, each at least ``spacing_m`` from those before."""
+    if spacing_m <= 0:
+        return np.arange(len(centers))
+    kept = [0]
+    for i in range(1, len(centers)):
+        if np.min(np.hypot(*(centers[kept] - centers[i]).T)) >= spacing_m:
+            kept.append(i)
+    return np.array(kept)
+
+
+def _mst(centers: np.ndarray, radii: np.ndarray) -> float:
+    if len(centers) < 2:
+        return 0.0
+    # a zero entry is no edge to scipy: the least positive float keeps touching disks joined
+    w = np.maximum(_gap(centers, radii, centers, radii), np.nextafter(0.0, 1.0))
+    np.fill_diagonal(w, 0.0)
+    return float(minimum_spanning_tree(w).sum())
+
+
+def sortie_lower_bound(scenario: Scenario) -> tuple[int, str]:
+    """A lower bound on the number of sorties (routes start → end of at most B = V_max·T m)
+    that together enter every disk, and what gives it (``"length"`` or ``"far disks"``):
+
+    - length: the sorties joined end to end, every other one flown backwards, are one walk
+      through start, end and every disk, at most M·B long, so M ≥ ``walk_bound_m`` / B;
+    - far disks: two disks conflict when no sortie enters both (``_pair_reach_m`` > B); disks
+      in pairwise conflict need a sortie each. The set is grown greedily, farthest first.
+
+    InfeasibleError if some disk is out of every sortie's reach (``reach_m`` > B)."""
+    u = scenario.uav
+    c, r, b = scenario.centers, scenario.radii, u.budget_m * (1 + _ROUND)
+    reach, ga, gb = reach_m(scenario.start, scenario.end, c, r)
+    if np.any(reach > b):
+        i = int(np.argmax(reach))
+        raise InfeasibleError(
+            f"sensor {scenario.ids[i]!r} is out of reach of a sortie: at least {reach[i]:.1f} m "
+            f"to enter its disk, and V_max·T = {u.budget_m:.1f} m"
+        )
+    length = math.ceil(walk_bound_m([scenario.start, scenario.end], c, r) / b)
+    clique: list[int] = []
+    for i in np.argsort(-reach, kind="stable"):
+        if not clique or np.all(_pair_reach_m(int(i), np.array(clique), ga, gb, c, r) > b):
+            clique.append(int(i))
+    far = len(clique)
+    return (length, "length") if length >= far else (far, "far disks")
+
+
+def makespan_lower_bound_s(vehicles: list[Scenario]) -> float:
+    """A lower bound (s) on the longest flight of ``vehicles`` (each flying start → end at
+    V_max, every one of them) that together enter every disk, the largest of:
+
+    - the longest direct flight start → end;
+    - each disk: the least, over the vehicles, of ``reach_m`` / V_max (someone enters it);
+    - pigeonhole: of any V + 1 disks two are entered by one vehicle v, whose flight is at
+      least ``_pair_reach_m`` / V_max of that pair (the set is grown greedily, farthest first);
+    - length: the routes joined in the vehicles' order, each from the end nearer to where the
+      one before finished, are one walk through every depot and disk, the joins included, so
+      the routes' total Σ L_v ≥ ``walk_bound_m`` − joins, and Σ L_v ≤ makespan · Σ V_max."""
+    sc = vehicles[0]
+    c, r = sc.centers, sc.radii
+    speeds = np.array([v.uav.v_max_m_s for v in vehicles])
+    direct = max(v.uav.t_min_s for v in vehicles)
+    if sc.n == 0:
+        return direct
+    reach = [reach_m(v.start, v.end, c, r) for v in vehicles]
+    alone = np.min([rv[0] / s for rv, s in zip(reach, speeds, strict=True)], axis=0)
+
+    def pair_s(i: int, js: np.ndarray) -> np.ndarray:
+        each = zip(reach, speeds, strict=True)
+        return np.min([_pair_reach_m(i, js, ga, gb, c, r) / s for (_, ga, gb), s in each], axis=0)
+
+    pigeon = 0.0
+    if sc.n > len(vehicles):
+        chosen = [int(np.argmax(alone))]
+        closest = pair_s(chosen[0], np.arange(sc.n))
+        closest[chosen[0]] = -np.inf
+        while len(chosen) <= len(vehicles):
+            i = int(np.argmax(closest))
+            chosen.append(i)
+            closest = np.minimum(closest, pair_s(i, np.arange(sc.n)))
+            closest[chosen] = -np.inf
+        pigeon = min(
+            float(pair_s(i, np.array(chosen[k + 1 :])).min()) for k, i in enumerate(chosen[:-1])
+        )
+    joins, at = 0.0, vehicles[0].end
+    for v in vehicles[1:]:
+        near, far = sorted((v.start, v.end), key=lambda p: math.dist(at, p))
+        joins, at = joins + math.dist(at, near), far
+    depots = [p for v in vehicles for p in (v.start, v.end)]
+    length = (walk_bound_m(depots, c, r) - joins) / speeds.sum()
+    return max(direct, float(alone.max()), pigeon, length) * (1 - _ROUND)
+
+
+# --------------------------------------------------------------------------- the planner
+
+
+def plan_fleet_min_time(
+    scenario: Scenario,
+    *,
+    seed: int = 0,
+    time_limit_s: float | None = None,
+    iterations: int | None = None,
+    progress: Progress | None = None,
+    **_: object,
+) -> tuple[list[Plan], dict[str, Any]]:
+    """The fleet's min-time plan (module docstring): the refereed routes (for sorties, as many
+    as it uses, at most ``scenario.sorties``) and stats: the longest flight and its lower bound,
+    and for sorties the number allowed and its lower bound. InfeasibleError when no plan found
+    collects every sensor."""
+    check_still_air_straight(scenario)
+    if time_limit_s is None:
+        time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
+    check_options(time_limit_s, iterations, seed)
+    from mavplan.planning.fleetvrp import disk_points, model
+
+    def share(part: str) -> dict[str, Any]:
+        its = None if iterations is None else max(1, int(iterations * SHARES[part]))
+        return {"time_limit_s": time_limit_s * SHARES[part], "iterations": its, "seed": seed}
+
+    def say(step: int, text: str) -> None:
+        if progress is not None:
+            progress(step / (1 + FEWER + BISECTIONS), text)
+
+    sorties = scenario.sorties
+    vehicles = [scenario.vehicle_scenario(vid) for vid in scenario.fleet_ids]
+    types = vehicles[:1] if sorties else vehicles  # sorties: one vehicle type, M of it
+    counts = [sorties] if sorties else [1] * len(vehicles)
+    stats: dict[str, Any] = {"objective": "min-time"}
+    if sorties:
+        lower, how = sortie_lower_bound(vehicles[0])
+        stats |= {"sorties_allowed": sorties, "sorties_lower_bound": lower}
+        stats["sorties_bound_by"] = how
+    groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
+    vrp = model(
+        groups,
+        np.array([v.start for v in types]),
+        np.array([v.end for v in types]),
+        [v.uav.budget_m for v in types],
+        counts,
+    )
+    say(0, "every sensor: team orienteering")
+    found = vrp.search(vrp.b, counts, cover=False, **share("first"))
+    solves = 1
+    best = _spare(vrp, found or [[] for _ in types], counts, scenario.n)
+    got = _collected(vrp, best)
+    if got < scenario.n:  # the cover from there: every sensor required
+        say(1, "every sensor: the cover")
+        found = vrp.search(vrp.b, counts, cover=True, initial=best, **share("next"))
+        solves += 1
+        best, got = (best, got) if found is None else (found, scenario.n)
+    if got < scenario.n:
+        who = f"{sorties} sorties" if sorties else f"the {len(vehicles)} vehicles"
+        raise InfeasibleError(
+            f"{who} collect {got} of the {scenario.n} sensors in the best plan found, every "
+            f"route within its V_max·T"
+            + (f" (all need at least {lower} sorties by the lower bound)" if sorties else "")
+            + ": give more flight time or vehicles, or plan --objective max-weight"
+        )
+    if sorties:
+        for _ in range(FEWER):
+            if len(best[0]) <= lower:
+                break
+            fewer = sorted(best[0], key=lambda r: _length(vrp, r, 0))[1:]
+            say(solves, f"{len(fewer)} sorties")
+            found = vrp.search(vrp.b, [len(fewer)], cover=True, initial=[fewer], **share("next"))
+            solves += 1
+            if found is None:
+                break
+            best = found
+        counts = [len(best[0])]
+        flying = [vehicles[0]] * counts[0]
+    else:
+        flying = vehicles
+    plans = _plans(vrp, best, flying, sorties)
+    low = low_s = makespan_lower_bound_s(flying)
+    speeds = np.array([v.uav.v_max_m_s for v in types])
+    for _step in range(BISECTIONS):
+        high = max(p.duration_s for p in plans)
+        if high - low <= BISECT_RTOL * high:
+            break
+        mid = 0.5 * (low + high)
+        say(solves, f"the longest flight within {mid:.0f} s")
+        found = vrp.search(speeds * mid, counts, cover=True, initial=best, **share("next"))
+        solves += 1
+        if found is None:
+            low = mid
+            continue
+        best, plans = found, _plans(vrp, found, flying, sorties)
+    stats |= {
+        "makespan_s": max(p.duration_s for p in plans),
+        "makespan_lower_bound_s": low_s,
+        "solves": solves,
+        "seed": seed,
+        "time_limit_s": limit_stat(time_limit_s),
+        **({} if iterations is None else {"iterations": iterations}),
+    }
+    return plans, stats
+
+
+def _spare(vrp, routes: list[list[list[int]]], counts: list[int], n: int):
+    """``routes`` with each sensor they miss given a route of its own, at its nearest point, by
+    a vehicle type with a route to spare that reaches it."""
+    routes = [[r for r in rs if r] for rs in routes]
+    for i in sorted(set(range(n)) - {int(vrp.owner[c]) for rs in routes for r in rs for c in r}):
+        for v, rs in enumerate(routes):
+            if len(rs) < counts[v]:
+                ways = [(_length(vrp, [c], v), int(c)) for c in np.flatnonzero(vrp.owner == i)]
+                length, c = min(ways)
+                if length <= vrp.b[v]:
+                    rs.append([c])
+                    break
+    return routes
+
+
+def _collected(vrp, routes: list[list[list[int]]] | None) -> int:
+    """How many sensors ``routes`` (as ``Model.search`` returns them) visit."""
+    return len({int(vrp.owner[c]) for rs in routes or [] for r in rs for c in r})
+
+
+def _length(vrp, clients: list[int], v: int) -> float:
+    """Length (m) of a route of type v through the points of ``clients``."""
+    from mavplan.planning.fleetvrp import route_length
+
+    return route_length(vrp.s[v], [vrp.xy[vrp.n_dep + c] for c in clients], vrp.e[v])
+
+
+def _plans(vrp, routes: list[list[list[int]]], vehicles: list[Scenario], sorties: int):
+    """The refereed Plan of each vehicle (for sorties, each route of the one type in turn; a
+    vehicle without a route flies start → end), its waypoints placed by (P4)."""
+    if sorties:
+        pairs = [(0, r) for r in routes[0]]
+    else:
+        pairs = [(v, found[0] if found else []) for v, found in enumerate(routes)]
+    return [
+        route_plan(veh, vrp.visits(r, v, vrp.b[v]))
+        for veh, (v, r) in zip(vehicles, pairs, strict=True)
+    ]
