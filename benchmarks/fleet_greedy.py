@@ -26,7 +26,7 @@ from mavplan import planning  # noqa: E402
 from mavplan import scenario as S  # noqa: E402
 
 
-def _vehicles_at_once(n: int, side_m: float, t_s: float, vehicles: int) -> S.Scenario:
+def vehicles_at_once(n: int, side_m: float, t_s: float, vehicles: int) -> S.Scenario:
     doc = S.random_scenario(n, side_m, seed=1, flight_time_s=t_s).to_dict()
     uav = doc.pop("uav")
     fleet = [
@@ -36,7 +36,7 @@ def _vehicles_at_once(n: int, side_m: float, t_s: float, vehicles: int) -> S.Sce
     return S.from_dict({**doc, "fleet": fleet})
 
 
-def _sorties(n: int, side_m: float, t_s: float, sorties: int) -> S.Scenario:
+def sorties_case(n: int, side_m: float, t_s: float, sorties: int) -> S.Scenario:
     doc = S.random_scenario(n, side_m, seed=1, flight_time_s=t_s).to_dict()
     return S.from_dict({**doc, "sorties": sorties})
 
@@ -44,10 +44,10 @@ def _sorties(n: int, side_m: float, t_s: float, sorties: int) -> S.Scenario:
 def cases(quick: bool) -> list[tuple[str, S.Scenario]]:
     out = [
         ("fleet-3.yaml, 3 copters", S.load(ROOT / "missions" / "fleet-3.yaml")),
-        ("N 200, 8 km, 4 vehicles, T 400 s", _vehicles_at_once(200, 8000.0, 400.0, 4)),
+        ("N 200, 8 km, 4 vehicles, T 400 s", vehicles_at_once(200, 8000.0, 400.0, 4)),
     ]
     if not quick:
-        out.append(("N 1000, 20 km, 10 sorties, T 800 s", _sorties(1000, 20000.0, 800.0, 10)))
+        out.append(("N 1000, 20 km, 10 sorties, T 800 s", sorties_case(1000, 20000.0, 800.0, 10)))
     return out
 
 

@@ -86,8 +86,10 @@ def plan(
     ``progress(fraction, text)`` is called as the planner goes.
 
     A fleet scenario (``fleet:``, or ``uav:`` with ``sorties:``) gets a ``FleetPlan``, one
-    refereed route per vehicle, planned by greedy; ``layer_m`` (fleets only, default 10) puts
-    vehicles that fly at once that many metres above each other.
+    refereed route per vehicle, planned by greedy or search; with objective min-time every
+    sensor in the fewest sorties (as many routes as it uses) or the shortest longest flight,
+    each route within its T; ``layer_m`` (fleets only, default 10) puts vehicles that fly at
+    once that many metres above each other.
 
     Raises ``InputError`` for a bad option, one the method does not take included, and
     ``InfeasibleError`` when T is below the time from start to end."""

@@ -13,7 +13,8 @@ planners still price length: windfit.py fits their still-air plans to T in the w
 
 A fleet scenario (``scenario.fleet``: several vehicles, or sorties of one) is planned by
 ``fleet.plan_fleet`` into a FleetPlan, one refereed Plan per vehicle and no sensor claimed by
-two (greedy only, still air and straight lines: fleetgreedy.py).
+two (still air and straight lines: fleetgreedy.py, fleetsearch.py, and fleetmintime.py for
+objective min-time).
 
 ``margin_m`` plans for a vehicle that does not fly the polyline exactly (GPS error, cross-track
 error, pass-through waypoints cutting corners): the planner sees every radius shrunk to

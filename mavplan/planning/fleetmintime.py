@@ -4,19 +4,20 @@ its vehicle's V_max·T, and lower bounds on what that takes.
 Sorties (``uav:`` with ``sorties: M``): the fewest sorties, then the shortest longest flight;
 M is the most allowed. Vehicles at once (``fleet:``): the shortest longest flight (makespan).
 
-The engine is PyVRP (``fleetvrp.cover_model``): each disk a required, mutually exclusive group
-of points (``fleetvrp.disk_points``), each route at most its vehicle's budget.
+The engine is PyVRP (``fleetvrp.model``): each disk a mutually exclusive group of points
+(``fleetvrp.disk_points``), each route at most its vehicle's budget; each route's waypoints
+are then placed by (P4) in its visiting order (``fleetsearch.route_plan``), which only
+shortens it, and its duration there is what the makespan counts.
 
-1. Sorties: up to N routes (one per disk is always enough) with a fixed cost per route that
-   outweighs every route's length together, so PyVRP minimises the number of sorties, then
-   their total length; then, while the sortie bound allows, one fewer is tried from the same
-   routes without the shortest. Vehicles at once: each vehicle one route, the total length
-   minimised.
-2. The makespan by bisection on a common flight time L between its lower bound and the best so
-   far: every route at most min(V_max·T, V_max·L) long, each run started from the best routes;
-   a run that finds none feasible raises the lower end.
-3. Each route's waypoints are placed by (P4) in its visiting order (``fleetsearch.route_plan``),
-   which only shortens it; its duration there is what the makespan counts.
+1. Every sensor: the team orienteering (every sensor worth 1) with M sorties, or the vehicles;
+   a sensor it misses gets a spare sortie of its own if one is left, else is inserted where it
+   adds the least time into a (P4) route that still fits (``moves.fill``), else the cover form
+   (every sensor required) is searched from there.
+2. Fewer sorties: bisection on their number between the lower bound and the number used, each
+   try the team orienteering from the routes that collect most, kept if it collects all.
+3. The makespan: bisection on a common flight time L between its lower bound and the best so
+   far, the cover form with every route at most min(V_max·T, V_max·L) long, each run started
+   from the best routes; a run that finds none feasible raises the lower end.
 
 Each PyVRP run has a share of ``time_limit_s`` and of ``iterations`` (``SHARES``); bounded by
 the iterations alone, the plan depends only on the scenario and the seed.
@@ -32,20 +33,24 @@ from scipy.sparse.csgraph import minimum_spanning_tree
 from scipy.spatial.distance import cdist
 
 from mavplan.errors import InfeasibleError
+from mavplan.geometry import path_length
 from mavplan.planning.fleetgreedy import Progress, check_still_air_straight
 from mavplan.planning.fleetsearch import DEFAULT_TIME_LIMIT_S, route_plan
 from mavplan.planning.problem import check_options, limit_stat
 from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario
 
-FEWER = 2
-"""Attempts at one sortie fewer than the first run found."""
+FEWER = 3
+"""Attempts at fewer sorties than the first run used (bisection on their number)."""
 BISECTIONS = 5
 """Steps of the makespan's bisection (each stops early within BISECT_RTOL)."""
 BISECT_RTOL = 0.005
-SHARES = {"first": 0.4, "next": 0.6 / (1 + FEWER + BISECTIONS)}
-"""Each PyVRP run's share of the time limit and of the iterations: the first, then each of at
-most one cover of what it missed, FEWER and BISECTIONS."""
+SHARES = {
+    "sorties": {"first": 0.25, "cover": 0.15, "fewer": 0.1, "bisect": 0.06},
+    "at once": {"first": 0.4, "cover": 0.2, "bisect": 0.08},
+}
+"""Each PyVRP run's share of the time limit and of the iterations: the first, the cover of
+what it missed (if it missed any), each of FEWER (sorties) and each of BISECTIONS (in all, 1)."""
 _ROUND = 1e-9  # relative: a bound computed in floating point is lowered by this much
 
 
@@ -213,15 +218,17 @@ def plan_fleet_min_time(
     if time_limit_s is None:
         time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
     check_options(time_limit_s, iterations, seed)
-    from mavplan.planning.fleetvrp import disk_points, model
+    from mavplan.planning.fleetvrp import RUNS, disk_points, model
+
+    shares = SHARES["sorties" if scenario.sorties else "at once"]
 
     def share(part: str) -> dict[str, Any]:
-        its = None if iterations is None else max(1, int(iterations * SHARES[part]))
-        return {"time_limit_s": time_limit_s * SHARES[part], "iterations": its, "seed": seed}
+        its = None if iterations is None else max(1, int(iterations * shares[part]))
+        return {"time_limit_s": time_limit_s * shares[part], "iterations": its, "seed": seed}
 
     def say(step: int, text: str) -> None:
         if progress is not None:
-            progress(step / (1 + FEWER + BISECTIONS), text)
+            progress(step / (2 + FEWER + BISECTIONS), text)
 
     sorties = scenario.sorties
     vehicles = [scenario.vehicle_scenario(vid) for vid in scenario.fleet_ids]
@@ -241,39 +248,41 @@ def plan_fleet_min_time(
         counts,
     )
     say(0, "every sensor: team orienteering")
-    found = vrp.search(vrp.b, counts, cover=False, **share("first"))
+    found = vrp.search(vrp.b, counts, cover=False, runs=RUNS, **share("first"))
     solves = 1
-    best = _spare(vrp, found or [[] for _ in types], counts, scenario.n)
-    got = _collected(vrp, best)
-    if got < scenario.n:  # the cover from there: every sensor required
+    best, plans = _complete(vrp, found, counts, types, sorties, scenario)
+    if _missing(plans, scenario):  # the cover from there: every sensor required
         say(1, "every sensor: the cover")
-        found = vrp.search(vrp.b, counts, cover=True, initial=best, **share("next"))
+        found = vrp.search(vrp.b, counts, cover=True, initial=best, **share("cover"))
         solves += 1
-        best, got = (best, got) if found is None else (found, scenario.n)
-    if got < scenario.n:
+        if found is not None:
+            best, plans = found, _plans(vrp, found, types, sorties)
+    missing = _missing(plans, scenario)
+    if missing:
         who = f"{sorties} sorties" if sorties else f"the {len(vehicles)} vehicles"
         raise InfeasibleError(
-            f"{who} collect {got} of the {scenario.n} sensors in the best plan found, every "
-            f"route within its V_max·T"
+            f"{who} collect {scenario.n - len(missing)} of the {scenario.n} sensors in the "
+            "best plan found, every route within its V_max·T"
             + (f" (all need at least {lower} sorties by the lower bound)" if sorties else "")
             + ": give more flight time or vehicles, or plan --objective max-weight"
         )
     if sorties:
+        low_m = lower
         for _ in range(FEWER):
-            if len(best[0]) <= lower:
+            if low_m >= len(plans):
                 break
-            fewer = sorted(best[0], key=lambda r: _length(vrp, r, 0))[1:]
-            say(solves, f"{len(fewer)} sorties")
-            found = vrp.search(vrp.b, [len(fewer)], cover=True, initial=[fewer], **share("next"))
+            m = (low_m + len(plans)) // 2
+            say(solves, f"{m} sorties")
+            kept = sorted(best[0], key=len)[-m:]  # the m that collect most
+            found = vrp.search(vrp.b, [m], cover=False, initial=[kept], **share("fewer"))
             solves += 1
-            if found is None:
-                break
-            best = found
-        counts = [len(best[0])]
-        flying = [vehicles[0]] * counts[0]
-    else:
-        flying = vehicles
-    plans = _plans(vrp, best, flying, sorties)
+            fewer = _complete(vrp, found, [m], types, sorties, scenario)
+            if _missing(fewer[1], scenario):
+                low_m = m + 1
+            else:
+                best, plans = fewer
+        counts = [len(plans)]
+    flying = [p.scenario for p in plans]
     low = low_s = makespan_lower_bound_s(flying)
     speeds = np.array([v.uav.v_max_m_s for v in types])
     for _step in range(BISECTIONS):
@@ -282,12 +291,12 @@ def plan_fleet_min_time(
             break
         mid = 0.5 * (low + high)
         say(solves, f"the longest flight within {mid:.0f} s")
-        found = vrp.search(speeds * mid, counts, cover=True, initial=best, **share("next"))
+        found = vrp.search(speeds * mid, counts, cover=True, initial=best, **share("bisect"))
         solves += 1
         if found is None:
             low = mid
             continue
-        best, plans = found, _plans(vrp, found, flying, sorties)
+        best, plans = found, _plans(vrp, found, types, sorties)
     stats |= {
         "makespan_s": max(p.duration_s for p in plans),
         "makespan_lower_bound_s": low_s,
@@ -297,6 +306,18 @@ def plan_fleet_min_time(
         **({} if iterations is None else {"iterations": iterations}),
     }
     return plans, stats
+
+
+def _complete(vrp, found, counts: list[int], types: list[Scenario], sorties: int, scenario):
+    """The PyVRP routes ``found`` (or none) and their Plans, each sensor they miss given a
+    spare route (``_spare``) or inserted into a (P4) route (``_insert``) where it fits."""
+    best = _spare(vrp, found or [[] for _ in types], counts, scenario.n)
+    plans = _plans(vrp, best, types, sorties)
+    missing = _missing(plans, scenario)
+    if missing:
+        plans = _insert(plans, missing, scenario)
+        best = _clients(vrp, plans, types, sorties)
+    return best, plans
 
 
 def _spare(vrp, routes: list[list[list[int]]], counts: list[int], n: int):
@@ -314,11 +335,6 @@ def _spare(vrp, routes: list[list[list[int]]], counts: list[int], n: int):
     return routes
 
 
-def _collected(vrp, routes: list[list[list[int]]] | None) -> int:
-    """How many sensors ``routes`` (as ``Model.search`` returns them) visit."""
-    return len({int(vrp.owner[c]) for rs in routes or [] for r in rs for c in r})
-
-
 def _length(vrp, clients: list[int], v: int) -> float:
     """Length (m) of a route of type v through the points of ``clients``."""
     from mavplan.planning.fleetvrp import route_length
@@ -326,14 +342,65 @@ def _length(vrp, clients: list[int], v: int) -> float:
     return route_length(vrp.s[v], [vrp.xy[vrp.n_dep + c] for c in clients], vrp.e[v])
 
 
-def _plans(vrp, routes: list[list[list[int]]], vehicles: list[Scenario], sorties: int):
-    """The refereed Plan of each vehicle (for sorties, each route of the one type in turn; a
-    vehicle without a route flies start → end), its waypoints placed by (P4)."""
+def _plans(vrp, routes: list[list[list[int]]], types: list[Scenario], sorties: int):
+    """The refereed Plan of each route (for sorties, each route of the one type in turn; a
+    vehicle at once without a route flies start → end), its waypoints placed by (P4)."""
     if sorties:
-        pairs = [(0, r) for r in routes[0]]
+        pairs = [(0, r) for r in routes[0] if r]
     else:
         pairs = [(v, found[0] if found else []) for v, found in enumerate(routes)]
+    return [route_plan(types[v], vrp.visits(r, v, vrp.b[v])) for v, r in pairs]
+
+
+def _missing(plans: list[Plan], scenario: Scenario) -> list[int]:
+    """Indices of the sensors no route of ``plans`` claims."""
+    claimed = {s for p in plans for s in p.waypoint_sensors}
+    return [i for i, sid in enumerate(scenario.ids) if sid not in claimed]
+
+
+def _path(plan: Plan, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """A route's polyline and the sensor index of each vertex (−1 at the ends)."""
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    seq = [-1 if s is None else index[s] for s in plan.waypoint_sensors]
+    return np.ascontiguousarray(plan.waypoints_m), np.array(seq, np.int64)
+
+
+def _insert(plans: list[Plan], missing: list[int], scenario: Scenario) -> list[Plan]:
+    """``plans`` with each sensor of ``missing`` in turn inserted into the route where it adds
+    the least flight time and that route still fits its V_max·T (``moves.fill``: the new
+    waypoint at its best point between its neighbours); those it fits nowhere stay out."""
+    from mavplan.planning import moves
+
+    paths = [_path(p, scenario) for p in plans]
+    c, r, w = scenario.centers, scenario.radii, scenario.weights
+    for i in missing:
+        options = []
+        for k, (path, seq) in enumerate(paths):
+            u = plans[k].scenario.uav
+            grown, order, taken = moves.fill(
+                path, seq, c, r, w, np.array([i]), u.budget_m, 1.0, np.ones(1)
+            )
+            if taken[0]:
+                added = (path_length(grown) - path_length(path)) / u.v_max_m_s
+                options.append((added, k, grown, order))
+        if options:
+            _, k, grown, order = min(options, key=lambda o: o[:2])
+            paths[k] = (np.ascontiguousarray(grown), np.ascontiguousarray(order))
     return [
-        route_plan(veh, vrp.visits(r, v, vrp.b[v]))
-        for veh, (v, r) in zip(vehicles, pairs, strict=True)
+        route_plan(p.scenario, list(zip(seq[1:-1].tolist(), path[1:-1], strict=True)))
+        for p, (path, seq) in zip(plans, paths, strict=True)
     ]
+
+
+def _clients(vrp, plans: list[Plan], types: list[Scenario], sorties: int):
+    """``plans`` as PyVRP routes to start from (``Model.search``'s form): each waypoint as the
+    candidate point of its sensor nearest to it."""
+    routes: list[list[list[int]]] = [[] for _ in types]
+    for k, plan in enumerate(plans):
+        path, seq = _path(plan, plan.scenario)
+        clients = []
+        for i, q in zip(seq[1:-1], path[1:-1], strict=True):
+            own = np.flatnonzero(vrp.owner == i)
+            clients.append(int(own[np.argmin(np.hypot(*(vrp.xy[vrp.n_dep + own] - q).T))]))
+        routes[0 if sorties else k].append(clients)
+    return routes

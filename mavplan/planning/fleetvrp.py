@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 import pyvrp
 from pyvrp import PenaltyParams
+from pyvrp.search import LocalSearch, PerturbationManager, compute_neighbours
 from pyvrp.solve import SolveParams
 from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
 from scipy.spatial.distance import cdist
@@ -42,7 +43,7 @@ _PRIZE_RES = 1e4  # prizes that are not small integers are scaled so the largest
 _LENGTH_RTOL = 1e-9  # relative slack of the float check on returned routes (summation order)
 # Independent PyVRP runs, each with its share of the time and iterations: on Chao's hardest
 # instances two runs of 4 s collected more than one of 8 s (PyVRP's own restarts come later).
-_RUNS = 2
+RUNS = 2
 _EXACT = 1e-12  # relative: a length or budget this close to an integer count is that integer
 
 
@@ -161,6 +162,7 @@ class Model:
         keep = (via <= b[None]).any(axis=1)
         self.owner = owner[keep]
         self.missing = np.setdiff1d(np.arange(len(pts)), self.owner)
+        self._neighbours: dict[bool, object] = {}
         self.n_dep = len(depot_xy)
         self.xy = np.vstack([depot_xy, cand[keep]])
         if not keep.any():
@@ -255,15 +257,7 @@ class Model:
             if iterations is not None:
                 stops.append(MaxIterations(max(iterations // runs, 1)))
             stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
-            sol = pyvrp.solve(
-                data,
-                stop,
-                seed=seed * runs + run,
-                collect_stats=False,
-                display=False,
-                params=SolveParams(penalty=self.penalty),
-                initial_solution=warm,
-            ).best
+            sol = self._run(data, cover, stop, seed * runs + run, warm)
             if sol.is_feasible():
                 found.append((sol.prizes(), -sol.distance(), -run, sol))
         if not found:
@@ -272,6 +266,26 @@ class Model:
         for r in max(found, key=lambda f: f[:3])[3].routes():
             routes[r.vehicle_type()].append([a.idx for a in r if a.is_client()])
         return routes
+
+    def _run(self, data, cover: bool, stop, seed: int, warm) -> pyvrp.Solution:
+        """The best solution of one PyVRP run as ``pyvrp.solve`` makes it, the granular
+        neighbourhood computed once per form (it does not depend on the vehicle types; on
+        7000 points it takes longer than a short run)."""
+        params = SolveParams(penalty=self.penalty)
+        if cover not in self._neighbours:
+            self._neighbours[cover] = compute_neighbours(data, params.neighbourhood)
+        rng = pyvrp.RandomNumberGenerator(seed=seed)
+        perturb = PerturbationManager(params.perturbation)
+        ls = LocalSearch(data, rng, self._neighbours[cover], perturb)
+        for op in params.operators:
+            if op.supports(data):
+                ls.add_operator(op(data))
+        pm = pyvrp.PenaltyManager(params.penalty.midpoint_penalties(data), params.penalty)
+        if warm is None:  # as pyvrp.solve: a random start, improved
+            warm = ls(
+                pyvrp.Solution.make_random(data, rng), pm.max_cost_evaluator(), exhaustive=True
+            )
+        return pyvrp.IteratedLocalSearch(data, pm, ls, warm, params.ils).run(stop, False).best
 
     def visits(self, clients: list[int], v: int, limit_m: float) -> Route:
         """The visits (sensor, point) of a route of type v by ``clients``, checked in floating
@@ -298,7 +312,7 @@ def solve_top(
     chosen point) of routes from ``starts[v]`` to ``ends[v]`` no longer than ``budgets_m[v]``
     (m), each sensor visited at most once in all, maximising the total prize.
 
-    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (_RUNS
+    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (RUNS
     PyVRP runs, the best kept) stops after ``iterations`` PyVRP iterations or ``time_limit_s``
     seconds in all, whichever comes first; with the iteration count binding, the answer depends
     only on the inputs and ``seed``.
@@ -310,7 +324,7 @@ def solve_top(
     routes: list[list[int]] = [[] for _ in range(len(s))]
     if len(model.owner):
         stop = {"time_limit_s": time_limit_s, "iterations": iterations, "seed": seed}
-        found = model.search(b, ones, cover=False, runs=_RUNS, **stop)
+        found = model.search(b, ones, cover=False, runs=RUNS, **stop)
         if found is not None:
             routes = [r[0] if r else [] for r in found]
     return [model.visits(r, v, b[v]) for v, r in enumerate(routes)]
