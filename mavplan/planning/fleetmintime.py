@@ -13,8 +13,10 @@ shortens it, and its duration there is what the makespan counts.
    a sensor it misses gets a spare sortie of its own if one is left, else is inserted where it
    adds the least time into a (P4) route that still fits (``moves.fill``), else the cover form
    (every sensor required) is searched from there.
-2. Fewer sorties: bisection on their number between the lower bound and the number used, each
-   try the team orienteering from the routes that collect most, kept if it collects all.
+2. Fewer sorties: while a sortie's sensors all fit into the others' (P4) routes, it is dropped
+   (``_merge``); then bisection on their number between the lower bound and the number used,
+   each try the team orienteering from the routes that collect most, completed as in 1, kept
+   if it collects all.
 3. The makespan: bisection on a common flight time L between its lower bound and the best so
    far, the cover form with every route at most min(V_max·T, V_max·L) long, each run started
    from the best routes; a run that finds none feasible raises the lower end.
@@ -42,6 +44,8 @@ from mavplan.scenario import Scenario
 
 FEWER = 3
 """Attempts at fewer sorties than the first run used (bisection on their number)."""
+MERGE_TRIES = 3
+"""Sorties tried each round for one fewer by moving their sensors into the others."""
 BISECTIONS = 5
 """Steps of the makespan's bisection (each stops early within BISECT_RTOL)."""
 BISECT_RTOL = 0.005
@@ -267,6 +271,9 @@ def plan_fleet_min_time(
             + ": give more flight time or vehicles, or plan --objective max-weight"
         )
     if sorties:
+        say(solves, "fewer sorties: the smallest into the others")
+        plans = _merge(plans, scenario, lower)
+        best = _clients(vrp, plans, types, sorties)
         low_m = lower
         for _ in range(FEWER):
             if low_m >= len(plans):
@@ -372,6 +379,7 @@ def _insert(plans: list[Plan], missing: list[int], scenario: Scenario) -> list[P
     from mavplan.planning import moves
 
     paths = [_path(p, scenario) for p in plans]
+    changed: set[int] = set()
     c, r, w = scenario.centers, scenario.radii, scenario.weights
     for i in missing:
         options = []
@@ -386,10 +394,29 @@ def _insert(plans: list[Plan], missing: list[int], scenario: Scenario) -> list[P
         if options:
             _, k, grown, order = min(options, key=lambda o: o[:2])
             paths[k] = (np.ascontiguousarray(grown), np.ascontiguousarray(order))
+            changed.add(k)
     return [
         route_plan(p.scenario, list(zip(seq[1:-1].tolist(), path[1:-1], strict=True)))
-        for p, (path, seq) in zip(plans, paths, strict=True)
+        if k in changed
+        else p
+        for k, (p, (path, seq)) in enumerate(zip(plans, paths, strict=True))
     ]
+
+
+def _merge(plans: list[Plan], scenario: Scenario, lower: int) -> list[Plan]:
+    """``plans`` (sorties) with, while more than ``lower``, a sortie dropped whose sensors all
+    fit into the others (``_insert``): each round the MERGE_TRIES that claim fewest are tried."""
+    index = {sid: i for i, sid in enumerate(scenario.ids)}
+    while len(plans) > lower:
+        own = [[index[s] for s in p.waypoint_sensors if s is not None] for p in plans]
+        for k in sorted(range(len(plans)), key=lambda k: len(own[k]))[:MERGE_TRIES]:
+            moved = _insert([*plans[:k], *plans[k + 1 :]], own[k], scenario)
+            if not _missing(moved, scenario):
+                plans = moved
+                break
+        else:
+            return plans
+    return plans
 
 
 def _clients(vrp, plans: list[Plan], types: list[Scenario], sorties: int):
