@@ -43,7 +43,7 @@ from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario
 
 FEWER = 3
-"""Attempts at fewer sorties than the first run used (bisection on their number)."""
+"""PyVRP tries at fewer sorties after the merge (bisection on their number)."""
 MERGE_TRIES = 3
 """Sorties tried each round for one fewer by moving their sensors into the others."""
 BISECTIONS = 5
@@ -55,7 +55,7 @@ SHARES = {
 }
 """Each PyVRP run's share of the time limit and of the iterations: the first, the cover of
 what it missed (if it missed any), each of FEWER (sorties) and each of BISECTIONS (in all, 1)."""
-_ROUND = 1e-9  # relative: a bound computed in floating point is lowered by this much
+_ROUND = 1e-9  # relative slack given to the bounds against rounding in floating point
 
 
 # --------------------------------------------------------------------------- lower bounds
@@ -67,10 +67,13 @@ def _gap(c1: np.ndarray, r1: np.ndarray, c2: np.ndarray, r2: np.ndarray) -> np.n
     return np.maximum(cdist(c1, c2) - r1[:, None] - r2[None, :], 0.0)
 
 
-def reach_m(start: np.ndarray, end: np.ndarray, centers: np.ndarray, radii: np.ndarray):
+def reach_m(
+    start: np.ndarray, end: np.ndarray, centers: np.ndarray, radii: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For each disk, a lower bound (m) on the shortest path start → end that enters it:
-    max(|end − start|, gap(start, disk) + gap(disk, end)). Valid: the path passes a point p of
-    the disk, and |start − p| ≥ gap(start, disk), |p − end| ≥ gap(disk, end)."""
+    max(|end − start|, gap(start, disk) + gap(disk, end)), and those two gaps (m). Valid: the
+    path passes a point p of the disk, and |start − p| ≥ gap(start, disk), |p − end| ≥
+    gap(disk, end)."""
     one = np.zeros(1)
     ga = _gap(np.reshape(start, (1, 2)), one, centers, radii)[0]
     gb = _gap(np.reshape(end, (1, 2)), one, centers, radii)[0]
