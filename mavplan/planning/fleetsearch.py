@@ -92,7 +92,7 @@ def _orienteering(
         seed=seed,
         iterations=iterations,
     )
-    found = [_route(v, route) for v, route in zip(vehicles, visits, strict=True)]
+    found = [route_plan(v, route) for v, route in zip(vehicles, visits, strict=True)]
     if scenario.wind.calm:
         return found
     from mavplan.planning.windfit import fit_fleet
@@ -100,7 +100,7 @@ def _orienteering(
     return fit_fleet(scenario, found)
 
 
-def _route(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:
+def route_plan(vehicle: Scenario, visits: list[tuple[int, np.ndarray]]) -> Plan:
     """One vehicle's refereed route through the disks of ``visits``, in their order, the
     waypoints placed by (P4) from the orienteering's points."""
     order = [i for i, _ in visits]
