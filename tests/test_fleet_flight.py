@@ -223,13 +223,13 @@ def test_a_vehicle_without_a_peer_stops_the_fleet_before_any_take_off(vehicles, 
     plan_json = planned(tmp_path, vehicles=2)
     sims, urls = start_fleet(vehicles, plan_json)
     nobody = f"udpin://127.0.0.1:{free_udp_port()}"
-    argv = ["fly", "--plan", str(plan_json), "-o", str(tmp_path / "logs"), "--timeout", "2"]
+    argv = ["fly", "--plan", str(plan_json), "-o", str(tmp_path / "logs"), "--timeout", "1"]
     argv += ["--connect", f"a={urls['a']}", "--connect", f"b={nobody}"]
 
     assert cli.main(argv) == 1
 
     err = capsys.readouterr().err
-    assert f"mavplan: error: b: no autopilot heartbeat on {nobody} within 2 s" in err
+    assert f"mavplan: error: b: no autopilot heartbeat on {nobody} within 1 s" in err
     assert err.rstrip().endswith(": no vehicle of the fleet took off")
     status = sims["a"].status()
     assert not status.armed and status.mission_count == 0 and sims["a"].track()[:, 3].max() < 1

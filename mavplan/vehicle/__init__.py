@@ -378,8 +378,8 @@ def _fleet_urls(fleet: FleetPlan, connect: Mapping[str, str] | str) -> dict[str,
 @dataclass(eq=False)
 class _Flight:
     """One vehicle's flight, in the phases ``_fly_at_once`` runs for all of a group together:
-    connect, prepare (upload and checks), start logging, arm, fly (take off, run the mission,
-    log it to its end). ``vid`` names it in a fleet ("" alone)."""
+    connect, prepare (upload and checks), start logging, get ready (what arming needs), arm,
+    fly (take off, run the mission, log it to its end). ``vid`` names it in a fleet ("" alone)."""
 
     source: MissionSource
     plan: Plan
@@ -431,10 +431,15 @@ class _Flight:
             )
         )
 
-    async def arm(self) -> None:
-        from mavplan.vehicle.flight import arm
+    async def get_ready(self) -> None:
+        from mavplan.vehicle.flight import ready_to_arm
 
-        await self._beside_logger(arm(self.link))
+        await self._beside_logger(ready_to_arm(self.link))
+
+    async def arm(self) -> None:
+        from mavplan.vehicle.flight import arm_now
+
+        await self._beside_logger(arm_now(self.link))
         self.armed = True
         say(f"armed {self.link.name}")
 
@@ -450,14 +455,18 @@ class _Flight:
     async def fly(self) -> None:
         """Take off, run the mission and log it to its end; a failure ends the flight "failed"
         with its error (said in a fleet, raised by ``fly`` alone)."""
-        from mavplan.vehicle.flight import operate
+        from mavplan.vehicle.flight import arm_now, operate
 
         try:
+            if not await self.link.telemetry.armed():
+                say("disarmed itself, armed too long on the ground: arming again")
+                await self._beside_logger(arm_now(self.link))
             self.result.end = await self._beside_logger(operate(self.link, self.mission))
             self.stop.set()
             await self.logger
         except MavplanError as exc:
             self.result.end, self.result.error = "failed", exc
+            await _cancel(self.logger)  # its log ends here
             if self.vid:
                 say(f"failed in flight: {exc}")
 
@@ -511,7 +520,9 @@ def _fly_at_once(
     flights: list[_Flight], timeout_s: float, rate_hz: float, tally: FleetTally | None = None
 ) -> None:
     """Fly ``flights`` together in one event loop, phase by phase (``_Flight``): every vehicle
-    connected, then every one prepared, then logged, then armed, then flown. A failure before
+    connected, then every one prepared, then logged, then ready to arm, then armed (at once, so
+    that none waits armed on the ground for the others until it disarms itself), then flown.
+    A failure before
     the flight phase stops all of them (those armed are disarmed) and is raised; Ctrl-C stops
     them and keeps every log."""
 
@@ -522,6 +533,7 @@ def _fly_at_once(
                     await _each(flights, lambda f: f.connect(stack, timeout_s))
                     await _each(flights, _Flight.prepare)
                     await _each(flights, lambda f: f.start_logging(rate_hz, tally))
+                    await _each(flights, _Flight.get_ready)
                     await _each(flights, _Flight.arm)
                 except MavplanError as exc:
                     armed = [f for f in flights if f.armed]

@@ -120,10 +120,14 @@ async def wait_for_ekf_position(link: Link) -> None:
 
 
 async def arm(link: Link, timeout_s: float = ARM_TIMEOUT_S) -> None:
-    """Wait for a home position (and on ArduPilot an EKF position), then arm, retrying for
-    ``timeout_s`` wall seconds while the autopilot refuses; LinkError with its reasons then."""
-    from mavsdk.plugins.action import ActionError
+    """Wait until the vehicle can arm (``ready_to_arm``), then arm it (``arm_now``)."""
+    await ready_to_arm(link)
+    await arm_now(link, timeout_s)
 
+
+async def ready_to_arm(link: Link) -> None:
+    """Wait for a home position (and on ArduPilot an EKF position; an ArduCopter is then
+    switched to GUIDED, where it arms and takes off)."""
     await first(
         link.telemetry.subscribe_health(),
         lambda h: h.is_home_position_ok,
@@ -134,13 +138,22 @@ async def arm(link: Link, timeout_s: float = ARM_TIMEOUT_S) -> None:
         await wait_for_ekf_position(link)
         if link.vehicle == "multirotor":
             await guided(link)
+
+
+async def arm_now(link: Link, timeout_s: float = ARM_TIMEOUT_S) -> None:
+    """Arm, retrying for ``timeout_s`` wall seconds while the autopilot refuses (LinkError with
+    its reasons then), and wait until its telemetry says armed: from then on, telemetry that
+    says disarmed means the vehicle disarmed itself (PX4's COM_DISARM_PRFLT, ArduCopter's
+    DISARM_DELAY: 10 s armed on the ground without taking off)."""
+    from mavsdk.plugins.action import ActionError
+
     loop = asyncio.get_running_loop()
     deadline = loop.time() + timeout_s
     async with status_texts(link) as said:
         while True:
             try:
                 await link.action.arm()
-                return
+                break
             except ActionError as exc:
                 if loop.time() > deadline:
                     reasons = await arming_problems(link) or whole_texts(said)
@@ -149,6 +162,9 @@ async def arm(link: Link, timeout_s: float = ARM_TIMEOUT_S) -> None:
                         f"{link.name} refused to arm for {timeout_s:g} s: {exc.result.name}{why}"
                     ) from None
             await asyncio.sleep(1.0)
+    await first(
+        link.telemetry.subscribe_armed(), bool, timeout_s, f"{link.name} to report itself armed"
+    )
 
 
 async def guided(link: Link) -> None:
