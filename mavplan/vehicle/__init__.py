@@ -293,10 +293,10 @@ def fly_fleet(
     entry gives the fleet's running total. Ctrl-C stops and keeps every log.
 
     Vehicles that fly at once (``fleet:``): ``connect`` maps each id to its own URL. All are
-    connected and uploaded, then all armed, then all missions started together, in one event
-    loop. One failing before take-off stops the fleet before any takes off (those armed are
-    disarmed): its error is raised, naming it. One failing in flight ends "failed" (``error``),
-    and the others fly on.
+    connected and uploaded, then all made ready to arm, then all armed, then all missions
+    started together, in one event loop. One failing before take-off stops the fleet before
+    any takes off (those armed are disarmed): its error is raised, naming it. One failing in
+    flight ends "failed" (``error``), and the others fly on.
 
     Sorties (``uav:`` with ``sorties:``): ``connect`` is the one URL; each sortie is flown on
     its own connection once the one before has ended and ``next_sortie(flown id, its result,
