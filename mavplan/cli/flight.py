@@ -454,7 +454,8 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         "fly",
         help="upload, arm, take off, fly the mission and log it",
         description="Upload a mission, arm, take off, fly it and log the flight (JSONL), "
-        "optionally writing the coverage report.",
+        "optionally writing the coverage report. A fleet plan flies every vehicle at once, or "
+        "its sorties one after another (Enter between them).",
     )
     fl.add_argument(
         "mission",
@@ -469,7 +470,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
         help="flight log to write, JSONL (default flight.jsonl); for a fleet a folder, one "
         "<id>.jsonl per vehicle or sortie (default: the plan's folder)",
     )
-    fl.add_argument("--report", metavar="DIR", help="also write the coverage report into DIR")
+    fl.add_argument(
+        "--report",
+        metavar="DIR",
+        help="also write the coverage report into DIR (a fleet: each vehicle's in DIR/<id>)",
+    )
     fl.add_argument(
         "--connect",
         action="append",
