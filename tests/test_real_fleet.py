@@ -20,7 +20,7 @@ pytestmark = pytest.mark.sitl
 TURNS_ALLOWANCE = 1.5
 """A route's flight may take this many times its planned duration: the plan flies every leg at
 V_max, the copters slow down for each turn (to a stop for a sharp one) and speed up again. On
-these routes of 50-100 m legs they took 1.07-1.41 times the plan (ArduCopter) and 1.27-1.33
+these routes of 50-100 m legs they took 1.07-1.41 times the plan (ArduCopter) and 1.28-1.36
 (PX4), so a route planned near T overruns T (benchmarks/fleet_flights.py)."""
 
 
