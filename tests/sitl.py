@@ -78,12 +78,30 @@ def _free(kind: int, port: int) -> bool:
     return True
 
 
-FIRST_INSTANCE = 3
-"""The lowest instance number taken: above those people start by hand (0-2: the README's and
-the fleet examples' ports 14540-14542, 5760-5780: a fleet flown by hand on 14541-14542 once
-started its own missions on a test's two PX4s mid-flight)."""
+FIRST_INSTANCE = 4
+"""The lowest instance number a test takes: above those the README's commands start (0 for one
+vehicle, 1-3 for its fleet, on PX4's udp 14541-14543 and ArduPilot's tcp 5770-5790), where a
+user's own vehicles run by hand; test_readme holds 1-3 while it flies its fleet of built-in
+vehicles there (``holding_instances``), which once took over a test's two PX4s mid-flight."""
 LAST_INSTANCE = {"px4": 9, "ardupilot": 99}
 """PX4 SITL sends the API link of every instance above 9 to one port, 14549 (px4-rc.mavlink)."""
+
+
+def _instance_lock(family: str, instance: int) -> Path:
+    """The lock file a test holds while it runs ``family``'s ("px4", "ardupilot") instance."""
+    return Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
+
+
+@contextlib.contextmanager
+def holding_instances(family: str, instances: Sequence[int]) -> Iterator[None]:
+    """Hold ``family``'s SITL ``instances`` (waiting for each) while the block runs: a test
+    whose own vehicles use their ports (the README's fleet of built-in vehicles on PX4's
+    14540+N) keeps every SITL test off them."""
+    with contextlib.ExitStack() as stack:
+        for instance in instances:
+            fh = stack.enter_context(_instance_lock(family, instance).open("w"))
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
 
 
 @contextlib.contextmanager
@@ -92,8 +110,7 @@ def _instance(name: str) -> Iterator[int]:
     free."""
     family = "px4" if name.startswith("px4") else "ardupilot"
     for instance in range(FIRST_INSTANCE, LAST_INSTANCE[family] + 1):
-        lock = Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
-        fh = lock.open("w")
+        fh = _instance_lock(family, instance).open("w")
         try:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:

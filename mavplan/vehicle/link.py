@@ -67,22 +67,22 @@ def _set_message_timeout(mavsdk: Any, timeout_s: float) -> None:
     set_timeout(handle, timeout_s)
 
 
+@functools.cache
+def _quiet_mavsdk() -> None:
+    """Give MAVSDK ``_quiet_mavsdk_log`` as its log callback, once per process: each
+    ``log_subscribe`` frees the callback before it, which another link's MAVSDK thread may be
+    calling at that moment (a fleet's second link crashed the process so, 1 run in 6)."""
+    from mavsdk import log_subscribe
+
+    log_subscribe(_quiet_mavsdk_log)
+
+
 def _quiet_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> bool:
     """MAVSDK log callback: keep warnings and errors, drop its debug and info chatter (and the
     error a UDP connection logs when it is closed while receiving)."""
     from mavsdk import LogLevel
 
     return level < LogLevel.WARN or "Bad file descriptor" in message
-
-
-@functools.cache
-def _filter_mavsdk_log() -> None:
-    """MAVSDK's log through ``_quiet_mavsdk_log``, subscribed once per process: subscribing
-    again frees the callback that another link's MAVSDK thread may be calling (the fleet's
-    links, opened at once, segfaulted in it)."""
-    from mavsdk import log_subscribe
-
-    log_subscribe(_quiet_mavsdk_log)
 
 
 class Link:
@@ -107,7 +107,7 @@ class Link:
     async def __aenter__(self) -> Link:
         from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError
 
-        _filter_mavsdk_log()
+        _quiet_mavsdk()
         config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
         self._mavsdk = Mavsdk(config)
         try:
