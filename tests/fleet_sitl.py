@@ -36,7 +36,10 @@ SEPARATION_TOL_M = 5.0
 AIRBORNE_M = 1.0
 """A sample this high above home (m) is in the air: the climb and landing are timed from it."""
 FLIGHT_TIMEOUT_S = 300.0
-"""Wall seconds after which every autopilot is stopped, so a flight that never ends fails."""
+"""Wall seconds after which every autopilot is stopped, so a flight that never ends fails. The
+flights take 15-90 s; ``fly`` sees a landing late, though (MAVSDK's landed state: ArduCopters
+110-260 s of vehicle time after they disarmed), and once, with both cores overloaded (load
+19), a PX4 pair's only when this stopped them: that run took 300 s and passed."""
 
 
 @dataclass(frozen=True)
