@@ -78,6 +78,15 @@ def _free(kind: int, port: int) -> bool:
     return True
 
 
+FIRST_INSTANCE = 4
+"""The lowest instance number a test takes: above those the README's commands start (0 for one
+vehicle, 1-3 for its fleet, on PX4's udp 14541-14543 and ArduPilot's tcp 5770-5790), where a
+user's own vehicles run by hand; test_readme holds 1-3 while it flies its fleet of built-in
+vehicles there (``holding_instances``), which once took over a test's two PX4s mid-flight."""
+LAST_INSTANCE = {"px4": 9, "ardupilot": 99}
+"""PX4 SITL sends the API link of every instance above 9 to one port, 14549 (px4-rc.mavlink)."""
+
+
 def _instance_lock(family: str, instance: int) -> Path:
     """The lock file a test holds while it runs ``family``'s ("px4", "ardupilot") instance."""
     return Path(tempfile.gettempdir()) / f"mavplan-sitl-{family}-{instance}.lock"
@@ -93,14 +102,6 @@ def holding_instances(family: str, instances: Sequence[int]) -> Iterator[None]:
             fh = stack.enter_context(_instance_lock(family, instance).open("w"))
             fcntl.flock(fh, fcntl.LOCK_EX)
         yield
-
-
-FIRST_INSTANCE = 3
-"""The lowest instance number taken: above those people start by hand (0-2: the README's and
-the fleet examples' ports 14540-14542, 5760-5780: a fleet flown by hand on 14541-14542 once
-started its own missions on a test's two PX4s mid-flight)."""
-LAST_INSTANCE = {"px4": 9, "ardupilot": 99}
-"""PX4 SITL sends the API link of every instance above 9 to one port, 14549 (px4-rc.mavlink)."""
 
 
 @contextlib.contextmanager
