@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, TypeVar, Union
 from mavplan import geometry
 from mavplan.errors import InputError, LinkError, MavplanError
 from mavplan.progress import SPEAKER, say
+from mavplan.vehicle.flight import cancel
 from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link, check_url
 from mavplan.vehicle.speed import (
     SpeedSetting,
@@ -242,14 +243,6 @@ def upload(
     return asyncio.run(main())
 
 
-async def _cancel(*tasks: asyncio.Task) -> None:
-    for task in tasks:
-        if not task.done():
-            task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
-
-
 @contextlib.asynccontextmanager
 async def _connect(url: str, timeout_s: float):
     async with Link(url, timeout_s) as link:
@@ -466,7 +459,7 @@ class _Flight:
             await self.logger
         except MavplanError as exc:
             self.result.end, self.result.error = "failed", exc
-            await _cancel(self.logger)  # its log ends here
+            await cancel(self.logger)  # its log ends here
             if self.vid:
                 say(f"failed in flight: {exc}")
 
@@ -480,7 +473,7 @@ class _Flight:
                 raise LinkError("the telemetry logger stopped before the flight ended")
             return task.result()
         finally:
-            await _cancel(task)
+            await cancel(task)
 
     def finish(self) -> None:
         """After the flight: a fixed wing that did not hold its set speed is warned about."""
@@ -544,7 +537,7 @@ def _fly_at_once(
                     raise type(exc)(f"{exc}: no vehicle of the fleet took off{again}") from None
                 await _each(flights, _Flight.fly)
             finally:
-                await _cancel(*(f.logger for f in flights if f.logger is not None))
+                await cancel(*(f.logger for f in flights if f.logger is not None))
 
     try:
         with contextlib.suppress(KeyboardInterrupt):

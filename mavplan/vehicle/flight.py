@@ -324,9 +324,56 @@ async def standing_note(link: Link, mission: mv.Mission) -> str | None:
     )
 
 
+async def cancel(*tasks: asyncio.Future) -> None:
+    """Cancel those of ``tasks`` not done yet and wait until they are."""
+    for task in tasks:
+        if not task.done():
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+
+
+DISARM_GRACE_S = 2.0
+"""Wall seconds the mission's progress may lag a disarm before the disarm is taken as the end
+of a mission not flown to its last item."""
+
+
+async def _disarmed(link: Link, mission: mv.Mission) -> str:
+    """Wait until the vehicle reports itself disarmed: "landed" when its mission was then on its
+    last item (or got there within DISARM_GRACE_S) and ends on the ground; LinkError otherwise
+    (it disarmed itself before take-off, or the mission was cut short)."""
+    current = -1
+
+    async def progress() -> None:
+        nonlocal current
+        async for p in link.mission_raw.subscribe_mission_progress():
+            if p.total > 0:
+                current = max(current, p.current - (p.total - 1))
+
+    watch = asyncio.ensure_future(progress())
+    try:
+        await first(link.telemetry.subscribe_armed(), lambda armed: not armed, None, "a disarm")
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + DISARM_GRACE_S
+        while current < 0 and loop.time() < deadline:
+            await asyncio.sleep(0.1)
+    finally:
+        watch.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await watch
+    ends_down = mission.items[-1].command in (mv.MAV_CMD_NAV_LAND, mv.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+    if current >= 0 and ends_down:
+        return "landed"
+    raise LinkError(
+        f"{link.name} disarmed before its mission's end (an autopilot disarms a vehicle armed "
+        "on the ground that does not take off within its delay, 10 s by default)"
+    )
+
+
 async def operate(link: Link, mission: mv.Mission) -> str:
     """On an armed vehicle: take off (ArduCopter), start the uploaded ``mission`` and wait for
-    its end."""
+    its end (``wait_for_end``), or for a disarm (``_disarmed``: the landing seen by it, when the
+    landed state comes late; a vehicle that disarmed itself before it flew the mission fails)."""
     from mavsdk.plugins.mission_raw import MissionRawError
 
     if link.vehicle == "multirotor" and link.firmware == "ardupilot":
@@ -338,4 +385,10 @@ async def operate(link: Link, mission: mv.Mission) -> str:
     except MissionRawError as exc:
         raise LinkError(f"{link.name} did not start the mission: {exc.result.name}") from None
     say("mission started")
-    return await wait_for_end(link, mission)
+    ends = [asyncio.ensure_future(wait_for_end(link, mission))]
+    ends.append(asyncio.ensure_future(_disarmed(link, mission)))
+    try:
+        done, _ = await asyncio.wait(ends, return_when=asyncio.FIRST_COMPLETED)
+    finally:
+        await cancel(*ends)
+    return done.pop().result()
