@@ -158,6 +158,16 @@ def save_plan_figure(plan: Plan, path: str | Path) -> Path:
     return save_figure(fig, path)
 
 
+def _draw_flown(ax, sc: Scenario, report: dict[str, Any]) -> None:
+    """The scenario's disks, those the flight entered filled, those it missed outlined in red."""
+    from matplotlib.patches import Circle
+
+    draw_scenario(ax, sc, report["flown"])
+    for sid in report["missed"]:
+        i = sc.ids.index(sid)
+        ax.add_patch(Circle(tuple(sc.centers[i]), sc.radii[i], fill=False, ec="tab:red", lw=1.2))
+
+
 def save_fleet_figure(fleet: FleetPlan, path: str | Path) -> Path:
     """A fleet plan over its scenario: every route in its own colour, with its start and end."""
     fig = new_figure(6.4, 6.4)
@@ -186,15 +196,10 @@ def save_fleet_report_figure(
     the missed disks outlined in red, and each route's planned path (broad, pale) and flown
     track (``flown_xy``: route id → ENU m; none for a route not flown) in that route's colour,
     as ``save_fleet_figure`` draws the plan."""
-    from matplotlib.patches import Circle
-
     sc = fleet.scenario
     fig = new_figure(6.4, 6.4)
     ax = fig.subplots()
-    draw_scenario(ax, sc, report["flown"])
-    for sid in report["missed"]:
-        i = sc.ids.index(sid)
-        ax.add_patch(Circle(tuple(sc.centers[i]), sc.radii[i], fill=False, ec="tab:red", lw=1.2))
+    _draw_flown(ax, sc, report)
     for i, (vid, route, section) in enumerate(
         zip(fleet.ids, fleet.routes, report["routes"], strict=True)
     ):
@@ -270,18 +275,13 @@ def save_report_figure(
     """A flight over its plan: disks (sensors filled when the flight entered them), the planned
     path, the flown track, the missed disks outlined in red, and the planned (``draw_scenario``)
     and estimated winds as arrows, both said in the title."""
-    from matplotlib.patches import Circle
-
     from mavplan.report import describe_wind, wind_summary
     from mavplan.wind import Wind
 
     sc = plan.scenario
     fig = new_figure(6.4, 6.4)
     ax = fig.subplots()
-    draw_scenario(ax, sc, report["flown"])
-    for sid in report["missed"]:
-        i = sc.ids.index(sid)
-        ax.add_patch(Circle(tuple(sc.centers[i]), sc.radii[i], fill=False, ec="tab:red", lw=1.2))
+    _draw_flown(ax, sc, report)
     draw_path(ax, plan.waypoints_m, color="tab:blue", lw=3.5, alpha=0.45, label="planned path")
     draw_path(ax, flown_xy, color="tab:red", lw=1.0, label="flown track")
     t = report["flight_time_s"]  # None: never departed

@@ -19,3 +19,20 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         params = item.callspec.params if hasattr(item, "callspec") else {}
         key = ",".join(f"{n}={params[n]}" if n in params else n for n in shared)
         item.add_marker(pytest.mark.xdist_group(f"{item.module.__name__}:{key}"))
+
+
+@pytest.fixture
+def vehicles():
+    """``vehicles(mission, url, **kw)`` starts a built-in vehicle (test_flight.start_vehicle);
+    all are stopped afterwards."""
+    from test_flight import start_vehicle
+
+    started = []
+
+    def make(m, url: str, **kw):
+        started.append(start_vehicle(m, url, **kw))
+        return started[-1]
+
+    yield make
+    for sim in started:
+        sim.stop()

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from ground import assert_valid_log, mavplan_process, wait_for_lines
-from test_flight import FLIGHT_TIMEOUT_S, entered_ids, start_vehicle, true_track_enu
+from test_flight import FLIGHT_TIMEOUT_S, entered_ids, true_track_enu
 
 from mavplan import cli, flightlog, formats, mission, planning, report, vehicle
 from mavplan import scenario as S
@@ -50,20 +50,6 @@ def fleet_doc(vehicles: int = 3, sorties: int = 0) -> dict:
 @functools.cache
 def fleet_plan(vehicles: int = 3, sorties: int = 0) -> planning.FleetPlan:
     return planning.plan(S.from_dict(fleet_doc(vehicles, sorties)), margin_m=10.0)
-
-
-@pytest.fixture
-def vehicles():
-    """``vehicles(mission, url, **kw)`` starts a built-in vehicle; all are stopped afterwards."""
-    started: list[SimVehicle] = []
-
-    def make(m: mission.Mission, url: str, **kw) -> SimVehicle:
-        started.append(start_vehicle(m, url, **kw))
-        return started[-1]
-
-    yield make
-    for sim in started:
-        sim.stop()
 
 
 def planned(tmp_path: Path, vehicles: int = 3, sorties: int = 0) -> Path:

@@ -67,20 +67,6 @@ def start_vehicle(m: mission.Mission, url: str, **kw) -> SimVehicle:
     return sim
 
 
-@pytest.fixture
-def vehicles():
-    """``vehicles(mission, url, **kw)`` starts a built-in vehicle; all are stopped afterwards."""
-    started: list[SimVehicle] = []
-
-    def make(m: mission.Mission, url: str, **kw) -> SimVehicle:
-        started.append(start_vehicle(m, url, **kw))
-        return started[-1]
-
-    yield make
-    for sim in started:
-        sim.stop()
-
-
 def true_track_enu(sim: SimVehicle, plan) -> np.ndarray:
     """The vehicle's true horizontal track in the plan's ENU frame, metres."""
     t = sim.track()
