@@ -209,3 +209,10 @@ def test_cli_plans_a_fleet_min_time(tmp_path, capsys):
     assert st["makespan_lower_bound_s"] <= st["makespan_s"]
     assert st["makespan_s"] == pytest.approx(max(r.duration_s for r in fleet.routes))
     assert all((out / vid / "mission.plan").is_file() for vid in fleet.ids)
+
+
+def test_no_sensors_is_one_direct_sortie():
+    doc = {**S.random_scenario(3, 2000.0, seed=1).to_dict(), "sensors": [], "sorties": 2}
+    f = planning.plan(S.from_dict(doc), "search", objective="min-time", iterations=50)
+    assert len(f.routes) == 1 and f.k == 0 and len(f.routes[0].waypoints_m) == 2
+    assert f.stats["makespan_lower_bound_s"] <= f.stats["makespan_s"]

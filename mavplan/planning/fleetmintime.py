@@ -262,6 +262,20 @@ def plan_fleet_min_time(
         lower, how = sortie_lower_bound(vehicles[0])
         stats |= {"sorties_allowed": sorties, "sorties_lower_bound": lower}
         stats["sorties_bound_by"] = how
+
+    def done(plans: list[Plan], low_s: float, solves: int) -> dict[str, Any]:
+        return stats | {
+            "makespan_s": max(p.duration_s for p in plans),
+            "makespan_lower_bound_s": low_s,
+            "solves": solves,
+            "seed": seed,
+            "time_limit_s": limit_stat(time_limit_s),
+            **({} if iterations is None else {"iterations": iterations}),
+        }
+
+    if not scenario.n:  # nothing to collect: each vehicle, or one sortie, flies start → end
+        plans = [route_plan(v, []) for v in types]
+        return plans, done(plans, makespan_lower_bound_s(types), 0)
     groups = [disk_points(c, r) for c, r in zip(scenario.centers, scenario.radii, strict=True)]
     vrp = model(
         groups,
@@ -287,7 +301,8 @@ def plan_fleet_min_time(
             f"{who} collect {scenario.n - len(missing)} of the {scenario.n} sensors in the "
             "best plan found, every route within its V_max·T"
             + (f" (all need at least {lower} sorties by the lower bound)" if sorties else "")
-            + ": give more flight time or vehicles, or plan --objective max-weight"
+            + ": search longer (--time-limit), give more flight time or vehicles, or plan "
+            "--objective max-weight"
         )
     if sorties:
         say(solves, "fewer sorties: the smallest into the others")
@@ -323,15 +338,7 @@ def plan_fleet_min_time(
             low = mid
             continue
         best, plans = found, _plans(vrp, found, types, sorties)
-    stats |= {
-        "makespan_s": max(p.duration_s for p in plans),
-        "makespan_lower_bound_s": low_s,
-        "solves": solves,
-        "seed": seed,
-        "time_limit_s": limit_stat(time_limit_s),
-        **({} if iterations is None else {"iterations": iterations}),
-    }
-    return plans, stats
+    return plans, done(plans, low_s, solves)
 
 
 def _complete(vrp, found, counts: list[int], types: list[Scenario], sorties: int, scenario):
