@@ -247,11 +247,12 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
     if not sc.wind.calm:
         lines.append(f"wind       {sc.wind.describe()}: every leg of every route timed in it")
         speed, at = "in the wind, ground speed at most", "as timed in the wind"
+    width = max(5, *(len(vid) + 1 for vid in fleet.ids))  # sortie-10 stays apart from K
     for vid, r in zip(fleet.ids, fleet.routes, strict=True):
         u = r.scenario.uav
         own = len({s for s in r.waypoint_sensors if s is not None})
         lines.append(
-            f"route {vid:<5s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
+            f"route {vid:<{width}s}K = {r.k} ({own} its own), length {r.length_m:.1f} m, "
             f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s {speed} "
             f"{u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
             + (f", turns of radius {u.turn_radius_m:g} m" if u.turn_radius_m > 0 else "")
