@@ -182,13 +182,7 @@ def summary(plan, startup_s: float | None = None) -> str:
         if "max_bank_deg" in st:
             turns += f"; in the wind they need up to {st['max_bank_deg']:.1f}° of bank"
         lines.insert(4, turns)
-    if startup_s is not None:
-        lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
-    if "iterations" in st:
-        lines.append(
-            f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
-            f"--iterations {st['iterations']} reproduces it)"
-        )
+    lines += _run_lines(st, startup_s)
     if "greedy_k" in st:
         lines.append(f"greedy     K = {st['greedy_k']}, weight {st['greedy_weight']:.6g}")
     if plan.stats.get("margin_m"):
@@ -224,6 +218,20 @@ def _span(values, spec: str = ".3g") -> str:
     """``"a"`` or ``"a–b"``: the least and greatest of ``values`` formatted by ``spec``."""
     lo, hi = format(min(values), spec), format(max(values), spec)
     return lo if lo == hi else f"{lo}–{hi}"
+
+
+def _run_lines(st: dict, startup_s: float | None) -> list[str]:
+    """The summary's start-up line (``startup_s``, when given) and, for a search bounded by
+    its iterations, how to reproduce it."""
+    lines = []
+    if startup_s is not None:
+        lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
+    if "iterations" in st:
+        lines.append(
+            f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
+            f"--iterations {st['iterations']} reproduces it)"
+        )
+    return lines
 
 
 def fleet_summary(fleet, startup_s: float | None = None) -> str:
@@ -276,13 +284,7 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
                 f"{SEPARATION_WARN_M:g} m): they rely on their altitude layers"
             )
     lines.append(f"runtime    {fleet.runtime_s:.3f} s")
-    if startup_s is not None:
-        lines.append(f"start-up   {startup_s:.3f} s before planning (imports, scenario)")
-    if "iterations" in st:
-        lines.append(
-            f"search     {st['iterations']} iterations, seed {st['seed']} (rerun with "
-            f"--iterations {st['iterations']} reproduces it)"
-        )
+    lines += _run_lines(st, startup_s)
     return "\n".join(lines)
 
 

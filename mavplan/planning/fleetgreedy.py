@@ -110,6 +110,14 @@ class Fleet:
         return [path_plan(sc, g, 0.0) for sc, g in zip(self.scenarios, self.routes, strict=True)]
 
 
+def _distinct(scenario: Scenario) -> dict[Any, int]:
+    """Each distinct vehicle of the fleet (sorties and twins are one) -> its first index."""
+    firsts: dict[Any, int] = {}
+    for i, v in enumerate(scenario.fleet):
+        firsts.setdefault(v.uav, i)
+    return firsts
+
+
 def plan_fleet_greedy(
     scenario: Scenario, *, progress: Progress | None = None, **_: object
 ) -> tuple[list[Plan], dict[str, Any]]:
@@ -118,9 +126,7 @@ def plan_fleet_greedy(
     each candidate plan as it starts."""
     if not scenario.wind.calm or any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
         return _beyond_still_air(scenario, progress)
-    firsts: dict[Any, int] = {}
-    for i, v in enumerate(scenario.fleet):
-        firsts.setdefault(v.uav, i)  # sorties and twins: one start per distinct vehicle
+    firsts = _distinct(scenario)
     if progress is not None:
         progress(0.0, "joint rounds")
     joint = Fleet(scenario)
@@ -155,9 +161,7 @@ def one_after_another(scenario: Scenario, method: str, **options: Any) -> tuple[
     from mavplan.planning import plan
 
     vehicles = [scenario.vehicle_scenario(v) for v in scenario.fleet_ids]
-    firsts: dict[Any, int] = {}
-    for i, v in enumerate(scenario.fleet):
-        firsts.setdefault(v.uav, i)
+    firsts = _distinct(scenario)
     own = {i: plan(vehicles[i], method, **options) for i in firsts.values()}
     first = max(own, key=lambda i: (own[i].weight, -own[i].duration_s))
     made = {first: own[first]}

@@ -252,6 +252,11 @@ async def take_off(link: Link, altitude_m: float) -> None:
     )
 
 
+def _ends_on_ground(mission: mv.Mission) -> bool:
+    """Whether ``mission`` ends with a landing (LAND or RTL), not a loiter at its end point."""
+    return mission.items[-1].command in (mv.MAV_CMD_NAV_LAND, mv.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+
+
 async def wait_for_end(link: Link, mission: mv.Mission) -> str:
     """Wait until the mission is on its last item and the vehicle has landed (land/RTL end) or is
     at the final point (waypoint/loiter end); returns "landed" or "loitering"."""
@@ -262,7 +267,7 @@ async def wait_for_end(link: Link, mission: mv.Mission) -> str:
         None,
         "the last mission item",
     )
-    if last.command in (mv.MAV_CMD_NAV_LAND, mv.MAV_CMD_NAV_RETURN_TO_LAUNCH):
+    if _ends_on_ground(mission):
         from mavsdk.plugins.telemetry import LandedState
 
         await first(
@@ -361,8 +366,7 @@ async def _disarmed(link: Link, mission: mv.Mission) -> str:
         watch.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await watch
-    ends_down = mission.items[-1].command in (mv.MAV_CMD_NAV_LAND, mv.MAV_CMD_NAV_RETURN_TO_LAUNCH)
-    if current >= 0 and ends_down:
+    if current >= 0 and _ends_on_ground(mission):
         return "landed"
     raise LinkError(
         f"{link.name} disarmed before its mission's end (an autopilot disarms a vehicle armed "
