@@ -2,10 +2,11 @@
 
 Synchronous entry points, one per command: ``upload`` (speed cap + verified mission upload),
 ``fly`` (upload, arm, take off, run the mission, log it), ``fly_fleet`` (the same for every route
-of a fleet plan: at once, or sortie after sortie) and ``log`` (log an ongoing flight). Each
-opens its own ``Link`` per vehicle; failures are LinkError/UploadError with a message naming the
-cause. ``fly`` and ``fly_fleet`` share one path: a group of flights (one vehicle alone) flown
-phase by phase together (``_fly_at_once``).
+of a fleet plan: at once, or sortie after sortie; ``fleet.py``) and ``log`` (log an ongoing
+flight). Each opens its own ``Link`` per vehicle; failures are LinkError/UploadError with a
+message naming the cause. What comes before the flight (the mission source, the connection, the
+checked upload) is ``prepare.py``. ``fly`` and ``fly_fleet`` share one path: a group of flights
+(one vehicle alone) flown phase by phase together (``fleet.fly_at_once``).
 """
 
 from __future__ import annotations
@@ -13,110 +14,34 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
-from collections.abc import Awaitable, Callable, Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar, Union
+from typing import TYPE_CHECKING
 
 from mavplan import geometry
-from mavplan.errors import InputError, LinkError, MavplanError
-from mavplan.progress import SPEAKER, say
-from mavplan.vehicle.flight import cancel
-from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link, check_url
-from mavplan.vehicle.speed import (
-    SpeedSetting,
-    apply_acceptance_radius,
-    apply_speed_limit,
-    set_param,
+from mavplan.errors import InputError
+from mavplan.progress import say
+from mavplan.vehicle.fleet import (
+    FleetResult,
+    Flight,
+    FlightResult,
+    fly_at_once,
+    fly_fleet,
+    held_speed_note,
 )
-from mavplan.vehicle.telemetry import (
-    DEFAULT_RATE_HZ,
-    FleetTally,
-    LogResult,
-    check_writable,
-    record,
+from mavplan.vehicle.link import DEFAULT_TIMEOUT_S, Link
+from mavplan.vehicle.prepare import (
+    MissionSource,
+    UploadResult,
+    mission_file,
+    open_link,
+    prepare_upload,
+    resolve_mission,
 )
-from mavplan.vehicle.tracking import tracking_note
-from mavplan.vehicle.upload import RawItem, check_mission, dropped, upload_and_verify
-from mavplan.vehicle.windwatch import WindWatch
+from mavplan.vehicle.telemetry import DEFAULT_RATE_HZ, LogResult, check_writable, record
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
-    from mavplan.planning.fleet import FleetPlan
     from mavplan.planning.result import Plan
-
-T = TypeVar("T")
-
-MissionSource = Union["Mission", Callable[[str, str], "Mission"]]
-"""A Mission, or a function (firmware, vehicle) -> Mission called once the autopilot is known."""
-
-
-def mission_file(path: str | Path) -> MissionSource:
-    """A MissionSource for the file ``path`` (.plan, .waypoints, ...), checked before connecting:
-    a .plan is read now; a .waypoints file does not say which autopilot it is for, so it is read
-    now to refuse a bad one, and again as the connected vehicle's once that is known."""
-    from mavplan import formats
-    from mavplan.formats import waypoints
-
-    if formats.format_of(path) != "waypoints":
-        return formats.read(path)
-    if not Path(path).is_file():
-        raise InputError(f"mission file {str(path)!r} does not exist")
-    waypoints.read(path)
-
-    def load(firmware: str, vehicle: str) -> Mission:
-        return waypoints.read(path, firmware=firmware, vehicle=vehicle)
-
-    return load
-
-
-def _resolve(source: MissionSource, link: Link) -> Mission:
-    return source(link.firmware, link.vehicle) if callable(source) else source
-
-
-@dataclass(frozen=True)
-class UploadResult:
-    """A verified upload: the autopilot found, the items on the vehicle, the speed it kept, the
-    warning (or None) when that speed is below V_max, and what the autopilot does with planned
-    values it does not store (notes)."""
-
-    firmware: str
-    vehicle: str
-    items: int
-    speed: SpeedSetting
-    warning: str | None
-    notes: tuple[str, ...] = ()
-    tracking: str | None = None
-    """What the plane's own tracking tuning makes of the plan's turns and time, when they will
-    not hold (``tracking.note``; ``fly`` only, which has the plan)."""
-
-
-@dataclass
-class FlightResult:
-    """A flight: its upload, how it ended ("landed", "loitering", "interrupted", or in a fleet
-    "failed", with its ``error``), and the log."""
-
-    log: LogResult
-    upload: UploadResult | None = None
-    end: str = "interrupted"
-    notes: list[str] = field(default_factory=list)
-    error: MavplanError | None = None
-    """What ended the flight early in the air (``fly`` raises it; in a fleet, the others fly on)."""
-
-
-@dataclass
-class FleetResult:
-    """A fleet's flights by vehicle (or sortie) id, in the fleet's order: every vehicle's when
-    they fly at once; the sorties flown, up to where they stopped (``stopped``: the user said
-    no more)."""
-
-    flights: dict[str, FlightResult]
-    stopped: bool = False
-
-    @property
-    def entered(self) -> list[str]:
-        """The distinct sensors whose disks any flight entered (live), in the fleet's order."""
-        return list(dict.fromkeys(s for f in self.flights.values() for s in f.log.entries))
 
 
 def mission_length_m(mission: Mission) -> float:
@@ -129,94 +54,6 @@ def mission_length_m(mission: Mission) -> float:
     frame = LocalFrame(Origin(float(path[0, 0]), float(path[0, 1]), 0.0))
     x, y = frame.to_enu(path[:, 0], path[:, 1])
     return geometry.path_length(list(zip(x, y, strict=True)))
-
-
-async def _prepare(
-    link: Link,
-    mission: Mission,
-    v_max_m_s: float,
-    length_m: float,
-    budget_s: float | None,
-    plan: Plan | None = None,
-) -> UploadResult:
-    """Everything that can refuse the mission is checked before anything on the vehicle changes:
-    then its speed cap, what its own tracking tuning makes of ``plan`` (read, never changed),
-    the parameters for what it does not store, and the verified upload. A fixed wing's airspeed
-    items (a mission for a wind) go up as equivalent airspeeds for the air the vehicle measures,
-    as its speed parameters do (``Mission.for_air``)."""
-    check_mission(mission, link.firmware, link.name)
-    speed = await apply_speed_limit(
-        link, v_max_m_s, mission.home_alt_m, mission.altitude_m, mission.airspeeds_m_s
-    )
-    say(f"speed limit set: {speed.describe()}")
-    mission = mission.for_air(speed.tas_per_eas)
-    warning = speed.warning(length_m, budget_s)
-    if warning:
-        say(f"warning: {warning}")
-    tracking = None if plan is None else await tracking_note(link, plan, speed.effective_m_s)
-    if tracking:
-        say(f"warning: {tracking}")
-    notes = await _honour_dropped(link, mission) + await _landing_requirement(link, mission)
-    items = await upload_and_verify(link, mission)
-    return UploadResult(link.firmware, link.vehicle, items, speed, warning, tuple(notes), tracking)
-
-
-async def _honour_dropped(link: Link, mission: Mission) -> list[str]:
-    """Planned values the autopilot will not store: ArduCopter's waypoint acceptance radius is
-    set as WPNAV_RADIUS instead (the smallest planned one); the others are warned about."""
-    from mavplan.items import MAV_CMD_NAV_WAYPOINT
-
-    lost = dropped([RawItem.from_item(it) for it in mission.items], link.firmware, link.vehicle)
-    radii = [d for d in lost if d.command == MAV_CMD_NAV_WAYPOINT and d.param == 2]
-    notes = []
-    if radii and link.firmware == "ardupilot" and link.vehicle == "multirotor":
-        radius = min(d.uploaded for d in radii)
-        kept = await apply_acceptance_radius(link, radius)
-        notes.append(
-            f"ArduCopter keeps no acceptance radius per waypoint: {radius:g} m set as "
-            f"WPNAV_RADIUS = {kept.value:g} cm for all of them"
-        )
-        lost = [d for d in lost if d not in radii]
-    notes += [f"warning: {d}" for d in lost]
-    for note in notes:
-        say(note)
-    return notes
-
-
-PX4_LANDING_REQUIRED = "MIS_TKO_LAND_REQ"
-"""PX4's mission check: 2 and above require a landing (its fixed-wing default is 2), so it
-refuses a mission that ends in a loiter or RTL: "Mission rejected: Landing waypoint/pattern
-required"."""
-
-
-async def _landing_requirement(link: Link, mission: Mission) -> list[str]:
-    """PX4 fixed wing, a mission without NAV_LAND: lift a landing requirement (set
-    MIS_TKO_LAND_REQ to 0) and say so; nothing otherwise. PX4 checks a mission only when its
-    items change, not when a parameter does: the vehicle's mission is cleared, so that the
-    same mission already on it (refused before the lift) is checked again when uploaded."""
-    from mavsdk.plugins.param import ParamError
-
-    from mavplan.items import MAV_CMD_NAV_LAND
-
-    if link.firmware != "px4" or link.vehicle != "fixedwing":
-        return []
-    if any(it.command == MAV_CMD_NAV_LAND for it in mission.items):
-        return []
-    try:
-        required = await link.param.get_param_int(PX4_LANDING_REQUIRED)
-    except ParamError:  # an older PX4 without the check
-        return []
-    if required < 2:
-        return []
-    kept = await set_param(link, PX4_LANDING_REQUIRED, 0)
-    await link.mission_raw.clear_mission()
-    note = (
-        f"PX4 requires a landing in every mission ({PX4_LANDING_REQUIRED} = {required}) and "
-        f"this one ends with {mission.items[-1].name}: {PX4_LANDING_REQUIRED} set to "
-        f"{kept:g} (no requirement); plan with --end-action land for a mission landing"
-    )
-    say(note)
-    return [note]
 
 
 def upload(
@@ -233,21 +70,14 @@ def upload(
         raise InputError(f"--v-max must be a speed > 0 m/s, got {v_max_m_s!r}")
 
     async def main() -> UploadResult:
-        async with _connect(url, timeout_s) as link:
-            mission = _resolve(source, link)
+        async with open_link(url, timeout_s) as link:
+            mission = resolve_mission(source, link)
             v = v_max_m_s if v_max_m_s is not None else mission.cruise_speed_m_s
             if not v or v <= 0:
                 raise InputError("the mission sets no speed: give V_max with --v-max")
-            return await _prepare(link, mission, v, mission_length_m(mission), budget_s)
+            return await prepare_upload(link, mission, v, mission_length_m(mission), budget_s)
 
     return asyncio.run(main())
-
-
-@contextlib.asynccontextmanager
-async def _connect(url: str, timeout_s: float):
-    async with Link(url, timeout_s) as link:
-        say(f"connected to {link.name} {link.vehicle} on {link.url}")
-        yield link
 
 
 def fly(
@@ -264,332 +94,11 @@ def fly(
     autopilot estimates breaks the plan's T or V_max (``WindWatch``; the lines said are in
     ``log.wind_notes``). Ctrl-C stops and keeps the log (``end`` is then "interrupted")."""
     check_writable(out)
-    flight = _Flight(source, plan, url, Path(out))
-    _fly_at_once([flight], timeout_s, rate_hz)
+    flight = Flight(source, plan, url, Path(out))
+    fly_at_once([flight], timeout_s, rate_hz)
     if flight.result.error is not None:
         raise flight.result.error
     return flight.result
-
-
-def fly_fleet(
-    sources: Mapping[str, MissionSource],
-    fleet: FleetPlan,
-    connect: Mapping[str, str] | str,
-    out: str | Path,
-    *,
-    timeout_s: float = DEFAULT_TIMEOUT_S,
-    rate_hz: float = DEFAULT_RATE_HZ,
-    next_sortie: Callable[[str, FlightResult, str], bool] | None = None,
-) -> FleetResult:
-    """Fly every route of ``fleet``, each vehicle's mission ``sources[id]`` as ``fly`` flies one,
-    logged to ``out``/<id>.jsonl; each line said starts with the vehicle's id, and each disk
-    entry gives the fleet's running total. Ctrl-C stops and keeps every log.
-
-    Vehicles that fly at once (``fleet:``): ``connect`` maps each id to its own URL. All are
-    connected and uploaded, then all made ready to arm, then all armed, then all missions
-    started together, in one event loop. One failing before take-off stops the fleet before
-    any takes off (those armed are disarmed): its error is raised, naming it. One failing in
-    flight ends "failed" (``error``), and the others fly on.
-
-    Sorties (``uav:`` with ``sorties:``): ``connect`` is the one URL; each sortie is flown on
-    its own connection once the one before has ended and ``next_sortie(flown id, its result,
-    next id)`` returned True (the battery swap; False stops, ``FleetResult.stopped``; None:
-    straight on). A sortie that fails or is interrupted ends the sorties.
-
-    Everything is checked before connecting: InputError for a missing mission, an unknown,
-    missing or shared connection, a log that cannot be written."""
-    ids, out = list(fleet.ids), Path(out)
-    if sorted(sources) != sorted(ids):
-        raise InputError(f"missions for {sorted(sources)}, not for the fleet's {ids}")
-    urls = _fleet_urls(fleet, connect)
-    logs = {vid: out / f"{vid}.jsonl" for vid in ids}
-    for log_path in logs.values():
-        check_writable(log_path)
-    tally = FleetTally(fleet.k)
-    flights = [
-        _Flight(sources[vid], route, urls[vid], logs[vid], vid)
-        for vid, route in zip(ids, fleet.routes, strict=True)
-    ]
-    if not fleet.scenario.sorties:
-        _fly_at_once(flights, timeout_s, rate_hz, tally)
-        return FleetResult({f.vid: f.result for f in flights})
-    result = FleetResult({})
-    for flight in flights:
-        if result.flights:
-            flown, last = next(reversed(result.flights.items()))
-            if last.end not in ("landed", "loitering"):
-                break
-            if next_sortie is not None and not next_sortie(flown, last, flight.vid):
-                result.stopped = True
-                break
-        result.flights[flight.vid] = flight.result
-        _fly_at_once([flight], timeout_s, rate_hz, tally)
-    return result
-
-
-def _fleet_urls(fleet: FleetPlan, connect: Mapping[str, str] | str) -> dict[str, str]:
-    """Each vehicle's URL of ``connect`` (see ``fly_fleet``); InputError for a bad one."""
-    ids = list(fleet.ids)
-    if fleet.scenario.sorties:
-        if not isinstance(connect, str):
-            raise InputError(
-                f"the {len(ids)} sorties fly one after another on one connection: give "
-                "--connect URL, not one per sortie"
-            )
-        return {vid: check_url(connect) for vid in ids}
-    if isinstance(connect, str):
-        raise InputError(
-            f"the fleet's {len(ids)} vehicles fly at once, each on its own connection: give "
-            f"--connect ID=URL for each of {', '.join(ids)} (or a YAML file of them)"
-        )
-    for vid, url in connect.items():
-        if vid not in ids:
-            raise InputError(
-                f"--connect {vid}={url}: no vehicle {vid!r} in the fleet ({', '.join(ids)})"
-            )
-        try:
-            check_url(url)
-        except InputError as exc:
-            raise InputError(f"vehicle {vid}: {exc}") from None
-    missing = [vid for vid in ids if vid not in connect]
-    if missing:
-        raise InputError(
-            f"no connection for {', '.join(missing)}: give --connect ID=URL for each of "
-            f"{', '.join(ids)}"
-        )
-    owner: dict[str, str] = {}
-    for vid in ids:
-        url = connect[vid]
-        if url in owner:
-            raise InputError(
-                f"{owner[url]} and {vid} are both on {url}: each vehicle needs its own"
-            )
-        owner[url] = vid
-    return {vid: connect[vid] for vid in ids}
-
-
-@dataclass(eq=False)
-class _Flight:
-    """One vehicle's flight, in the phases ``_fly_at_once`` runs for all of a group together:
-    connect, prepare (upload and checks), start logging, get ready (what arming needs), arm,
-    fly (take off, run the mission, log it to its end). ``vid`` names it in a fleet ("" alone)."""
-
-    source: MissionSource
-    plan: Plan
-    url: str
-    out: Path
-    vid: str = ""
-    result: FlightResult = field(init=False)
-    armed: bool = field(default=False, init=False)
-    link: Link = field(init=False)
-    mission: Mission = field(init=False)
-    logger: asyncio.Task | None = field(default=None, init=False)
-    stop: asyncio.Event = field(default_factory=asyncio.Event, init=False)
-
-    def __post_init__(self) -> None:
-        self.result = FlightResult(LogResult(self.out))
-
-    async def connect(self, stack: contextlib.AsyncExitStack, timeout_s: float) -> None:
-        self.link = await stack.enter_async_context(_connect(self.url, timeout_s))
-
-    async def prepare(self) -> None:
-        from mavplan.vehicle.flight import standing_note
-
-        link, plan, uav = self.link, self.plan, self.plan.scenario.uav
-        self.mission = _resolve(self.source, link)
-        up = await _prepare(
-            link, self.mission, uav.v_max_m_s, plan.length_m, uav.flight_time_s, plan
-        )
-        self.result.upload = up
-        if up.tracking:
-            self.result.notes.append(up.tracking)
-        say(f"uploaded {up.items} mission items, downloaded and verified")
-        note = await standing_note(link, self.mission)
-        if note:
-            say(f"warning: {note}")
-            self.result.notes.append(note)
-
-    async def start_logging(self, rate_hz: float, tally: FleetTally | None) -> None:
-        watch = WindWatch(self.plan, _fixed_wing_airspeeds(self.plan, self.result.upload))
-        self.logger = asyncio.create_task(
-            record(
-                self.link,
-                self.plan,
-                self.out,
-                stop=self.stop,
-                rate_hz=rate_hz,
-                result=self.result.log,
-                watch=watch,
-                tally=tally,
-            )
-        )
-
-    async def get_ready(self) -> None:
-        from mavplan.vehicle.flight import ready_to_arm
-
-        await self._beside_logger(ready_to_arm(self.link))
-
-    async def arm(self) -> None:
-        from mavplan.vehicle.flight import arm_now
-
-        await self._beside_logger(arm_now(self.link))
-        self.armed = True
-        say(f"armed {self.link.name}")
-
-    async def disarm(self) -> None:
-        from mavsdk.plugins.action import ActionError
-
-        try:
-            await self.link.action.disarm()
-            say("disarmed")
-        except ActionError as exc:
-            say(f"warning: {self.link.name} refused to disarm: {exc.result.name}")
-
-    async def fly(self) -> None:
-        """Take off, run the mission and log it to its end; a failure ends the flight "failed"
-        with its error (said in a fleet, raised by ``fly`` alone)."""
-        from mavplan.vehicle.flight import arm_now, operate
-
-        try:
-            if not await self.link.telemetry.armed():
-                say("disarmed itself, armed too long on the ground: arming again")
-                await self._beside_logger(arm_now(self.link))
-            self.result.end = await self._beside_logger(operate(self.link, self.mission))
-            self.stop.set()
-            await self.logger
-        except MavplanError as exc:
-            self.result.end, self.result.error = "failed", exc
-            await cancel(self.logger)  # its log ends here
-            if self.vid:
-                say(f"failed in flight: {exc}")
-
-    async def _beside_logger(self, step: Awaitable[T]) -> T:
-        """``step``'s result; LinkError when the logger ends first (its own error, if any)."""
-        task = asyncio.ensure_future(step)
-        try:
-            await asyncio.wait({self.logger, task}, return_when=asyncio.FIRST_COMPLETED)
-            if self.logger.done():
-                self.logger.result()  # raises the logger's LinkError
-                raise LinkError("the telemetry logger stopped before the flight ended")
-            return task.result()
-        finally:
-            await cancel(task)
-
-    def finish(self) -> None:
-        """After the flight: a fixed wing that did not hold its set speed is warned about."""
-        result, uav = self.result, self.plan.scenario.uav
-        fixed_wing = result.upload is not None and result.upload.vehicle == "fixedwing"
-        if not fixed_wing or not self.plan.scenario.wind.calm:
-            return  # in a planned wind each leg has its own airspeed
-        note = held_speed_note(self.out, uav.v_max_m_s, result.upload.speed.effective_m_s)
-        if note and result.end in ("landed", "loitering"):
-            said = SPEAKER.set(self.vid)
-            say(f"warning: {note}")
-            SPEAKER.reset(said)
-            result.notes.append(note)
-
-
-async def _each(flights: list[_Flight], step: Callable[[_Flight], Awaitable[None]]) -> None:
-    """Run ``step`` for every flight at once, each in its vehicle's name (``SPEAKER``); once all
-    have ended, raise the first error, naming every vehicle that failed (in a fleet)."""
-
-    async def named(f: _Flight) -> None:
-        SPEAKER.set(f.vid)
-        await step(f)
-
-    outcomes = await asyncio.gather(*(named(f) for f in flights), return_exceptions=True)
-    failed = [
-        (f, e) for f, e in zip(flights, outcomes, strict=True) if isinstance(e, BaseException)
-    ]
-    if not failed:
-        return
-    first = failed[0][1]
-    if not isinstance(first, MavplanError) or not failed[0][0].vid:
-        raise first
-    raise type(first)("; ".join(f"{f.vid}: {e}" for f, e in failed)) from None
-
-
-def _fly_at_once(
-    flights: list[_Flight], timeout_s: float, rate_hz: float, tally: FleetTally | None = None
-) -> None:
-    """Fly ``flights`` together in one event loop, phase by phase (``_Flight``): every vehicle
-    connected, then every one prepared, then logged, then ready to arm, then armed (at once, so
-    that none waits armed on the ground for the others until it disarms itself), then flown.
-    A failure before
-    the flight phase stops all of them (those armed are disarmed) and is raised; Ctrl-C stops
-    them and keeps every log."""
-
-    async def main() -> None:
-        async with contextlib.AsyncExitStack() as stack:
-            try:
-                try:
-                    await _each(flights, lambda f: f.connect(stack, timeout_s))
-                    await _each(flights, _Flight.prepare)
-                    await _each(flights, lambda f: f.start_logging(rate_hz, tally))
-                    await _each(flights, _Flight.get_ready)
-                    await _each(flights, _Flight.arm)
-                except MavplanError as exc:
-                    armed = [f for f in flights if f.armed]
-                    await _each(armed, _Flight.disarm)
-                    if len(flights) == 1:
-                        raise
-                    again = f", {', '.join(f.vid for f in armed)} disarmed again" if armed else ""
-                    raise type(exc)(f"{exc}: no vehicle of the fleet took off{again}") from None
-                await _each(flights, _Flight.fly)
-            finally:
-                await cancel(*(f.logger for f in flights if f.logger is not None))
-
-    try:
-        with contextlib.suppress(KeyboardInterrupt):
-            asyncio.run(main())
-    finally:
-        if tally is not None:
-            tally.line.close()
-    for f in flights:
-        f.finish()
-
-
-def _fixed_wing_airspeeds(plan: Plan, upload: UploadResult):
-    """The true airspeed a fixed wing flies each segment of the plan at: in a plan made for a
-    wind, the one planned for it (``Plan.leg_airspeeds_m_s``, what its mission's airspeed items
-    ask for); in still air, the one its speed parameters were set to. None for a multirotor."""
-    import numpy as np
-
-    if upload.vehicle != "fixedwing":
-        return None
-    if not plan.scenario.wind.calm:
-        return plan.leg_airspeeds_m_s
-    return np.full(len(plan.waypoints_m) - 1, upload.speed.effective_m_s)
-
-
-HELD_FRACTION = 0.95
-"""A fixed wing holding less than this fraction of its set speed is said not to hold it."""
-
-
-def held_speed_note(log_path: str | Path, v_max_m_s: float, set_m_s: float) -> str | None:
-    """When a fixed wing's logged speed (its median over the samples above half the set speed
-    ``set_m_s``) stayed below HELD_FRACTION of it: a sentence saying it cannot hold V_max and
-    what to plan for instead; None otherwise. The speed is the airspeed where the log has the
-    autopilot's wind estimate (in wind the ground speed is not what the aircraft holds), the
-    ground speed elsewhere."""
-    import numpy as np
-
-    from mavplan.flightlog import read_flight
-
-    track = read_flight(log_path)
-    speeds, what = track.ground_speed_m_s, "median in flight"
-    if track.has_wind:
-        speeds, what = track.airspeed_m_s[np.isfinite(track.airspeed_m_s)], "median airspeed"
-    flying = speeds[speeds > 0.5 * set_m_s]
-    if not len(flying) or np.median(flying) >= HELD_FRACTION * set_m_s:
-        return None
-    held = float(np.median(flying))
-    return (
-        f"the aircraft held {held:.1f} m/s ({what}), not the {set_m_s:.1f} m/s it "
-        f"was set to: it cannot hold V_max = {v_max_m_s:g} m/s and the flight took about "
-        f"{v_max_m_s / held - 1:.0%} longer than planned; plan at the speed it holds "
-        f"(uav.v_max_m_s: {math.floor(held):d})"
-    )
 
 
 def log(
@@ -606,7 +115,7 @@ def log(
     result = LogResult(Path(out))
 
     async def main() -> None:
-        async with _connect(url, timeout_s) as link:
+        async with open_link(url, timeout_s) as link:
             say("logging; Ctrl-C stops")
             await record(link, plan, out, rate_hz=rate_hz, result=result)
 
@@ -624,7 +133,9 @@ __all__ = [
     "UploadResult",
     "fly",
     "fly_fleet",
+    "held_speed_note",
     "log",
     "mission_file",
+    "mission_length_m",
     "upload",
 ]
