@@ -3,7 +3,7 @@
 Exit codes: 0 success, 2 bad input, 1 failure at run time. Tracebacks only with ``--debug``.
 Heavy libraries (cvxpy, matplotlib, mavsdk) are imported inside the commands that use them.
 ``common`` holds what the commands share, ``plan`` the planning commands, ``flight`` those that
-meet a vehicle.
+meet a vehicle, ``fleet`` what ``fly`` and ``report`` do with a fleet plan.
 """
 
 from __future__ import annotations
