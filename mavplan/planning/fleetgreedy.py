@@ -124,7 +124,7 @@ def plan_fleet_greedy(
     """The fleet greedy (module docstring) on a fleet scenario: the refereed routes in the
     fleet's order, and stats (each candidate's weight, which was kept). ``progress`` hears of
     each candidate plan as it starts."""
-    if not scenario.wind.calm or any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+    if not scenario.wind.calm or scenario.turning_ids:
         return _beyond_still_air(scenario, progress)
     firsts = _distinct(scenario)
     if progress is not None:
@@ -181,7 +181,7 @@ def _beyond_still_air(
     by the single greedy (``one_after_another``) and, for straight lines, the better of that
     and the still-air fleet greedy's plan fitted to the wind (``windfit.fit_fleet``)."""
     candidates, stats = {}, {}
-    if not any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+    if not scenario.turning_ids:
         from mavplan.planning.windfit import fit_fleet
 
         routes, stats = plan_fleet_greedy(replace(scenario, wind=CALM), progress=progress)

@@ -69,7 +69,7 @@ def _check_still_air_straight(scenario: Scenario) -> None:
             "--objective min-time for a fleet in a wind is not planned yet: plan max-weight, "
             "or each vehicle alone (uav:) in the wind"
         )
-    turning = [v.id for v in scenario.fleet if v.uav.turn_radius_m > 0]
+    turning = scenario.turning_ids
     if turning:
         raise InputError(
             f"fleet vehicle {turning[0]!r} has a turn radius: a fleet's min-time plans straight "

@@ -48,7 +48,7 @@ def plan_fleet_search(
     greedy, greedy_stats = plan_fleet_greedy(scenario, progress=progress)
     if progress is not None:
         progress(0.5, "team orienteering")
-    if any(v.uav.turn_radius_m > 0 for v in scenario.fleet):
+    if scenario.turning_ids:
         share = time_limit_s / len(scenario.fleet)
         options = dict(seed=seed, time_limit_s=share, iterations=iterations)
         _, found = one_after_another(scenario, "search", **options)

@@ -199,6 +199,12 @@ class Scenario:
     def fleet_ids(self) -> list[str]:
         return [v.id for v in self.fleet]
 
+    @property
+    def turning_ids(self) -> list[str]:
+        """The fleet's vehicles with a turn radius (ρ > 0), in the fleet's order: what its
+        straight-line planners leave to the single turn-aware ones."""
+        return [v.id for v in self.fleet if v.uav.turn_radius_m > 0]
+
     def vehicle_scenario(self, vehicle_id: str) -> Scenario:
         """The single-vehicle scenario of one vehicle of the fleet: the same sensors, origin,
         area and wind, its own limits."""
