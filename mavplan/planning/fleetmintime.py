@@ -38,7 +38,7 @@ from mavplan.errors import InfeasibleError, InputError
 from mavplan.geometry import path_length
 from mavplan.planning.fleetgreedy import Progress
 from mavplan.planning.fleetsearch import DEFAULT_TIME_LIMIT_S, route_plan
-from mavplan.planning.problem import check_options, limit_stat
+from mavplan.planning.problem import fleet_limit_s, rerun_stats
 from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario
 
@@ -238,9 +238,7 @@ def plan_fleet_min_time(
     and for sorties the number allowed and its lower bound. InfeasibleError when no plan found
     collects every sensor."""
     _check_still_air_straight(scenario)
-    if time_limit_s is None:
-        time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
-    check_options(time_limit_s, iterations, seed)
+    time_limit_s = fleet_limit_s(time_limit_s, iterations, seed, DEFAULT_TIME_LIMIT_S)
     from mavplan.planning.fleetvrp import RUNS, disk_points, model
 
     shares = SHARES["sorties" if scenario.sorties else "at once"]
@@ -268,9 +266,7 @@ def plan_fleet_min_time(
             "makespan_s": max(p.duration_s for p in plans),
             "makespan_lower_bound_s": low_s,
             "solves": solves,
-            "seed": seed,
-            "time_limit_s": limit_stat(time_limit_s),
-            **({} if iterations is None else {"iterations": iterations}),
+            **rerun_stats(seed, time_limit_s, iterations),
         }
 
     if not scenario.n:  # nothing to collect: each vehicle, or one sortie, flies start → end

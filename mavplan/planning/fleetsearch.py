@@ -12,7 +12,6 @@ turn-aware search (``fleetgreedy.one_after_another``, the time limit shared betw
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 from typing import Any
 
@@ -21,7 +20,7 @@ import numpy as np
 from mavplan.planning.fastp4 import shortest_path_through_disks
 from mavplan.planning.fleet import best_fleet, finish_fleet
 from mavplan.planning.fleetgreedy import Progress, one_after_another, plan_fleet_greedy
-from mavplan.planning.problem import check_options, limit_stat
+from mavplan.planning.problem import fleet_limit_s, rerun_stats
 from mavplan.planning.result import Plan, finish_plan
 from mavplan.scenario import Scenario
 from mavplan.wind import CALM
@@ -42,9 +41,7 @@ def plan_fleet_search(
     """The fleet search (module docstring): the refereed routes in the fleet's order and stats
     (the orienteering's and the greedy's weights, which was kept). ``iterations`` alone bounds
     the orienteering by its iteration count, so a loaded machine plans the same."""
-    if time_limit_s is None:
-        time_limit_s = math.inf if iterations is not None else DEFAULT_TIME_LIMIT_S
-    check_options(time_limit_s, iterations, seed)
+    time_limit_s = fleet_limit_s(time_limit_s, iterations, seed, DEFAULT_TIME_LIMIT_S)
     greedy, greedy_stats = plan_fleet_greedy(scenario, progress=progress)
     if progress is not None:
         progress(0.5, "team orienteering")
@@ -64,9 +61,7 @@ def plan_fleet_search(
         "search_weight": fleets["search"].weight,
         "greedy_weight": fleets["greedy"].weight,
         "greedy_kept": greedy_stats["kept"],
-        "seed": seed,
-        "time_limit_s": limit_stat(time_limit_s),
-        **({} if iterations is None else {"iterations": iterations}),
+        **rerun_stats(seed, time_limit_s, iterations),
     }
     routes = found if kept == "search" else [replace(p, method="search") for p in greedy]
     return routes, stats

@@ -1,10 +1,12 @@
 """The problem the polyline searches share (search.py, cetsp.py): disks with weights and a path
 budget, a tour through them with its moves (moves.py kernels), and the check of the search
-options."""
+options (with the fleet searches' default time limit and the stats that rerun them:
+fleetsearch.py, fleetmintime.py)."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -212,6 +214,27 @@ def check_options(time_limit_s: float, iterations: int | None, seed: int) -> Non
 def limit_stat(time_limit_s: float) -> float | None:
     """The time limit as plan.json records it: None for none (a search bounded by iterations)."""
     return time_limit_s if math.isfinite(time_limit_s) else None
+
+
+def fleet_limit_s(
+    time_limit_s: float | None, iterations: int | None, seed: int, default_s: float
+) -> float:
+    """The seconds a fleet search may run: ``time_limit_s``; without one, no limit (inf) when
+    ``iterations`` bounds it, else ``default_s``. The options checked (``check_options``)."""
+    if time_limit_s is None:
+        time_limit_s = math.inf if iterations is not None else default_s
+    check_options(time_limit_s, iterations, seed)
+    return time_limit_s
+
+
+def rerun_stats(seed: int, time_limit_s: float, iterations: int | None) -> dict[str, Any]:
+    """What a fleet search's stats keep of its options to rerun it: the seed, the time limit
+    (None: none) and the iterations when they bounded it."""
+    return {
+        "seed": seed,
+        "time_limit_s": limit_stat(time_limit_s),
+        **({} if iterations is None else {"iterations": iterations}),
+    }
 
 
 OBJECTIVES = ("max-weight", "min-time")
