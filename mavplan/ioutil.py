@@ -1,5 +1,5 @@
 """Files in and out: atomic writing (an interrupted run never leaves a truncated file behind),
-reading text, and the type check of a number read from one."""
+reading text and JSON, and the type check of a number read from one."""
 
 from __future__ import annotations
 
@@ -62,6 +62,17 @@ def read_text(path: str | os.PathLike) -> str:
         ) from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def read_json(path: str | os.PathLike) -> Any:
+    """The JSON document in the file ``path``; InputError naming the file, with the line and
+    column, when it is not JSON (or cannot be read: ``read_text``)."""
+    try:
+        return json.loads(read_text(path))
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"
+        ) from None
 
 
 def is_number(v: Any) -> bool:

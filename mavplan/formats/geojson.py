@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 from mavplan.errors import InputError
 from mavplan.formats import nan_to_none, wind_json, wind_of
 from mavplan.geodesy import WGS84
-from mavplan.ioutil import read_text, write_text_atomic
+from mavplan.ioutil import read_json, write_text_atomic
 from mavplan.items import MissionItem
 from mavplan.mission import Mission, VehicleProfile
 
@@ -169,12 +169,7 @@ def write(mission: Mission, path: str | Path, plan: Plan | None = None) -> Path:
 def read(path: str | Path) -> Mission:
     """Rebuild the Mission from a GeoJSON file this module wrote."""
     path = Path(path)
-    try:
-        doc = json.loads(read_text(path))
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"
-        ) from None
+    doc = read_json(path)
     if isinstance(doc, dict) and "scenario_spec" in doc:
         beside = path.parent / "mission"
         raise InputError(

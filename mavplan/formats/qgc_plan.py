@@ -24,7 +24,7 @@ from typing import Any
 
 from mavplan.errors import InputError
 from mavplan.formats import infer_profile, nan_to_none, speed_of, wind_json, wind_of
-from mavplan.ioutil import read_text, write_text_atomic
+from mavplan.ioutil import read_json, write_text_atomic
 from mavplan.items import (
     MAV_CMD_NAV_WAYPOINT,
     MAV_FRAME_GLOBAL,
@@ -160,12 +160,7 @@ def _kind_name(kind: type | tuple) -> str:
 def read(path: str | Path) -> Mission:
     """Read a .plan written by us, QGroundControl or any tool following its format."""
     path = Path(path)
-    try:
-        root = json.loads(read_text(path))
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"{path} line {exc.lineno} column {exc.colno}: not valid JSON: {exc.msg}"
-        ) from None
+    root = read_json(path)
     d = _Doc(path)
     if not isinstance(root, dict):
         raise d.fail("(top level)", "expected a JSON object")
