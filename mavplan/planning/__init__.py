@@ -5,6 +5,10 @@
 scenario with a turn radius ρ > 0 (``uav.turn_radius_m``) is planned as a Dubins curve:
 greedy and search by turning.py, the sweeps with turns of radius ρ at their ends.
 
+A multirotor given its acceleration (``uav.accel_m_s2``) is timed from rest to rest, slowing
+for each corner (mavplan.cornering): every method plans straight for the largest T' whose
+flight so timed fits T (windfit.fit_to_wind), a fleet each vehicle's T' (fleet.plan_fleet).
+
 In a wind (``scenario.wind`` not calm) the budget is the flight time T, every leg priced by
 ``LegTimer`` (a leg and its reverse differ): greedy --solver cvxpy runs Algorithm 1 with (P4)
 in wind (windp4.py), --solver fast reshapes the fast greedy's still-air plans to the wind
@@ -167,9 +171,26 @@ def plan(
         raise InputError(f"margin_m must be a number of metres >= 0, got {margin_m!r}")
     if scenario.fleet:
         return plan_fleet(scenario, method, margin_m=margin_m, **options)
+    if scenario.uav.cornering is not None:
+        return _plan_cornering(scenario, method, margin_m, options)
     if margin_m == 0:
         return table[method](scenario, **options)
     return refinish(scenario, table[method](shrink_radii(scenario, margin_m), **options), margin_m)
+
+
+def _plan_cornering(scenario: Scenario, method: str, margin_m: float, options: dict) -> Plan:
+    """A multirotor timed with its corners (``uav.accel_m_s2``): the method's straight plan
+    for the largest T' whose flight with the corners fits T (search probes T' with greedy), or
+    for min-time its straight plan, T then its time with the corners (windfit.py)."""
+    from mavplan.planning.windfit import fit_to_wind, time_in_wind
+
+    def run(sc: Scenario, name: str = method) -> Plan:
+        return plan(sc, name, margin_m=margin_m, **(options if name == method else {}))
+
+    if options.get("objective") == "min-time":
+        return time_in_wind(scenario, method, run(scenario.straight()))
+    probe = (lambda sc: run(sc, "greedy")) if method == "search" else None
+    return fit_to_wind(scenario, method, run, probe)
 
 
 def refinish(scenario: Scenario, inner: Plan, margin_m: float) -> Plan:

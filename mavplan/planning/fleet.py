@@ -190,6 +190,8 @@ def _track(route: Plan) -> tuple[np.ndarray, np.ndarray]:
     """``route``'s path (m: its polyline, a curve sampled every degree) and the seconds from
     departure to each of its points at V_max (in a wind, each leg as timed in it)."""
     p = route.timing_points
+    if route.scenario.uav.cornering is not None:  # from rest to rest, slowing for its corners
+        return p, np.concatenate(([0.0], np.cumsum(route.leg_times_s)))
     if not route.scenario.wind.calm:
         return p, np.concatenate(
             ([0.0], np.cumsum(route.scenario.leg_timer().times(np.diff(p, axis=0))))
@@ -227,6 +229,13 @@ def plan_fleet(
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
     if objective == "min-time" and method != "search":
         raise InputError(f"--objective min-time needs --method search, not {method!r}")
+    if any(v.uav.cornering is not None for v in scenario.fleet):
+        if objective == "min-time":
+            raise InputError(
+                "--objective min-time for a fleet timed with its corners (accel_m_s2) is not "
+                "planned yet: plan max-weight"
+            )
+        return _plan_cornering(scenario, method, margin_m, layer_m, options)
     from mavplan.planning.fleetgreedy import plan_fleet_greedy
     from mavplan.planning.fleetmintime import plan_fleet_min_time
     from mavplan.planning.fleetsearch import plan_fleet_search
@@ -248,6 +257,48 @@ def plan_fleet(
     if layer_m and not scenario.sorties:
         stats = {**stats, "layer_m": float(layer_m)}
     return finish_fleet(scenario, method, routes, time.perf_counter() - t0, stats)
+
+
+CORNER_ROUNDS = 16
+"""Rounds of lowering the T' of the routes that overrun their T with their corners."""
+
+
+def _plan_cornering(
+    scenario: Scenario, method: str, margin_m: float, layer_m: float, options: dict[str, Any]
+) -> FleetPlan:
+    """A fleet of multirotors timed with their corners (``accel_m_s2``): the fleet planned
+    straight with each vehicle's T' (at first its T), and while a route's flight from rest to
+    rest, slowing for each corner, overruns its T, that vehicle's T' lowered in proportion (for
+    sorties one T' for all) and the fleet planned again; each route refereed with its corners."""
+    from mavplan.planning import rejudge
+
+    t0 = time.perf_counter()
+    target = layered(scenario, layer_m)
+    vehicles = [target.vehicle_scenario(vid) for vid in target.fleet_ids]
+    t_max = np.array([v.uav.flight_time_s for v in vehicles])
+    t_min = np.array([v.straight().uav.t_min_s for v in vehicles])
+    planned = t_max.copy()
+    for _ in range(CORNER_ROUNDS):
+        fleet = tuple(
+            replace(v, uav=replace(v.uav.straight(), flight_time_s=float(t)))
+            for v, t in zip(scenario.fleet, planned, strict=True)
+        )
+        straight = replace(scenario.straight(), uav=fleet[0].uav, fleet=fleet)
+        found = plan_fleet(straight, method, margin_m=margin_m, layer_m=layer_m, **options)
+        flown = np.array(
+            [float(v.leg_times_s(r.waypoints_m).sum()) for v, r in zip(vehicles, found.routes)]
+        )
+        over = flown > t_max
+        if not over.any() or np.all(planned[over] <= t_min[over]):
+            break
+        cut = np.maximum(t_min, planned * np.minimum(1.0, 0.995 * t_max / flown))
+        planned = np.full_like(planned, cut.min()) if scenario.sorties else cut
+    stats = {**found.stats, "still_air_flight_time_s": [round(float(t), 6) for t in planned]}
+    routes = [
+        rejudge(v, r, {**r.stats, "still_air_flight_time_s": float(t)})
+        for v, r, t in zip(vehicles, found.routes, planned, strict=True)
+    ]
+    return finish_fleet(target, method, routes, time.perf_counter() - t0, stats)
 
 
 def load_fleet_plan(path: str | Path) -> FleetPlan:

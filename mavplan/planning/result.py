@@ -91,8 +91,9 @@ class Plan(Collected):
     @property
     def leg_times_s(self) -> np.ndarray:
         """Seconds to fly each segment of ``waypoints_m`` in the scenario's wind (at V_max, or
-        slower where the airspeed limit holds the vehicle back)."""
-        return self.scenario.leg_timer().times(np.diff(self.waypoints_m, axis=0))
+        slower where the airspeed limit holds the vehicle back), or from rest to rest slowing
+        for each corner (``uav.accel_m_s2``)."""
+        return self.scenario.leg_times_s(self.waypoints_m)
 
     @property
     def leg_airspeeds_m_s(self) -> np.ndarray:
@@ -102,7 +103,9 @@ class Plan(Collected):
     @property
     def duration_s(self) -> float:
         """Predicted flight time from start to end, seconds: the length at V_max in still air,
-        the sum of ``leg_times_s`` in a wind."""
+        the sum of ``leg_times_s`` in a wind or for a multirotor's corners."""
+        if self.scenario.uav.cornering is not None:
+            return float(self.leg_times_s.sum())
         if self.scenario.wind.calm:
             return self.length_m / self.scenario.uav.v_max_m_s
         return self.scenario.leg_timer().path_time(self.timing_points)
@@ -129,10 +132,11 @@ class Plan(Collected):
             "stats": self.stats,
             "scenario_spec": sc.to_dict(),
             **({} if self.poses is None else self._curve_dict()),
+            **({} if sc.wind.calm else {"wind": sc.wind.to_json()}),
             **(
                 {}
-                if sc.wind.calm
-                else {"wind": sc.wind.to_json(), "predicted_flight_s": round(self.duration_s, 6)}
+                if sc.wind.calm and sc.uav.cornering is None
+                else {"predicted_flight_s": round(self.duration_s, 6)}
             ),
         }
 
@@ -173,7 +177,9 @@ def finish_plan(
     if claimed is None:
         claimed = sorted({i for i in waypoint_sensors if i is not None} | set(order.tolist()))
     u = scenario.uav
-    cost = None if scenario.wind.calm else u.v_max_m_s * scenario.leg_timer().path_time(p)
+    cost = None
+    if not scenario.wind.calm or u.cornering is not None:
+        cost = u.v_max_m_s * float(scenario.leg_times_s(p).sum())
     geometry.check_plan(
         p, waypoint_sensors, claimed, c, r, u.budget_m, scenario.start, scenario.end, cost
     )

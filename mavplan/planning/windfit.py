@@ -17,6 +17,10 @@ with (P4) in the wind re-placing the waypoints; ``best_route`` keeps the best of
 A turn-aware plan flies its arcs at the ground speed the wind allows in each direction (at most
 V_max), so its turns need no more bank than in still air except for the along-track speed
 changes: ``max_bank_deg`` in the stats is the most bank any arc then needs.
+
+A multirotor timed with its corners (``uav.accel_m_s2``, mavplan.cornering) is fitted the same
+way (``fit_to_wind``, ``time_in_wind``): every planner's straight plan for the largest T' whose
+flight from rest to rest, slowing for each corner, fits T; its waypoints stay where they are.
 """
 
 from __future__ import annotations
@@ -39,7 +43,10 @@ CLOSE_ENOUGH = 5e-3  # a T' whose plan flies within this fraction of T is taken
 
 
 def flight_time_s(plan: Plan, scenario: Scenario) -> float:
-    """Seconds ``plan``'s path takes in ``scenario``'s wind (a curve sampled every degree)."""
+    """Seconds ``plan``'s path takes in ``scenario``'s wind (a curve sampled every degree), or
+    from rest to rest with a multirotor's corners (``uav.accel_m_s2``)."""
+    if scenario.uav.cornering is not None:
+        return float(scenario.leg_times_s(plan.waypoints_m).sum())
     return scenario.leg_timer().path_time(plan.timing_points)
 
 
@@ -68,7 +75,7 @@ def fit_to_wind(
     """``run``'s still-air plan for the largest T' whose flight in ``scenario``'s wind fits its
     T (module docstring), refereed in the wind. ``probe`` (default ``run``) finds T'."""
     t0 = time.perf_counter()
-    calm = replace(scenario, wind=CALM)
+    calm = replace(scenario, wind=CALM).straight()
     probe = probe or run
     t_max = scenario.uav.flight_time_s
 
@@ -126,7 +133,7 @@ def _in_wind(
         return out
     labels = [None if s is None else index[s] for s in plan.waypoint_sensors]
     p = plan.waypoints_m.copy()
-    if None not in labels[1:-1]:  # every vertex but the ends is in a disk
+    if not scenario.wind.calm and None not in labels[1:-1]:  # every inner vertex in a disk
         p = _replaced(scenario, p, labels[1:-1])
     if not check:
         scenario = replace(scenario, uav=replace(scenario.uav, flight_time_s=math.inf))

@@ -24,6 +24,7 @@ from mavplan.scenario.checks import (
     _point,
     _turn_radius,
 )
+from mavplan.cornering import Cornering
 from mavplan.wind import CALM, LegTimer, Wind
 
 TOP_KEYS = {
@@ -51,7 +52,14 @@ UAV_KEYS = {
     "start_heading_deg",
     "max_airspeed_m_s",
     "min_airspeed_m_s",
+    "accel_m_s2",
+    "jerk_m_s3",
+    "corner_radius_m",
 }
+
+
+CORNER_KEYS = ("accel_m_s2", "jerk_m_s3", "corner_radius_m")
+"""A multirotor's horizontal acceleration, jerk and corner radius (``mavplan.cornering``)."""
 
 
 UAV_REQUIRED = {"start_m", "end_m", "v_max_m_s", "flight_time_s"}
@@ -124,6 +132,24 @@ class UAV:
     start_heading_deg: float | None = None
     max_airspeed_m_s: float | None = None
     min_airspeed_m_s: float = 0.0
+    accel_m_s2: float | None = None
+    jerk_m_s3: float | None = None
+    corner_radius_m: float | None = None
+
+    @property
+    def cornering(self) -> Cornering | None:
+        """The time model of a multirotor that slows for its corners (``accel_m_s2`` given;
+        jerk default unlimited, corner radius default ``Cornering``'s), else None: every leg at
+        V_max, turns on the spot."""
+        if self.accel_m_s2 is None:
+            return None
+        extra = {} if self.corner_radius_m is None else {"corner_radius_m": self.corner_radius_m}
+        jerk = math.inf if self.jerk_m_s3 is None else self.jerk_m_s3
+        return Cornering(self.v_max_m_s, self.accel_m_s2, jerk, **extra)
+
+    def straight(self) -> UAV:
+        """The same vehicle timed without its corners (no ``accel_m_s2``, jerk, corner radius)."""
+        return replace(self, accel_m_s2=None, jerk_m_s3=None, corner_radius_m=None)
 
     @property
     def airspeed_max_m_s(self) -> float:
@@ -261,6 +287,20 @@ class Scenario:
         u = self.uav
         return LegTimer(u.v_max_m_s, u.airspeed_max_m_s, self.wind)
 
+    def straight(self) -> Scenario:
+        """This scenario with every vehicle timed without its corners (``UAV.straight``): what
+        the planners that price length plan for."""
+        fleet = tuple(replace(v, uav=v.uav.straight()) for v in self.fleet)
+        return replace(self, uav=self.uav.straight(), fleet=fleet)
+
+    def leg_times_s(self, points: Any) -> np.ndarray:
+        """Seconds over each leg of the polyline ``points`` (M, 2) m: from rest to rest with
+        the corners of a multirotor given ``uav.accel_m_s2``, else each leg in the wind."""
+        cornering = self.uav.cornering
+        if cornering is not None:
+            return cornering.leg_times(points)
+        return self.leg_timer().times(np.diff(np.asarray(points, float).reshape(-1, 2), axis=0))
+
     def with_overrides(
         self,
         *,
@@ -312,6 +352,7 @@ class Scenario:
         _turn_radius(u.turn_radius_m, "uav.turn_radius_m")
         if u.start_heading_deg is not None:
             _finite("uav.start_heading_deg", u.start_heading_deg)
+        self._validate_cornering()
         if not math.isfinite(u.budget_m):
             raise InputError(
                 f"uav.v_max_m_s · flight_time_s must be a finite path length, got "
@@ -366,6 +407,33 @@ class Scenario:
             except MavplanError as exc:
                 field = re.sub(r"^uav[.:] ?", "", str(exc))  # the vehicle's own key
                 raise type(exc)(f"fleet vehicle {v.id!r}: {field}") from None
+
+    def _validate_cornering(self) -> None:
+        u = self.uav
+        for name in CORNER_KEYS:
+            if getattr(u, name) is not None:
+                _finite_positive(f"uav.{name}", getattr(u, name))
+        if u.accel_m_s2 is None:
+            given = [n for n in CORNER_KEYS[1:] if getattr(u, n) is not None]
+            if given:
+                raise InputError(f"uav.{given[0]} needs uav.accel_m_s2 (a copter's acceleration)")
+            return
+        if u.turn_radius_m > 0:
+            raise InputError(
+                "uav.accel_m_s2 times a multirotor's corners: a vehicle with a turn radius "
+                "(a fixed wing) has none"
+            )
+        if not self.wind.calm:
+            raise InputError(
+                "uav.accel_m_s2 and a wind are not planned together yet: give one of them"
+            )
+        t_min = u.cornering.path_time([u.start_m, u.end_m])
+        if u.flight_time_s < t_min * (1 - 1e-12):
+            raise InfeasibleError(
+                f"uav.flight_time_s = {u.flight_time_s:g} s is below the {t_min:.6g} s the "
+                f"straight line from start to end takes from rest to rest at "
+                f"uav.accel_m_s2 = {u.accel_m_s2:g} m/s²"
+            )
 
     def _validate_wind(self) -> None:
         u, w = self.uav, self.wind
@@ -431,6 +499,7 @@ def _uav_dict(u: UAV) -> dict[str, Any]:
         **({} if u.start_heading_deg is None else {"start_heading_deg": u.start_heading_deg}),
         **({} if u.max_airspeed_m_s is None else {"max_airspeed_m_s": u.max_airspeed_m_s}),
         **({"min_airspeed_m_s": u.min_airspeed_m_s} if u.min_airspeed_m_s > 0 else {}),
+        **{k: getattr(u, k) for k in CORNER_KEYS if getattr(u, k) is not None},
     }
 
 

@@ -29,6 +29,7 @@ from mavplan.scenario.model import (
     SENSOR_KEYS,
     TOP_KEYS,
     UAV,
+    CORNER_KEYS,
     UAV_KEYS,
     UAV_REQUIRED,
     WIND_KEYS,
@@ -124,6 +125,7 @@ def _uav(where: str, doc: Any) -> UAV:
             else _finite_positive(f"{where}.max_airspeed_m_s", u["max_airspeed_m_s"])
         ),
         min_airspeed_m_s=_nonnegative(f"{where}.min_airspeed_m_s", u.get("min_airspeed_m_s", 0.0)),
+        **{k: _finite_positive(f"{where}.{k}", u[k]) for k in CORNER_KEYS if u.get(k) is not None},
     )
 
 

@@ -1,4 +1,5 @@
-"""How a plane's own path tracking flies a turn-aware plan, from the tuning the vehicle reports.
+"""How a plane's own path tracking flies a turn-aware plan, from the tuning the vehicle reports
+(and, at the end, whether a copter accelerates as its plan was timed for).
 
 ArduPlane follows each mission leg with its L1 controller (AP_L1_Control): it aims at a point
 L1 = ζ·P·V/π ahead (NAVL1_PERIOD P, NAVL1_DAMPING ζ, ground speed V) and turns with curvature
@@ -135,7 +136,7 @@ def note(plan: Plan, t: Tracking) -> str | None:
     return said + (f"; {' or '.join(fixes)}" if fixes else "")
 
 
-async def tracking_note(link: Link, plan: Plan, speed_m_s: float) -> str | None:
+async def _plane_note(link: Link, plan: Plan, speed_m_s: float) -> str | None:
     """Read the tracking tuning of the plane on ``link`` (ArduPlane's NAVL1_PERIOD and
     NAVL1_DAMPING; nothing is changed) and ``note`` what it means for ``plan`` flown at
     ``speed_m_s``; None for other vehicles and for plans without turns (ρ = 0)."""
@@ -144,3 +145,44 @@ async def tracking_note(link: Link, plan: Plan, speed_m_s: float) -> str | None:
     period = await link.param.get_param_float("NAVL1_PERIOD")
     damping = await link.param.get_param_float("NAVL1_DAMPING")
     return note(plan, predict(plan, period, damping, speed_m_s))
+
+
+ACCEL_PARAMS = {"ardupilot": ("WPNAV_ACCEL", 0.01), "px4": ("MPC_ACC_HOR", 1.0)}
+"""A multirotor's horizontal acceleration in missions, and its unit in m/s² (WPNAV_ACCEL is in
+cm/s²): what a plan timed with its corners (``uav.accel_m_s2``) assumes."""
+ACCEL_RTOL = 0.01
+"""The vehicle's acceleration may differ from the plan's by this fraction before it is said."""
+
+
+def accel_note(firmware: str, value: float, plan: Plan) -> str | None:
+    """When the copter's acceleration parameter (``value``, in the parameter's own unit) is
+    not the plan's ``uav.accel_m_s2``: a sentence saying what that does to the plan's time."""
+    want = plan.scenario.uav.accel_m_s2
+    name, unit = ACCEL_PARAMS[firmware]
+    have = value * unit
+    if want is None or abs(have - want) <= ACCEL_RTOL * want:
+        return None
+    effect = (
+        "slower than planned: its flight may overrun T"
+        if have < want
+        else "faster than planned: the plan leaves time unused"
+    )
+    return (
+        f"{name} = {value:g}{' cm/s²' if unit != 1.0 else ' m/s²'} ({have:g} m/s²) but the plan "
+        f"was timed for uav.accel_m_s2 = {want:g} m/s² (T = {plan.scenario.uav.flight_time_s:g} s"
+        f", planned {plan.duration_s:.1f} s): it corners {effect}; it is not changed: set "
+        f"{name} to {want / unit:g} or plan with uav.accel_m_s2: {have:g}"
+    )
+
+
+async def tracking_note(link: Link, plan: Plan, speed_m_s: float) -> str | None:
+    """Read the tuning that decides how the vehicle on ``link`` flies ``plan`` at ``speed_m_s``
+    (nothing is changed) and say when it will not fly it as planned: a plane's tracking
+    (ArduPlane's NAVL1_PERIOD, NAVL1_DAMPING: ``note``) on a plan with turns, a copter's
+    acceleration (``accel_note``) on a plan timed with its corners; else None."""
+    if link.vehicle == "multirotor":
+        if plan.scenario.uav.accel_m_s2 is None or link.firmware not in ACCEL_PARAMS:
+            return None
+        value = await link.param.get_param_float(ACCEL_PARAMS[link.firmware][0])
+        return accel_note(link.firmware, value, plan)
+    return await _plane_note(link, plan, speed_m_s)
