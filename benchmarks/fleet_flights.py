@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
             (planned, pair, at), (flown, flown_pair) = f.planned_separation, f.flown_separation
             notes.append(
                 f"{label}, run {run + 1}: separation planned {planned:.1f} m ({' and '.join(pair)}"
-                f", {at:.1f} s after a common departure), flown {flown:.1f} m "
+                f", {at:.1f} s after a common departure), flown {flown:.1f} m at equal times "
                 f"({' and '.join(flown_pair)}); ready {f.start_wall_s:.1f} s, flown "
                 f"{f.fly_wall_s:.1f} s of wall time at {fleet.speedup:g}x"
             )
@@ -83,23 +83,27 @@ def main(argv: list[str] | None = None) -> int:
         "plan` (greedy, 10 m margin) and flown by one `mavplan fly --plan plan.json --connect "
         "ID=URL ...`. Times are vehicle seconds: *flight* from the departure to the arrival at "
         "the route's end (report.analyse), the climb before it and the landing after it apart, "
-        "so the target *flight ≤ T + take-off and landing* is *flight ≤ T*. The closest "
-        "approach is of two tracks whenever flown (a lower bound of their separation at equal "
-        "times). Targets: every planned disk entered, top ground speed ≤ 1.05 V_max, flight "
-        "≤ T, separation flown ≥ the planned minimum − 5 m.\n\n"
+        "so the target *flight ≤ T + take-off and landing* is *flight ≤ T*. Each copter is "
+        "timed with its corners (`uav.accel_m_s2`, `jerk_m_s3`, `corner_radius_m` of the "
+        "scenarios, mavplan.cornering): *planned s* is that time. The closest approach is of two "
+        "tracks whenever flown (a lower bound of their separation at equal times); the "
+        "separation flown is at equal times on the ground's clock (when our logs received each "
+        "sample), against the plan's at equal times from a common departure. Targets: every "
+        "planned disk entered, top ground speed ≤ 1.05 V_max, flight ≤ T, separation flown ≥ "
+        "the planned minimum − 5 m.\n\n"
         + table(header, rows)
         + "\n\n"
         + "\n".join(f"- {n}" for n in notes)
         + f"\n\n{load_average(before)}.\n\n"
-        "The flights take longer than planned ("
+        "Flight against planned: "
         + ", ".join(
-            f"{label}: {100 * min(o):.0f}-{100 * max(o):.0f} %" for label, o in overrun.items()
+            f"{label} {100 * min(o):+.0f} to {100 * max(o):+.0f} %" for label, o in overrun.items()
         )
-        + "): the plan flies every leg at V_max and turns on the spot, the copters "
-        "slow down for each turn, to a stop for a sharp one, on legs of 50-100 m. A route "
-        "planned near T (the greedy fills it: 100.0 of 100 s for `a`) then overruns T; only "
-        "the routes with time to spare keep it. The planner would need a time for each turn "
-        "(or an acceleration) to keep T on such routes."
+        + ". Before the corners were timed (the plan flew every leg at V_max and turned on the "
+        "spot; run 2026-12-22 10:26 UTC, commit 0409770) the same fleets planned K = 33 "
+        "(ArduCopter) and 17 (PX4) and flew 7-41 % and 31-33 % longer than planned: 114.8, "
+        "84.4, 124.0 s and 133.4, 103.2 s, three of five over T = 100 s. The corners cost "
+        "the K above: each route's straight plan is planned for a shorter T' (fleet.py).\n"
     )
     print(f"wrote {write_section('fleet_flights', body)}")
     return 0

@@ -158,4 +158,3 @@ class Cornering:
             return self.leg_time_s(in_m, v, c) + self.leg_time_s(out_m, c, v)
 
         return through(turn_rad) - through(0.0)
-

@@ -9,7 +9,10 @@ speed and flight time from departure to the arrival at its end, as report.analys
 them), with its climb before the departure and its landing after the arrival timed apart. The
 separation flown is the closest approach of two vehicles' tracks whenever each was there
 (``closest_approach_m``): a lower bound of their distance at equal times on any clock, which
-the sped-up simulators, each on its own boot clock, do not share exactly.
+the sped-up simulators, each on its own boot clock, do not share exactly. The separation the
+plan promises (at equal times) is judged at equal times on the ground's clock (our logs' UTC,
+when each sample was received), the one clock they share: the closest approach of the routes
+whenever flown may be far below it (two routes that cross at different times).
 """
 
 from __future__ import annotations
@@ -98,6 +101,8 @@ class FleetFlight:
     """fleet.min_separation of the plan: metres, the pair, seconds after a common departure."""
     approaches: dict[tuple[str, str], float]
     """The closest approach of each pair's tracks (m)."""
+    simultaneous: dict[tuple[str, str], float]
+    """The smallest distance of each pair at equal times on the ground's clock (m)."""
     start_wall_s: float
     """From launching the autopilots until all were ready."""
     fly_wall_s: float
@@ -105,7 +110,14 @@ class FleetFlight:
 
     @property
     def flown_separation(self) -> tuple[float, tuple[str, str]]:
-        """The smallest closest approach of two tracks (m) and the pair."""
+        """The smallest distance of two vehicles at equal times (m, on the ground's clock: the
+        one clock the sped-up simulators share) and the pair: what the plan's separation at
+        equal times promises."""
+        return min((gap, pair) for pair, gap in self.simultaneous.items())
+
+    @property
+    def closest_approach(self) -> tuple[float, tuple[str, str]]:
+        """The smallest closest approach of two tracks whenever flown (m) and the pair."""
         return min((gap, pair) for pair, gap in self.approaches.items())
 
     def rows(self) -> list[tuple[str, list[object]]]:
@@ -158,6 +170,17 @@ def closest_approach_m(a: np.ndarray, b: np.ndarray) -> float:
     return float(geometry.polyline_distances(a, b).min())
 
 
+def simultaneous_m(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> float:
+    """The smallest distance (m) of two tracks, each (ground-clock times s, ENU (n, 2) m), at
+    equal times while both were logged, each linear between its samples."""
+    (ta, xa), (tb, xb) = a, b
+    t = np.union1d(ta, tb)
+    t = t[(t >= max(ta[0], tb[0])) & (t <= min(ta[-1], tb[-1]))]
+    pa = np.column_stack([np.interp(t, ta, xa[:, 0]), np.interp(t, ta, xa[:, 1])])
+    pb = np.column_stack([np.interp(t, tb, xb[:, 0]), np.interp(t, tb, xb[:, 1])])
+    return float(np.hypot(*(pa - pb).T).min()) if len(t) else float("nan")
+
+
 def _airborne_s(track: flightlog.Track, xy: np.ndarray, route: Plan) -> tuple[float, float]:
     """(climb, landing) seconds of ``track`` (``xy`` its ENU positions): from its first sample
     in the air to its departure, and from its arrival at the route's end (both as
@@ -198,14 +221,18 @@ def fly(fleet: Fleet, out: Path) -> FleetFlight:
         for vid, ap in zip(fp.ids, aps, strict=True):
             for log in ap.logs():
                 shutil.copy(log, logs / f"{vid}{log.suffix}")
-    flights, xy = {}, {}
+    flights, xy, ground = {}, {}, {}
     for vid, route in zip(fp.ids, fp.routes, strict=True):
         track = flightlog.read_flight(logs / f"{vid}.jsonl")
         xy[vid] = report.track_enu(track, route)
+        ground[vid] = (np.asarray(track.utc_s, float), xy[vid])
         airborne = _airborne_s(track, xy[vid], route)
         flights[vid] = VehicleFlight(route, report.analyse(track, route), *airborne)
     approaches = {
         (a, b): closest_approach_m(xy[a], xy[b]) for a, b in itertools.combinations(fp.ids, 2)
     }
+    simultaneous = {
+        (a, b): simultaneous_m(ground[a], ground[b]) for a, b in itertools.combinations(fp.ids, 2)
+    }
     planned = min_separation(list(fp.routes), list(fp.ids))
-    return FleetFlight(fp, flights, planned, approaches, t1 - t0, wall)
+    return FleetFlight(fp, flights, planned, approaches, simultaneous, t1 - t0, wall)

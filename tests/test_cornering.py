@@ -95,7 +95,9 @@ def _scenario(**uav: float) -> dict:
             **uav,
         },
         "defaults": {"radius_m": 30.0},
-        "sensors": [{"id": f"s{i}", "x_m": x, "y_m": y} for i, (x, y) in enumerate(xy)],
+        "sensors": [
+            {"id": f"s{i}", "x_m": float(x), "y_m": float(y)} for i, (x, y) in enumerate(xy)
+        ],
     }
 
 

@@ -17,11 +17,11 @@ import pytest
 
 pytestmark = pytest.mark.sitl
 
-TURNS_ALLOWANCE = 1.5
-"""A route's flight may take this many times its planned duration: the plan flies every leg at
-V_max, the copters slow down for each turn (to a stop for a sharp one) and speed up again. On
-these routes of 50-100 m legs they took 1.07-1.41 times the plan (ArduCopter) and 1.28-1.36
-(PX4), so a route planned near T overruns T (benchmarks/fleet_flights.py)."""
+TIME_RTOL = 0.05
+"""A route's flight may take this fraction longer than its planned duration, which times it
+with the copter's corners (``uav.accel_m_s2`` of the scenarios): timed at V_max with turns on
+the spot, these routes took 7-41 % (ArduCopter) and 31-33 % (PX4) longer; with their corners,
+2-4 % less (benchmarks/fleet_flights.py)."""
 
 
 @pytest.fixture(
@@ -49,9 +49,11 @@ def test_each_top_ground_speed_is_within_its_v_max_and_5_percent(flown):
         assert f.top_m_s <= fleet_sitl.SPEED_CAP * f.route.scenario.uav.v_max_m_s
 
 
-def test_each_flight_takes_its_planned_time_and_what_its_turns_cost(flown):
+def test_each_flight_keeps_its_t_and_its_planned_time(flown):
     for f in flown.flights.values():
-        assert f.legs_s <= TURNS_ALLOWANCE * f.route.duration_s
+        assert f.route.scenario.uav.cornering is not None  # timed with its corners
+        assert f.legs_s <= f.route.scenario.uav.flight_time_s
+        assert f.legs_s <= (1.0 + TIME_RTOL) * f.route.duration_s
         assert f.climb_s > 0 and f.landing_s > 0  # it took off, and landed at its end
 
 

@@ -285,9 +285,8 @@ def _plan_cornering(
         )
         straight = replace(scenario.straight(), uav=fleet[0].uav, fleet=fleet)
         found = plan_fleet(straight, method, margin_m=margin_m, layer_m=layer_m, **options)
-        flown = np.array(
-            [float(v.leg_times_s(r.waypoints_m).sum()) for v, r in zip(vehicles, found.routes)]
-        )
+        pairs = zip(vehicles, found.routes, strict=True)
+        flown = np.array([float(v.leg_times_s(r.waypoints_m).sum()) for v, r in pairs])
         over = flown > t_max
         if not over.any() or np.all(planned[over] <= t_min[over]):
             break

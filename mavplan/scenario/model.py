@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from mavplan.cornering import Cornering
 from mavplan.errors import InfeasibleError, InputError, MavplanError
 from mavplan.estimation import mse_collected
 from mavplan.geodesy import LocalFrame, Origin
@@ -24,7 +25,6 @@ from mavplan.scenario.checks import (
     _point,
     _turn_radius,
 )
-from mavplan.cornering import Cornering
 from mavplan.wind import CALM, LegTimer, Wind
 
 TOP_KEYS = {

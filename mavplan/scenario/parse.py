@@ -24,12 +24,12 @@ from mavplan.scenario.checks import (
     _turn_radius,
 )
 from mavplan.scenario.model import (
+    CORNER_KEYS,
     ESTIMATION_KEYS,
     ORIGIN_KEYS,
     SENSOR_KEYS,
     TOP_KEYS,
     UAV,
-    CORNER_KEYS,
     UAV_KEYS,
     UAV_REQUIRED,
     WIND_KEYS,
