@@ -176,3 +176,70 @@ def test_no_accel_key_plans_as_before() -> None:
     assert "predicted_flight_s" not in p.to_dict()
     with_keys = from_dict(_scenario(accel_m_s2=2.5)).straight()
     assert replace(with_keys, name=sc.name) == sc
+
+
+def test_the_builtin_path_speed_ramps_as_the_model_does() -> None:
+    from mavplan.sim import dynamics as dyn
+
+    s, dt, speeds = dyn.State(), 0.01, {}
+    for k in range(1, 701):
+        dyn.path_step(s, 10.0, 2.5, 1.0, dt)
+        speeds[k] = s.path_speed
+    # from rest at a = 2.5 m/s², j = 1 m/s³: 2.5 s of rising acceleration (3.125 m/s), 1.5 s at
+    # 2.5 m/s² (6.875 m/s), 2.5 s of falling acceleration: 10 m/s at Δv / a + a / j = 6.5 s
+    assert speeds[250] == pytest.approx(3.125, abs=0.02)
+    assert speeds[400] == pytest.approx(6.875, abs=0.03)
+    assert speeds[600] == pytest.approx(10.0 - 1.0 * 0.5**2 / 2, abs=0.02)  # j·τ²/2 to go
+    assert speeds[660] == 10.0 and s.path_accel == 0.0
+    assert Cornering(10.0, 2.5, 1.0).change_time_s(10.0) == pytest.approx(6.5)
+
+
+@pytest.mark.parametrize(
+    ("firmware", "vehicles", "vid", "params"),
+    [("ardupilot", 3, "c", {"WPNAV_ACCEL": 500.0}), ("px4", 2, "a", None)],
+)
+def test_the_builtin_copter_flies_a_plan_timed_with_its_corners(
+    tmp_path: Path, firmware: str, vehicles: int, vid: str, params: dict | None
+) -> None:
+    """The built-in ArduCopter (WPNAV_ACCEL as sitl/ardupilot/copter.parm sets it) and PX4 fly
+    a route of the real-SITL fleets, timed with those autopilots' corners, within T and 5 % of
+    its planned time (the real ones: 2-4 % under it, tests/test_real_fleet.py)."""
+    from mavplan import mission
+    from mavplan.harness import fly_builtin
+
+    fp = plan(load(DATA / f"fleet-sitl-{vehicles}.yaml"), "greedy", margin_m=10.0)
+    route = fp.routes[fp.ids.index(vid)]
+    m = mission.build(route, mission.VehicleProfile(firmware, "multirotor"))
+    flight = fly_builtin(route, m, tmp_path, speedup=20.0, timeout_s=300.0, params=params)
+    r = flight.report
+    assert r["missed"] == [] and r["reached_end"]
+    assert r["flight_time_s"] <= route.scenario.uav.flight_time_s
+    assert abs(r["flight_time_s"] / route.duration_s - 1.0) <= 0.05
+    # turning on the spot at V_max, the plan would have promised 5-30 % less
+    assert route.length_m / route.scenario.uav.v_max_m_s < 0.95 * r["flight_time_s"]
+    # its acceleration is the plan's: fly has nothing to say of it
+    assert not [n for n in flight.notes if "WPNAV_ACCEL" in n or "MPC_ACC_HOR" in n]
+
+
+def test_fly_reads_the_copters_acceleration_and_says_when_it_is_not_the_plans(
+    tmp_path: Path,
+) -> None:
+    """The built-in ArduCopter at its default WPNAV_ACCEL (250 cm/s²) flying a plan timed for
+    5 m/s²: fly warns, and leaves the parameter as it was."""
+    from mavplan import mission
+    from mavplan.harness import fly_builtin
+    from mavplan.vehicle.tracking import accel_note
+
+    fp = plan(load(DATA / "fleet-sitl-3.yaml"), "greedy", margin_m=10.0)
+    route = fp.routes[fp.ids.index("b")]
+    assert accel_note("ardupilot", 500.0, route) is None  # 500 cm/s² = the plan's 5 m/s²
+    assert accel_note("px4", 5.0, route) is None
+    said = accel_note("px4", 3.0, route)
+    assert said is not None and "MPC_ACC_HOR = 3 m/s²" in said and "overrun T" in said
+    m = mission.build(route, mission.VehicleProfile("ardupilot", "multirotor"))
+    flight = fly_builtin(route, m, tmp_path, speedup=20.0, timeout_s=300.0)
+    notes = [n for n in flight.notes if "WPNAV_ACCEL" in n]
+    assert notes == [accel_note("ardupilot", 250.0, route)]
+    assert "WPNAV_ACCEL = 250 cm/s² (2.5 m/s²)" in notes[0] and "set WPNAV_ACCEL to 500" in notes[0]
+    # slower to accelerate than planned, it overruns the planned time
+    assert flight.report["flight_time_s"] > route.duration_s

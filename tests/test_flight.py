@@ -21,9 +21,11 @@ import pytest
 from ground import Router, assert_valid_log, mavplan_process, wait_for_lines
 
 from mavplan import cli, flightlog, formats, geometry, mission, planning, report, vehicle
+from mavplan.cornering import Cornering
 from mavplan.errors import InputError, UploadError
 from mavplan.scenario import random_scenario, save
 from mavplan.sim import SimVehicle, free_udp_port
+from mavplan.sim.autopilots import ARDUCOPTER_CORNER_SCALE, PX4_CORNER_SHARE, PX4_JERK_SHARE
 from mavplan.vehicle.link import Link
 from mavplan.vehicle.speed import top_speed_m_s
 from mavplan.vehicle.telemetry import record
@@ -48,6 +50,22 @@ def paper_like_plan(seed: int, v_max_m_s: float = V_MAX_M_S):
         altitude_m=15.0,
     )
     return planning.plan(sc, "greedy", margin_m=10.0)
+
+
+CORNER_RTOL = 1.05
+"""A built-in copter's flight may take this much more than its plan timed with its corners."""
+
+
+def corner_time_s(plan: planning.Plan, firmware: str) -> float:
+    """``plan``'s time (s) with the corners (mavplan.cornering) of the built-in copter's default
+    tuning, as the real autopilot's were fitted (mavplan.sim.autopilots), and the mission's 5 m
+    acceptance radius."""
+    radius = mission.VehicleProfile(firmware=firmware).acceptance_radius_m
+    if firmware == "px4":  # MPC_ACC_HOR 3 m/s², MPC_JERK_AUTO 4 m/s³, MPC_XY_TRAJ_P 0.5
+        model = Cornering(V_MAX_M_S, 3.0, PX4_JERK_SHARE * 4.0, PX4_CORNER_SHARE * 0.5 * radius)
+    else:  # WPNAV_ACCEL 250 cm/s², WPNAV_JERK 1 m/s³, WPNAV_RADIUS the acceptance radius
+        model = Cornering(V_MAX_M_S, 2.5, 1.0, ARDUCOPTER_CORNER_SCALE * radius)
+    return model.path_time(plan.waypoints_m)
 
 
 def build(plan, firmware: str) -> mission.Mission:
@@ -119,7 +137,10 @@ def test_a_flight_collects_the_planned_sensors_within_v_max(vehicles, tmp_path, 
     assert r["reached_end"]
     # never faster than V_max allows; slower only by the accelerations and turns (it flew at V_max)
     ideal_s = plan.length_m / V_MAX_M_S
-    assert ideal_s - 2 * report.STATION_RADIUS_M / V_MAX_M_S <= r["flight_time_s"] <= 1.25 * ideal_s
+    assert ideal_s - 2 * report.STATION_RADIUS_M / V_MAX_M_S <= r["flight_time_s"]
+    # and it corners as its autopilot does: 0-3 % above the plan timed with those corners
+    corners_s = corner_time_s(plan, firmware)
+    assert corners_s / CORNER_RTOL <= r["flight_time_s"] <= CORNER_RTOL * corners_s
     assert set(result.log.entries) == set(plan.visited)  # the live tracker agrees
     # the referee on the vehicle's true track (ground truth, not telemetry)
     assert set(plan.visited) <= entered_ids(plan, true_track_enu(sim, plan))

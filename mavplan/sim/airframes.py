@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from mavplan.cornering import Cornering
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.autopilots import Limits
 from mavplan.sim.tasks import Task
@@ -63,20 +64,20 @@ class MultirotorPilot(Pilot):
 
     def idle(self, lim: Limits, dt: float) -> None:
         """Armed on the ground, not flying."""
-        dyn.step_multirotor(self.fc.s, 0.0, 0.0, 0.0, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        self._step(0.0, 0.0, 0.0, lim, dt)
 
     def fly_takeoff(self, t: Task, lim: Limits, dt: float) -> bool:
         s = self.fc.s
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
         vz = dyn.vertical_speed(s.z, t.target[2], lim.takeoff_m_s, lim.sink_m_s)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        self._step(vx, vy, vz, lim, dt)
         return self._takeoff_done(t)
 
     def fly_climb(self, t: Task, lim: Limits, dt: float) -> bool:
         s = self.fc.s
         vz = dyn.vertical_speed(s.z, t.target[2], lim.climb_m_s, lim.sink_m_s)
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        self._step(vx, vy, vz, lim, dt)
         return self._climb_done(t)
 
     def fly_goto(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -87,21 +88,41 @@ class MultirotorPilot(Pilot):
         cruise = self._goto_speed()
         ux, uy = dyn.track_direction(s.x, s.y, t.prev, (tx, ty), max(t.radius, 2.0))
         if t.end_speed > 0.0:
-            speed = dyn.braking_speed(d - t.radius, t.end_speed, lim.accel_m_s2)
+            speed = self._braking_speed(d - t.radius, t.end_speed, cruise, lim)
         else:
-            speed = dyn.braking_speed(d, 0.0, lim.accel_m_s2)
+            speed = self._braking_speed(d, 0.0, cruise, lim)
         speed = min(cruise, speed)
-        dyn.step_multirotor(
-            s, ux * speed, uy * speed, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s
-        )
+        if math.isfinite(lim.jerk_m_s3):  # the leg's speed changes jerk-limited, as its path's
+            speed = min(speed, dyn.path_step(s, speed, lim.accel_m_s2, lim.jerk_m_s3, dt))
+        self._step(ux * speed, uy * speed, vz, lim, dt, on_path=True)
         return self._goto_done(t)
+
+    def _step(
+        self, vx: float, vy: float, vz: float, lim: Limits, dt: float, on_path: bool = False
+    ) -> None:
+        """One step towards the velocity (vx, vy, vz); off a mission leg (``on_path``) the
+        path's speed follows the vehicle's, for the next leg to start from."""
+        s = self.fc.s
+        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        if not on_path:
+            s.path_speed, s.path_accel = s.ground_speed, 0.0
+
+    @staticmethod
+    def _braking_speed(distance: float, end_speed: float, cruise: float, lim: Limits) -> float:
+        """The highest speed from which the vehicle still slows to ``end_speed`` within
+        ``distance`` m: jerk-limited (``mavplan.cornering``) when its jerk is."""
+        v = dyn.braking_speed(distance, end_speed, lim.accel_m_s2)
+        if not math.isfinite(lim.jerk_m_s3) or distance <= 0.0:
+            return v
+        ramp = Cornering(cruise, dyn.BRAKE_FRACTION * lim.accel_m_s2, lim.jerk_m_s3)
+        return min(v, ramp.reach_m_s(end_speed, distance))
 
     def fly_hold(self, t: Task, lim: Limits, dt: float) -> bool:
         s = self.fc.s
         tx, ty, tz = t.target
         vz = dyn.vertical_speed(s.z, tz, lim.climb_m_s, lim.sink_m_s)
         vx, vy = self._hold_velocity(tx, ty, lim)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        self._step(vx, vy, vz, lim, dt)
         return self.fc.t >= t.until
 
     def fly_land(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -109,7 +130,7 @@ class MultirotorPilot(Pilot):
         vx, vy = self._hold_velocity(t.target[0], t.target[1], lim)
         height = s.z - self.fc.home[2]
         vz = -(lim.sink_m_s if height > lim.land_slow_below_m else lim.land_m_s)
-        dyn.step_multirotor(s, vx, vy, vz, lim.accel_m_s2, dt, self.fc.airspeed_max_m_s)
+        self._step(vx, vy, vz, lim, dt)
         return s.on_ground
 
     def _hold_velocity(self, tx: float, ty: float, lim: Limits) -> tuple[float, float]:

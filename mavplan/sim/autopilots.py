@@ -82,6 +82,21 @@ class Mode(enum.Enum):
     AUTO, RTL and LAND."""
 
 
+ARDUCOPTER_CORNER_SCALE = 1.6
+"""ArduCopter's corners are as fast as a corner radius (``mavplan.cornering``) of 1.6 times
+WPNAV_RADIUS: fitted to real ArduCopter 4.7 SITL flights of tests/data/fleet-sitl-3.yaml's
+routes (WPNAV_ACCEL 5 m/s², WPNAV_JERK 1 m/s³, WPNAV_RADIUS 5 m: 8 m), the blend of its S-curve
+legs that starts the next leg while the last one slows down: the built-in then flies those
+routes 0.6-2.8 % slower than the real one."""
+PX4_JERK_SHARE = 0.375
+PX4_CORNER_SHARE = 0.24
+"""PX4's corners: its speed at a waypoint is sqrt(a·R·cot(θ/2)), R = MPC_XY_TRAJ_P times the
+acceptance radius (computeMaxSpeedInWaypoint), its speed changes jerk-limited by MPC_JERK_AUTO;
+real PX4 1.17 SIH flights of tests/data/fleet-sitl-2.yaml's routes, its position control lagging
+those setpoints, took as long as 0.375 of that jerk (1.5 of 4 m/s³) with 0.24 of that R (0.6 m
+of 0.5 · 5 m): the built-in then flies those routes within 0.3-1.4 % of the real time."""
+
+
 @dataclass(frozen=True)
 class Limits:
     """Flight-envelope numbers the dynamics use, SI units, read from the parameters."""
@@ -103,6 +118,11 @@ class Limits:
     turn_radius_m: float
     """Fixed wing: tightest turn at cruise speed; multirotor: 0."""
     loiter_radius_m: float
+    jerk_m_s3: float = math.inf
+    """Multirotor: how fast its horizontal acceleration changes in missions (m/s³)."""
+    corner_scale: float = 1.0
+    """Multirotor: the radius of its corner speeds (``mavplan.cornering``) over a waypoint's
+    acceptance radius."""
 
 
 @dataclass(frozen=True)
@@ -204,6 +224,8 @@ class Flavour:
                 max_m_s=vmax,
                 min_m_s=0.0,
                 accel_m_s2=p.get("MPC_ACC_HOR"),
+                jerk_m_s3=PX4_JERK_SHARE * p.get("MPC_JERK_AUTO"),
+                corner_scale=PX4_CORNER_SHARE * p.get("MPC_XY_TRAJ_P"),
                 climb_m_s=p.get("MPC_Z_V_AUTO_UP"),
                 sink_m_s=p.get("MPC_Z_V_AUTO_DN"),
                 land_m_s=p.get("MPC_LAND_SPEED"),
@@ -218,6 +240,8 @@ class Flavour:
                 max_m_s=ARDUCOPTER_MAX_SPEED_M_S,
                 min_m_s=0.0,
                 accel_m_s2=p.get("WPNAV_ACCEL") / 100.0,
+                jerk_m_s3=p.get("WPNAV_JERK"),
+                corner_scale=ARDUCOPTER_CORNER_SCALE,
                 climb_m_s=p.get("WPNAV_SPEED_UP") / 100.0,
                 sink_m_s=p.get("WPNAV_SPEED_DN") / 100.0,
                 land_m_s=p.get("LAND_SPEED") / 100.0,

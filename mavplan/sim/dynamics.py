@@ -41,6 +41,10 @@ class State:
     wx: float = 0.0
     wy: float = 0.0
     crab: float = 0.0
+    path_speed: float = 0.0
+    path_accel: float = 0.0
+    """A multirotor's speed (m/s) and acceleration (m/s²) along its mission leg, when its
+    path's speed changes are jerk-limited (``path_step``)."""
 
     @property
     def ground_speed(self) -> float:
@@ -93,6 +97,22 @@ def _limit(dx: float, dy: float, limit: float) -> tuple[float, float]:
     if n <= limit or n == 0.0:
         return dx, dy
     return dx * limit / n, dy * limit / n
+
+
+def path_step(s: State, target: float, accel: float, jerk: float, dt: float) -> float:
+    """Advance the speed along the path ``s.path_speed`` (m/s) by ``dt`` towards ``target``,
+    its acceleration ``s.path_accel`` changing at most ``jerk``·dt towards the most that still
+    comes down to zero as the speed reaches the target (sqrt(2·jerk·error), at most
+    ``accel``), as a multirotor's S-curve path does; returns the new speed."""
+    e = target - s.path_speed
+    want = math.copysign(min(accel, math.sqrt(2.0 * jerk * abs(e))), e)
+    s.path_accel = _approach(s.path_accel, want, jerk * dt)
+    step = s.path_accel * dt
+    if abs(step) >= abs(e) and step * e >= 0.0:  # there: hold the speed
+        s.path_speed, s.path_accel = target, 0.0
+    else:
+        s.path_speed = max(0.0, s.path_speed + step)
+    return s.path_speed
 
 
 def _approach(value: float, target: float, step: float) -> float:

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+from mavplan.cornering import Cornering
 from mavplan.items import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_DO_JUMP,
@@ -23,7 +24,7 @@ from mavplan.items import (
     MAV_CMD_NAV_WAYPOINT,
 )
 from mavplan.sim import dynamics as dyn
-from mavplan.sim.autopilots import MAV_RESULT_ACCEPTED, MAV_RESULT_FAILED, Mode
+from mavplan.sim.autopilots import MAV_RESULT_ACCEPTED, MAV_RESULT_FAILED, Limits, Mode
 from mavplan.sim.tasks import NavItem, Task, goto_task, hold_task, land_task, takeoff_task
 
 if TYPE_CHECKING:
@@ -388,11 +389,32 @@ def _leg(
         and after[0] in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND)
     ):
         lim = fc.limits
-        end_speed = dyn.corner_speed(prev, xy, after[1], radius, fc.cruise_m_s, lim.accel_m_s2)
         turn = dyn.turn_angle(prev, xy, after[1])
+        if f.vehicle == "fixedwing":
+            end_speed = dyn.corner_speed(prev, xy, after[1], radius, fc.cruise_m_s, lim.accel_m_s2)
+        else:
+            end_speed = _copter_corner_speed(lim, fc.cruise_m_s, radius, prev, xy, after[1], turn)
     if f.vehicle == "fixedwing":
         radius = f.fixedwing_switch_m(fc.p, it.param2, turn, fc.cruise_m_s)
     return goto_task(fc.s, (*xy, it.z), end_speed, radius, prev)
+
+
+def _copter_corner_speed(
+    lim: Limits,
+    cruise_m_s: float,
+    radius_m: float,
+    prev: tuple[float, float],
+    xy: tuple[float, float],
+    nxt: tuple[float, float],
+    turn_rad: float,
+) -> float:
+    """A multirotor's speed (m/s) at the waypoint ``xy`` between the legs from ``prev`` and to
+    ``nxt``, turning by ``turn_rad``: its corner speed for a corner radius of ``corner_scale``
+    acceptance radii, and what it reaches from rest in half of either leg (``mavplan.cornering``:
+    both autopilots plan a leg so that they can stop within it)."""
+    model = Cornering(cruise_m_s, lim.accel_m_s2, lim.jerk_m_s3, lim.corner_scale * radius_m)
+    legs = (math.dist(prev, xy), math.dist(xy, nxt))
+    return min(model.corner_m_s(turn_rad), *(model.reach_m_s(0.0, 0.5 * n) for n in legs))
 
 
 def px4_refusal(f: Flavour, p: ParamStore, items: list[NavItem]) -> str | None:
