@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         + ". Before the corners were timed (the plan flew every leg at V_max and turned on the "
         "spot; run 2026-12-22 10:26 UTC, commit 0409770) the same fleets planned K = 33 "
         "(ArduCopter) and 17 (PX4) and flew 7-41 % and 31-33 % longer than planned: 114.8, "
-        "84.4, 124.0 s and 133.4, 103.2 s, three of five over T = 100 s. The corners cost "
+        "84.4, 124.0 s and 133.4, 103.2 s, four of five over T = 100 s. The corners cost "
         "the K above: each route's straight plan is planned for a shorter T' (fleet.py).\n"
     )
     print(f"wrote {write_section('fleet_flights', body)}")

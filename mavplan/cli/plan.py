@@ -159,6 +159,8 @@ def summary(plan, startup_s: float | None = None) -> str:
             f"time       {plan.duration_s:.1f} s of T = {sc.uav.flight_time_s:g} s in the wind, "
             f"ground speed at most {sc.uav.v_max_m_s:g} m/s"
         )
+    if sc.uav.cornering is not None:  # mavplan.cornering
+        duration += f", from rest to rest, slowing for each corner at {sc.uav.accel_m_s2:g} m/s²"
     if st.get("objective") == "min-time":
         duration = f"time       {plan.duration_s:.1f} s: the shortest flight entering every disk"
     lines = [
@@ -252,6 +254,8 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
     if margin:
         lines.append(f"margin     {margin:g} m (every disk planned that much smaller)")
     speed, at = "at", "at V_max"
+    if any(v.uav.cornering is not None for v in sc.fleet):
+        at = "as timed with the corners"
     if not sc.wind.calm:
         lines.append(f"wind       {sc.wind.describe()}: every leg of every route timed in it")
         speed, at = "in the wind, ground speed at most", "as timed in the wind"
@@ -264,6 +268,7 @@ def fleet_summary(fleet, startup_s: float | None = None) -> str:
             f"time {r.duration_s:.1f} s of T = {u.flight_time_s:g} s {speed} "
             f"{u.v_max_m_s:g} m/s, altitude {u.altitude_m:g} m"
             + (f", turns of radius {u.turn_radius_m:g} m" if u.turn_radius_m > 0 else "")
+            + (f", corners at {u.accel_m_s2:g} m/s²" if u.cornering is not None else "")
         )
     times = [r.duration_s for r in fleet.routes]
     lines.append(
