@@ -259,17 +259,22 @@ def plan_fleet(
     return finish_fleet(scenario, method, routes, time.perf_counter() - t0, stats)
 
 
-CORNER_ROUNDS = 16
-"""Rounds of lowering the T' of the routes that overrun their T with their corners."""
+CORNER_ROUNDS = 8
+"""Fleets planned at most, each with its vehicles' T' moved towards their T with corners."""
+CORNER_CLOSE = 5e-3
+"""A route whose flight with its corners is within this fraction under its T is settled."""
 
 
 def _plan_cornering(
     scenario: Scenario, method: str, margin_m: float, layer_m: float, options: dict[str, Any]
 ) -> FleetPlan:
     """A fleet of multirotors timed with their corners (``accel_m_s2``): the fleet planned
-    straight with each vehicle's T' (at first its T), and while a route's flight from rest to
-    rest, slowing for each corner, overruns its T, that vehicle's T' lowered in proportion (for
-    sorties one T' for all) and the fleet planned again; each route refereed with its corners."""
+    straight with each vehicle's T' (at first its T), each T' then moved by the secant of its
+    route's flight from rest to rest, slowing for each corner, towards its T, inside the
+    bracket of the tallest T' that fitted and the lowest that did not (for sorties one T' for
+    all: the least), and the fleet planned again; of the fleets whose every route fits, the
+    one of most weight, then least time, each route refereed with its corners. A fleet of
+    which no route fits within CORNER_ROUNDS keeps lowering its T'."""
     from mavplan.planning import rejudge
 
     t0 = time.perf_counter()
@@ -277,8 +282,10 @@ def _plan_cornering(
     vehicles = [target.vehicle_scenario(vid) for vid in target.fleet_ids]
     t_max = np.array([v.uav.flight_time_s for v in vehicles])
     t_min = np.array([v.straight().uav.t_min_s for v in vehicles])
-    planned = t_max.copy()
-    for _ in range(CORNER_ROUNDS):
+    fits, fails = t_min.copy(), np.full_like(t_max, math.inf)
+    planned, best, rounds = t_max.copy(), None, 0
+    while True:
+        rounds += 1
         fleet = tuple(
             replace(v, uav=replace(v.uav.straight(), flight_time_s=float(t)))
             for v, t in zip(scenario.fleet, planned, strict=True)
@@ -287,12 +294,33 @@ def _plan_cornering(
         found = plan_fleet(straight, method, margin_m=margin_m, layer_m=layer_m, **options)
         pairs = zip(vehicles, found.routes, strict=True)
         flown = np.array([float(v.leg_times_s(r.waypoints_m).sum()) for v, r in pairs])
-        over = flown > t_max
-        if not over.any() or np.all(planned[over] <= t_min[over]):
+        ok = flown <= t_max
+        if ok.all():
+            value = (found.weight, -float(flown.sum()))
+            if best is None or value > best[0]:
+                best = (value, found, planned.copy())
+        fits[ok] = np.maximum(fits[ok], planned[ok])
+        fails[~ok] = np.minimum(fails[~ok], planned[~ok])
+        settled = (ok & ((flown >= (1 - CORNER_CLOSE) * t_max) | (planned >= t_max))) | (
+            fails - fits <= CORNER_CLOSE * t_max
+        )
+        if settled.all() and best is not None:
             break
-        cut = np.maximum(t_min, planned * np.minimum(1.0, 0.995 * t_max / flown))
-        planned = np.full_like(planned, cut.min()) if scenario.sorties else cut
-    stats = {**found.stats, "still_air_flight_time_s": [round(float(t), 6) for t in planned]}
+        if rounds >= CORNER_ROUNDS and best is not None:
+            break
+        step = planned * t_max / flown
+        inside = (fits < step) & (step < fails)
+        step = np.where(inside, step, 0.5 * (fits + np.minimum(fails, t_max)))
+        if rounds >= CORNER_ROUNDS:  # nothing fitted yet: only lower the routes that overrun
+            step = np.where(ok, planned, np.maximum(t_min, 0.995 * planned * t_max / flown))
+        step = np.minimum(step, t_max)
+        planned = np.full_like(planned, step.min()) if scenario.sorties else step
+    _, found, planned = best
+    stats = {
+        **found.stats,
+        "still_air_flight_time_s": [round(float(t), 6) for t in planned],
+        "corner_rounds": rounds,
+    }
     routes = [
         rejudge(v, r, {**r.stats, "still_air_flight_time_s": float(t)})
         for v, r, t in zip(vehicles, found.routes, planned, strict=True)
