@@ -190,6 +190,8 @@ def _track(route: Plan) -> tuple[np.ndarray, np.ndarray]:
     """``route``'s path (m: its polyline, a curve sampled every degree) and the seconds from
     departure to each of its points at V_max (in a wind, each leg as timed in it)."""
     p = route.timing_points
+    if route.scenario.uav.cornering is not None:  # from rest to rest, slowing for its corners
+        return p, np.concatenate(([0.0], np.cumsum(route.leg_times_s)))
     if not route.scenario.wind.calm:
         return p, np.concatenate(
             ([0.0], np.cumsum(route.scenario.leg_timer().times(np.diff(p, axis=0))))
@@ -227,6 +229,13 @@ def plan_fleet(
         raise InputError(f"unknown objective {objective!r} (choose from {', '.join(OBJECTIVES)})")
     if objective == "min-time" and method != "search":
         raise InputError(f"--objective min-time needs --method search, not {method!r}")
+    if any(v.uav.cornering is not None for v in scenario.fleet):
+        if objective == "min-time":
+            raise InputError(
+                "--objective min-time for a fleet timed with its corners (accel_m_s2) is not "
+                "planned yet: plan max-weight"
+            )
+        return _plan_cornering(scenario, method, margin_m, layer_m, options)
     from mavplan.planning.fleetgreedy import plan_fleet_greedy
     from mavplan.planning.fleetmintime import plan_fleet_min_time
     from mavplan.planning.fleetsearch import plan_fleet_search
@@ -248,6 +257,75 @@ def plan_fleet(
     if layer_m and not scenario.sorties:
         stats = {**stats, "layer_m": float(layer_m)}
     return finish_fleet(scenario, method, routes, time.perf_counter() - t0, stats)
+
+
+CORNER_ROUNDS = 8
+"""Fleets planned at most, each with its vehicles' T' moved towards their T with corners."""
+CORNER_CLOSE = 5e-3
+"""A route whose flight with its corners is within this fraction under its T is settled."""
+
+
+def _plan_cornering(
+    scenario: Scenario, method: str, margin_m: float, layer_m: float, options: dict[str, Any]
+) -> FleetPlan:
+    """A fleet of multirotors timed with their corners (``accel_m_s2``): the fleet planned
+    straight with each vehicle's T' (at first its T), each T' then moved by the secant of its
+    route's flight from rest to rest, slowing for each corner, towards its T, inside the
+    bracket of the tallest T' that fitted and the lowest that did not (for sorties one T' for
+    all: the least), and the fleet planned again; of the fleets whose every route fits, the
+    one of most weight, then least time, each route refereed with its corners. A fleet of
+    which no route fits within CORNER_ROUNDS keeps lowering its T'."""
+    from mavplan.planning import rejudge
+
+    t0 = time.perf_counter()
+    target = layered(scenario, layer_m)
+    vehicles = [target.vehicle_scenario(vid) for vid in target.fleet_ids]
+    t_max = np.array([v.uav.flight_time_s for v in vehicles])
+    t_min = np.array([v.straight().uav.t_min_s for v in vehicles])
+    fits, fails = t_min.copy(), np.full_like(t_max, math.inf)
+    planned, best, rounds = t_max.copy(), None, 0
+    while True:
+        rounds += 1
+        fleet = tuple(
+            replace(v, uav=replace(v.uav.straight(), flight_time_s=float(t)))
+            for v, t in zip(scenario.fleet, planned, strict=True)
+        )
+        straight = replace(scenario.straight(), uav=fleet[0].uav, fleet=fleet)
+        found = plan_fleet(straight, method, margin_m=margin_m, layer_m=layer_m, **options)
+        pairs = zip(vehicles, found.routes, strict=True)
+        flown = np.array([float(v.leg_times_s(r.waypoints_m).sum()) for v, r in pairs])
+        ok = flown <= t_max
+        if ok.all():
+            value = (found.weight, -float(flown.sum()))
+            if best is None or value > best[0]:
+                best = (value, found, planned.copy())
+        fits[ok] = np.maximum(fits[ok], planned[ok])
+        fails[~ok] = np.minimum(fails[~ok], planned[~ok])
+        settled = (ok & ((flown >= (1 - CORNER_CLOSE) * t_max) | (planned >= t_max))) | (
+            fails - fits <= CORNER_CLOSE * t_max
+        )
+        if settled.all() and best is not None:
+            break
+        if rounds >= CORNER_ROUNDS and best is not None:
+            break
+        step = planned * t_max / flown
+        inside = (fits < step) & (step < fails)
+        step = np.where(inside, step, 0.5 * (fits + np.minimum(fails, t_max)))
+        if rounds >= CORNER_ROUNDS:  # nothing fitted yet: only lower the routes that overrun
+            step = np.where(ok, planned, np.maximum(t_min, 0.995 * planned * t_max / flown))
+        step = np.minimum(step, t_max)
+        planned = np.full_like(planned, step.min()) if scenario.sorties else step
+    _, found, planned = best
+    stats = {
+        **found.stats,
+        "still_air_flight_time_s": [round(float(t), 6) for t in planned],
+        "corner_rounds": rounds,
+    }
+    routes = [
+        rejudge(v, r, {**r.stats, "still_air_flight_time_s": float(t)})
+        for v, r, t in zip(vehicles, found.routes, planned, strict=True)
+    ]
+    return finish_fleet(target, method, routes, time.perf_counter() - t0, stats)
 
 
 def load_fleet_plan(path: str | Path) -> FleetPlan:
