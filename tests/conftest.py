@@ -4,12 +4,20 @@ from __future__ import annotations
 
 import pytest
 
+REAL_SITL_GROUP = "real-sitl"
+"""The xdist group of every test marked ``sitl``: the real autopilots fly on one worker, one
+module after another, while the other worker runs the rest (tests/sitl.py keeps other test
+processes' autopilots from flying beside them as well)."""
+
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Keep the tests that share a module-scoped fixture on one xdist worker (``make test`` runs
     ``--dist loadgroup``): each worker builds such a fixture anew, so a real SITL flight that a
-    module's tests look at was flown once per worker, both at once."""
+    module's tests look at was flown once per worker, both at once. The tests of real
+    autopilots all share one worker (REAL_SITL_GROUP)."""
     for item in items:
+        if item.get_closest_marker("sitl"):
+            item.add_marker(pytest.mark.xdist_group(REAL_SITL_GROUP))
         if item.get_closest_marker("xdist_group"):
             continue
         defs = item._fixtureinfo.name2fixturedefs

@@ -22,6 +22,7 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator, Sequence
 from concurrent import futures
@@ -102,6 +103,36 @@ def holding_instances(family: str, instances: Sequence[int]) -> Iterator[None]:
             fh = stack.enter_context(_instance_lock(family, instance).open("w"))
             fcntl.flock(fh, fcntl.LOCK_EX)
         yield
+
+
+_ALONE_LOCK = Path(tempfile.gettempdir()) / "mavplan-sitl-alone.lock"
+_alone_held = threading.Lock()
+_alone_depth = 0
+_alone_file = None
+
+
+@contextlib.contextmanager
+def _alone() -> Iterator[None]:
+    """While this process runs real autopilots, every other test process (the other xdist
+    worker, a benchmark) waits before starting its own: SITL builds side by side on two cores
+    fall far behind their speed-up, a PX4's transfers then time out in MAVSDK's wall-clock
+    time, and a ground station falling behind three sped-up ArduCopters' telemetry sees their
+    landings minutes late. Held again by the same process (two fixtures' autopilots at once),
+    it is let go when the last is stopped."""
+    global _alone_depth, _alone_file
+    with _alone_held:
+        if _alone_depth == 0:
+            _alone_file = _ALONE_LOCK.open("w")
+            fcntl.flock(_alone_file, fcntl.LOCK_EX)
+        _alone_depth += 1
+    try:
+        yield
+    finally:
+        with _alone_held:
+            _alone_depth -= 1
+            if _alone_depth == 0:
+                _alone_file.close()
+                _alone_file = None
 
 
 @contextlib.contextmanager
@@ -315,6 +346,7 @@ def _started(
     (in threads: the launches boot at once), yielded and stopped by its process group; when
     anything fails, every one's logs are kept and the error names where."""
     with contextlib.ExitStack() as stack:
+        stack.enter_context(_alone())
         aps: list[Autopilot] = []
         try:
             for name, where in starts:

@@ -54,11 +54,7 @@ async def _until_disarmed(url: str) -> None:
         )
 
 
-@pytest.fixture(
-    scope="module",
-    # each flight's tests on one xdist worker (make test runs --dist loadgroup): one flight each
-    params=[pytest.param(n, marks=pytest.mark.xdist_group(n)) for n in ("arducopter", "px4")],
-)
+@pytest.fixture(scope="module", params=["arducopter", "px4"])
 def flight(request, tmp_path_factory):
     """One real flight of ``flown_plan(36)``: the autopilot's own log and our live JSONL of it."""
     name = request.param
