@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, get_args
 
 import numpy as np
 
-from mavplan import geometry
+from mavplan import geometry, takeoff
 from mavplan.airspeeds import AIRSPEED_STEP_M_S
 from mavplan.airspeeds import schedule as air_schedule
 from mavplan.atmosphere import eas2tas, isa
@@ -240,7 +240,10 @@ def build(
     from q0 against the start heading (its climb, then room to level off), so that the
     climb-out along that heading arrives at q0 on the start pose, level at H and V_max, where
     the plan begins, and flies on to the next point; stand the vehicle in the mission's heading
-    (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it stands in. Its
+    (``Mission.start_heading_deg``): a fixed wing climbs out in the heading it stands in. In a
+    wind of more than ``takeoff.WIND_LIMIT_FRACTION`` of V_max that is not on its nose it
+    takes off into the wind instead and turns onto q0's pose (``takeoff.upwind``,
+    ``takeoff.upwind_join``: its points, then q0, are waypoints before the plan's). Its
     waypoints' param2 is where each turn starts (``turn_start_m``).
     Otherwise home is q0 and param2 the profile's acceptance radius.
 
@@ -270,10 +273,21 @@ def build(
     if fixed_wing:
         pts, labels = _spaced(pts, labels, FIXED_WING_MIN_LEG_M)
     heading = None if plan.poses is None else float(plan.poses[0, 2])
-    if fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
+    wind = sc.wind.velocity_m_s
+    v_max = sc.uav.v_max_m_s
+    if fixed_wing and heading is not None and takeoff.upwind(heading, wind, v_max):
+        # into the wind, then round onto q0's pose: still air's climb-out is room to spare
+        xmin, ymin, xmax, ymax = sc.area_m
+        (home, s, _), arc = takeoff.upwind_join(
+            pts[0], heading, wind, climb_out_m(profile, alt, v_max),
+            takeoff.APPROACH_S * v_max, plan.turn_radius_m,
+            np.array([0.5 * (xmin + xmax), 0.5 * (ymin + ymax)]),
+        )  # fmt: skip
+        join = np.vstack([home, s, *_arc_points(arc, _chord_deviation_m(plan))])
+        pts, labels = np.vstack([join, pts]), (None,) * len(join) + tuple(labels)
+    elif fixed_wing and heading is not None:  # climb out along the start pose, to arrive on it
         along = np.array([math.cos(heading), math.sin(heading)])
-        tailwind = float(sc.wind.velocity_m_s @ along)
-        back = climb_out_m(profile, alt, sc.uav.v_max_m_s, tailwind)
+        back = climb_out_m(profile, alt, v_max, float(wind @ along))
         start = pts[0] - back * along
         # q0 becomes the take-off's start, not a waypoint: the climb-out runs through it, and
         # a plane whose climb ends past it would turn back for it
@@ -452,6 +466,17 @@ def arc_step_rad(radius_m: float, deviation_m: float) -> float:
     return min(math.pi / 2, 2.0 * math.acos(1.0 - deviation_m / radius_m))
 
 
+def _chord_deviation_m(plan: Plan) -> float:
+    """How far the mission's chords may leave the plan's arcs: half its margin."""
+    return 0.5 * plan.stats.get("margin_m", 0.0) or DEFAULT_CHORD_DEVIATION_M
+
+
+def _arc_points(arc: geometry.Arc, deviation_m: float) -> list[tuple[float, float]]:
+    """Points along ``arc`` after its start, to its end, at most ``arc_step_rad`` apart."""
+    n = max(1, math.ceil(abs(arc.sweep) / arc_step_rad(arc.radius, deviation_m) - 1e-9))
+    return [arc.point(arc.start_angle + arc.sweep * k / n) for k in range(1, n + 1)]
+
+
 def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
     """The path the mission flies, as (M, 2) ENU metres from q0 to qF and the sensor each point
     was placed for (None for the others). A polyline plan (turn radius 0): its waypoints as they
@@ -463,14 +488,13 @@ def path_points(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
     curve = plan.curve
     if not curve:
         return np.asarray(plan.waypoints_m, float).reshape(-1, 2), plan.waypoint_sensors
-    deviation = 0.5 * plan.stats.get("margin_m", 0.0) or DEFAULT_CHORD_DEVIATION_M
+    deviation = _chord_deviation_m(plan)
     pts = [curve[0].start]
     for seg in curve:
         if isinstance(seg, geometry.Line):
             pts.append(seg.end)
             continue
-        n = max(1, math.ceil(abs(seg.sweep) / arc_step_rad(seg.radius, deviation) - 1e-9))
-        pts.extend(seg.point(seg.start_angle + seg.sweep * k / n) for k in range(1, n + 1))
+        pts.extend(_arc_points(seg, deviation))
     xy = np.asarray(pts, float)
     xy[0], xy[-1] = plan.scenario.start, plan.scenario.end  # exactly, not as the pieces sum up
     labels: list[str | None] = [None] * len(xy)

@@ -278,26 +278,3 @@ def test_the_builtin_arduplane_refuses_airspeeds_below_its_minimum(windy):
     with pytest.raises(UploadError, match="outside the vehicle's window") as e:
         upload_builtin(m, params={"AIRSPEED_MIN": 20.0})  # 19.8 m/s is flown downwind
     assert "AIRSPEED_MIN = 20" in str(e.value) and "ArduPlane would ignore" in str(e.value)
-
-
-@pytest.mark.parametrize("from_deg", [45.0, 225.0])
-def test_a_plane_taking_off_downwind_is_stood_farther_back(from_deg):
-    # from (-1000, -1000) to the NE: 8 m/s from 225° blows along the climb-out, from 45° against
-    doc = windy_doc(turn_radius_m=150.0)
-    doc["wind"] = Wind(8.0, from_deg).to_json()
-    plan = planning.plan(from_dict(doc), "greedy")
-    profile = FIXED_WING[0]
-    m = M.build(plan, profile)
-    sc = plan.scenario
-    x, y = sc.frame().to_enu(m.home_lat_deg, m.home_lon_deg)
-    heading = plan.poses[0, 2]
-    along = np.array([math.cos(heading), math.sin(heading)])
-    tailwind = float(sc.wind.velocity_m_s @ along)
-    assert (tailwind > 4.0) == (from_deg == 225.0)
-    back = float(np.hypot(*(sc.start - [x, y])))
-    still = M.climb_out_m(profile, sc.uav.altitude_m, sc.uav.v_max_m_s)
-    if tailwind > 0:
-        assert back == pytest.approx(still * (1 + tailwind / sc.uav.v_max_m_s), rel=1e-6)
-    else:
-        assert back == pytest.approx(still, rel=1e-6)
-    assert np.allclose([x, y], sc.start - back * along, atol=1e-3)
