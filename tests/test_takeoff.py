@@ -1,6 +1,7 @@
 """A fixed wing's take-off in a wind (mavplan.takeoff): into the wind and round onto q0's pose
-when the wind is more than a tenth of V_max and off the start heading's nose, and the mission
-that flies it. The real plane-jet flies it in test_real_takeoff_wind.py."""
+when the wind is more than a tenth of V_max and off the start heading's nose, the mission that
+flies it, and the built-in ArduPlane's take-off as the real one flies it (heading hold, climb
+through the air). The real plane-jet flies it in test_real_takeoff_wind.py."""
 
 from __future__ import annotations
 
@@ -13,6 +14,11 @@ from test_mission_wind import FIXED_WING, FW_IDS, windy_doc
 from mavplan import geometry, planning, takeoff
 from mavplan import mission as M
 from mavplan.scenario import from_dict
+from mavplan.sim.air import Air
+from mavplan.sim.autopilots import Mode, flavour
+from mavplan.sim.flight import FlightController
+from mavplan.sim.params import ParamStore
+from mavplan.sim.tasks import NavItem
 from mavplan.wind import Wind
 
 EAST = 0.0
@@ -147,6 +153,68 @@ def test_below_the_limit_a_tailwind_stands_the_plane_farther_back_along_its_head
     back = still * (1 + tailwind / sc.uav.v_max_m_s)
     assert np.allclose([x, y], sc.start - back * unit(h0), atol=1e-3)
     assert m.start_heading_deg == pytest.approx(M.compass_deg(h0), abs=0.5)
+
+
+# ============================================== the built-in ArduPlane's take-off in a wind
+
+
+def _climb_out(autopilot: str, wind: Wind, heading_deg: float) -> np.ndarray:
+    """A built-in fixed wing's take-off to 100 m (NAV_TAKEOFF at 15° of pitch) standing in
+    ``heading_deg`` in ``wind`` (SITL's profile: none on the ground, full from 60 m): its track
+    (t, x, y, z, vx, vy, vz) and its headings (rad) in the last column."""
+    f = flavour(autopilot, "fixedwing")
+    air = Air(wind, 0.0, 0, "fixedwing")
+    fc = FlightController(f, ParamStore(f.params, f.param_encoding), air=air)
+    fc.set_ready()
+    fc.s.course = math.radians(90.0 - heading_deg)
+    home = [NavItem(0, 16)] if autopilot == "ardupilot" else []
+    n = len(home)
+    fc.mission.load([*home, NavItem(n, 22, param1=15.0, z=100.0),
+                     NavItem(n + 1, 16, x=0.0, y=20_000.0, z=100.0),
+                     NavItem(n + 2, 21, x=0.0, y=25_000.0)])  # fmt: skip
+    assert fc.arm()[0] == 0 and fc.set_mode(Mode.MISSION)[0] == 0
+    rows = []
+    while fc.t < 300.0 and (fc.task is None or fc.task.kind == "takeoff"):
+        fc.step(0.02)
+        s = fc.s
+        rows.append((fc.t, s.x, s.y, s.z, s.vx, s.vy, s.vz, s.course, s.airspeed))
+    return np.array(rows)
+
+
+def test_the_builtin_arduplane_holds_its_heading_in_a_crosswind_and_drifts():
+    """ArduPlane's verify_takeoff holds the course its GPS showed two seconds into the roll with
+    update_heading_hold, which steers the yaw: aloft in a crosswind it crabs no more, its track
+    drifts downwind (the real plane-jet from 135° and 315° of 15 m/s, test_real_takeoff_wind).
+    The built-in PX4 plane holds the course over the ground instead."""
+    wind = Wind(15.0, 270.0)  # from the west across a northbound climb-out
+    ap, px4 = _climb_out("ardupilot", wind, 0.0), _climb_out("px4", wind, 0.0)
+    north = math.pi / 2
+    assert np.allclose(ap[:, 7], north, atol=1e-9)  # the heading never moves
+    top = ap[-1]
+    drift = math.atan2(top[5], top[4]) - north  # track left of the heading: negative, to the east
+    assert drift == pytest.approx(-math.atan2(15.0, top[8]), abs=0.02)
+    assert top[1] > 50.0  # blown east of the runway's line
+    track = math.atan2(px4[-1, 5], px4[-1, 4])
+    assert track == pytest.approx(north, abs=0.02)  # PX4's flavour crabs to keep its course
+    assert abs(px4[-1, 1]) < 0.2 * abs(top[1])
+
+
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_a_builtin_plane_climbs_through_the_air_upwind_and_downwind_alike(autopilot):
+    """A fixed wing climbs at its take-off pitch through the air (TECS holds pitch and airspeed,
+    not a gradient over the ground): upwind and downwind it reaches H in the same time, over
+    the ground sooner upwind. Climbing at the ground speed's gradient, as the built-in did,
+    made it climb faster downwind."""
+    up = _climb_out(autopilot, Wind(10.0, 0.0), 0.0)
+    down = _climb_out(autopilot, Wind(10.0, 180.0), 0.0)
+    lift = [r[np.flatnonzero(r[:, 3] > 1.0)] for r in (up, down)]
+    climb_s = [a[-1, 0] - a[0, 0] for a in lift]
+    assert climb_s[0] == pytest.approx(climb_s[1], rel=0.03)
+    for a in lift:
+        steady = a[a[:, 0] > a[0, 0] + 6.0]  # past the pull-up (3 m/s² of vertical speed)
+        gradient = np.median(steady[:, 6] / steady[:, 8])
+        assert gradient == pytest.approx(math.tan(math.radians(15.0)), rel=0.02)
+    assert up[-1, 2] < down[-1, 2] - 200.0
 
 
 def test_a_headwind_on_the_nose_leaves_the_plane_stood_back_along_its_heading():

@@ -137,10 +137,21 @@ class FixedWingPilot(Pilot):
         dyn.step_fixedwing(s, s.course, 0.0, 0.0, 3.0, 0.5, dt)
 
     def fly_takeoff(self, t: Task, lim: Limits, dt: float) -> bool:
+        """Roll until its airspeed lifts it, climb at the take-off pitch through the air (its
+        climb gradient over the ground is flatter downwind, steeper upwind). ArduPlane holds a
+        heading (verify_takeoff: update_heading_hold of the course its GPS showed 2 s into the
+        roll, the heading it stands in unless the wind moved it), so in a crosswind it drifts;
+        PX4's flavour holds that course over the ground."""
         s = self.fc.s
-        rolling = s.on_ground and s.ground_speed < lim.min_m_s
-        climb = 0.0 if rolling else s.ground_speed * math.tan(t.pitch_rad)
-        dyn.step_fixedwing(s, s.course, lim.cruise_m_s, climb, lim.accel_m_s2 + 1.0, 0.3, dt)
+        rolling = s.on_ground and s.airspeed < lim.min_m_s
+        climb = 0.0 if rolling else s.airspeed * math.tan(t.pitch_rad)
+        accel = lim.accel_m_s2 + 1.0
+        if self.fc.f.autopilot == "ardupilot":
+            err = (t.course - s.course + math.pi) % (2 * math.pi) - math.pi
+            turn = math.copysign(math.inf, err)
+            dyn.step_fixedwing_lateral(s, turn, lim.cruise_m_s, climb, accel, 0.3, dt, err)
+        else:
+            dyn.step_fixedwing(s, t.course, lim.cruise_m_s, climb, accel, 0.3, dt)
         return self._takeoff_done(t)
 
     def fly_climb(self, t: Task, lim: Limits, dt: float) -> bool:

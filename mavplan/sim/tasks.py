@@ -39,13 +39,16 @@ class Task:
     until: float = math.inf
     orbit_radius: float = 0.0
     pitch_rad: float = 0.0
+    course: float = 0.0
+    """A take-off's course (rad from east): the heading the vehicle stood in."""
 
 
 def takeoff_task(s: dyn.State, z: float, pitch_deg: float = 0.0) -> Task:
     """Climb from where ``s`` stands to ``z``; a fixed wing climbs out at the flight-path angle
-    ``pitch_deg`` (NAV_TAKEOFF param1), or PX4's FW_TKO_PITCH_MIN default without one."""
+    ``pitch_deg`` (NAV_TAKEOFF param1), or PX4's FW_TKO_PITCH_MIN default without one, on the
+    course it stands in."""
     pitch = pitch_deg if pitch_deg > 0 else PX4_TKO_PITCH_DEG
-    return Task("takeoff", (s.x, s.y, z), pitch_rad=math.radians(pitch))
+    return Task("takeoff", (s.x, s.y, z), pitch_rad=math.radians(pitch), course=s.course)
 
 
 def goto_task(
