@@ -12,11 +12,14 @@ of the last STABLE_WINDOW_S seconds lies within STABLE_SPREAD_M_S of their mean,
 the wind used.
 
 The rest of the plan is the plan's polyline from the vehicle's position (projected on it, never
-backwards) to its end. A multirotor caps its ground speed at V_max and flies up to its top
-airspeed (``uav.max_airspeed_m_s``): the scenario's ``LegTimer`` in the estimated wind. A fixed
-wing holds the airspeed its mission sets for each leg, whatever the wind does to its ground
-speed: each leg is timed by ``LegTimer(inf, that airspeed, wind)``, and its fastest remaining
-leg over the ground is checked against V_max.
+backwards) to its end. T runs from departure, or for a plan with poses (a fixed wing, which takes
+off behind q0, into the wind when it blows from behind, and arrives on q0's pose) from its pass
+of q0, as in ``report.analyse``: before it the whole plan is ahead and nothing of T is spent.
+A multirotor caps its ground speed at V_max and flies up to its top airspeed
+(``uav.max_airspeed_m_s``): the scenario's ``LegTimer`` in the estimated wind. A fixed wing
+holds the airspeed its mission sets for each leg, whatever the wind does to its ground speed:
+each leg is timed by ``LegTimer(inf, that airspeed, wind)``, and its fastest remaining leg over
+the ground is checked against V_max.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mavplan import geometry
-from mavplan.report import describe_wind
+from mavplan.report import PASS_RADIUS_M, describe_wind
 from mavplan.wind import LegTimer, Wind
 
 if TYPE_CHECKING:
@@ -123,6 +126,8 @@ class WindWatch:
         self.v_max_m_s, self.budget_s = sc.uav.v_max_m_s, sc.uav.flight_time_s
         self.airspeeds_m_s = None if airspeeds_m_s is None else np.asarray(airspeeds_m_s, float)
         self.progress = _Progress(plan.waypoints_m)
+        self.behind_q0 = plan.poses is not None
+        self.t_q0: float | None = None
         self.window: deque[tuple[float, np.ndarray]] = deque()
         self.last_check_s = -math.inf
         self.said: Forecast | None = None
@@ -145,15 +150,19 @@ class WindWatch:
             return self.scenario.uav.airspeed_max_m_s
         return float(self.airspeeds_m_s[self.progress.segment :].min())
 
-    def forecast(self, wind: Wind, xy: np.ndarray, since_departure_s: float) -> Forecast:
-        """The rest of the plan from ``xy`` (ENU m) in ``wind``, ``since_departure_s`` flown."""
+    def forecast(self, wind: Wind, xy: np.ndarray, since_departure_s: float | None) -> Forecast:
+        """The rest of the plan from ``xy`` (ENU m) in ``wind``, ``since_departure_s`` of T flown
+        (None: on the way to q0, the whole plan ahead)."""
         if wind.speed_m_s >= self.top_airspeed_m_s():
             return Forecast(wind, math.inf, None, True, False, True)
-        legs = np.diff(self.progress.rest(xy), axis=0)
+        ahead = self.progress.p if since_departure_s is None else self.progress.rest(xy)
+        legs = np.diff(ahead, axis=0)
+        first = 0 if since_departure_s is None else self.progress.segment
+        since_departure_s = since_departure_s or 0.0
         if self.airspeeds_m_s is None:
             times = replace(self.scenario, wind=wind).leg_timer().times(legs)
         else:
-            airspeeds = self.airspeeds_m_s[self.progress.segment :]
+            airspeeds = self.airspeeds_m_s[first:]
             times = np.array(
                 [LegTimer(math.inf, a, wind).times(v) for v, a in zip(legs, airspeeds, strict=True)]
             )
@@ -167,6 +176,17 @@ class WindWatch:
         over_v = ground is not None and ground > self.v_max_m_s * (1 + SPEED_RTOL)
         return Forecast(wind, total, ground, over_t, over_v, False)
 
+    def _flown_s(self, t_s: float, xy: np.ndarray, since_departure_s: float) -> float | None:
+        """Seconds of T flown: since departure, or with poses since the pass of q0 (within
+        PASS_RADIUS_M, or found past it along the plan); None before that pass."""
+        if not self.behind_q0:
+            return since_departure_s
+        start = self.progress.p[0]
+        passed = np.hypot(*(xy - start)) <= PASS_RADIUS_M or self.progress.done_m > PASS_RADIUS_M
+        if self.t_q0 is None and passed:
+            self.t_q0 = t_s
+        return None if self.t_q0 is None else t_s - self.t_q0
+
     def update(
         self,
         t_s: float,
@@ -178,6 +198,7 @@ class WindWatch:
         since departure and the autopilot's latest wind estimate (None: none)."""
         xy = np.asarray(xy, float)
         self.progress.update(xy)
+        flown_s = self._flown_s(t_s, xy, since_departure_s)
         if estimate is not None:
             self.estimates += 1
             self.window.append((t_s, estimate.velocity_m_s))
@@ -197,7 +218,7 @@ class WindWatch:
         wind = self.stable()
         if wind is None:
             return None
-        f = self.forecast(wind, xy, since_departure_s)
+        f = self.forecast(wind, xy, flown_s)
         if not self._material(f):
             return None
         self.said = f
