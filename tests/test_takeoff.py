@@ -229,3 +229,45 @@ def test_a_headwind_on_the_nose_leaves_the_plane_stood_back_along_its_heading():
     x, y = sc.frame().to_enu(m.home_lat_deg, m.home_lon_deg)
     back = M.climb_out_m(profile, sc.uav.altitude_m, sc.uav.v_max_m_s)  # a headwind adds none
     assert np.allclose([x, y], sc.start - back * unit(h0), atol=1e-3)
+
+
+# ========================================================== fly's wind check after such a start
+
+
+def _walk(points: np.ndarray, times: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions every ``dt`` s along ``points``, leg k taking ``times[k]`` s: (t, xy)."""
+    edges = np.concatenate([[0.0], np.cumsum(times)])
+    t = np.arange(0.0, edges[-1], dt)
+    k = np.minimum(np.searchsorted(edges, t, side="right") - 1, len(times) - 1)
+    u = ((t - edges[k]) / times[k])[:, None]
+    return t, points[k] + u * (points[k + 1] - points[k])
+
+
+@pytest.mark.parametrize(
+    ("estimate", "warned"), [(Wind(8.0, 225.0), False), (Wind(9.0, 45.0), True)]
+)
+def test_the_wind_check_counts_t_from_the_pass_of_q0_not_the_take_off(estimate, warned):
+    """The take-off into the wind and round to q0 is not in T: flown at the plan's pace in the
+    plan's wind nothing is said, where counting its 60-odd seconds broke T; a headwind after q0
+    still is."""
+    from mavplan.vehicle.windwatch import WindWatch
+
+    doc = windy_doc(turn_radius_m=150.0, flight_time_s=265.0)
+    doc["wind"] = Wind(8.0, 225.0).to_json()
+    plan = planning.plan(from_dict(doc), "greedy")
+    sc = plan.scenario
+    m = M.build(plan, FIXED_WING[0])
+    xy = _enu(m, plan)
+    join = xy[: int(np.flatnonzero(np.hypot(*(xy - sc.start).T) < 1e-3)[0]) + 1]
+    t_join, p_join = _walk(join, np.hypot(*np.diff(join, axis=0).T) / 20.0, 0.5)
+    legs = plan.waypoints_m
+    t_legs, p_legs = _walk(legs, sc.leg_timer().times(np.diff(legs, axis=0)), 0.5)
+    assert t_join[-1] + t_legs[-1] > 1.05 * sc.uav.flight_time_s > t_legs[-1]
+    watch = WindWatch(plan, plan.leg_airspeeds_m_s)
+    said = []
+    for t, p in zip([*t_join, *(t_join[-1] + 0.5 + t_legs)], [*p_join, *p_legs], strict=True):
+        line = watch.update(float(t), p, float(t), estimate if t > t_join[-1] else Wind(8.0, 225.0))
+        said += [line] if line else []
+    assert bool(said) is warned
+    if warned:
+        assert "against T = 265 s" in said[0]

@@ -66,6 +66,8 @@ class _Progress:
         self.p = np.asarray(points, float)
         self.s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(self.p, axis=0).T))])
         self.segment, self.done_m = 0, 0.0
+        self.off_m = math.inf
+        """How far the vehicle was from the polyline when last found on it (m)."""
 
     def update(self, xy: np.ndarray) -> int:
         """Feed a position (ENU m); returns the index of the segment the vehicle is on."""
@@ -75,7 +77,7 @@ class _Progress:
         ahead &= (along >= self.done_m) & (self.s[:-1] <= self.done_m + LOOKAHEAD_M)
         if ahead.any():
             j = int(np.flatnonzero(ahead)[np.argmin(d[ahead])])
-            self.segment, self.done_m = j, float(along[j])
+            self.segment, self.done_m, self.off_m = j, float(along[j]), float(d[j])
         return self.segment
 
     @property
@@ -178,11 +180,12 @@ class WindWatch:
 
     def _flown_s(self, t_s: float, xy: np.ndarray, since_departure_s: float) -> float | None:
         """Seconds of T flown: since departure, or with poses since the pass of q0 (within
-        PASS_RADIUS_M, or found past it along the plan); None before that pass."""
+        PASS_RADIUS_M, or found past it on the plan, as close to it); None before that pass."""
         if not self.behind_q0:
             return since_departure_s
-        start = self.progress.p[0]
-        passed = np.hypot(*(xy - start)) <= PASS_RADIUS_M or self.progress.done_m > PASS_RADIUS_M
+        pr = self.progress
+        near = np.hypot(*(xy - pr.p[0])) <= PASS_RADIUS_M
+        passed = near or (pr.done_m > PASS_RADIUS_M and pr.off_m <= PASS_RADIUS_M)
         if self.t_q0 is None and passed:
             self.t_q0 = t_s
         return None if self.t_q0 is None else t_s - self.t_q0
