@@ -23,6 +23,7 @@ from mavplan.sim.vehicle import SimVehicle
 if TYPE_CHECKING:
     from mavplan.mission import Mission
     from mavplan.planning.result import Plan
+    from mavplan.wind import Wind
 
 
 @dataclass(frozen=True)
@@ -72,10 +73,12 @@ def fly_builtin(
     speedup: float = 100.0,
     timeout_s: float = 120.0,
     params: dict[str, float] | None = None,
+    wind: Wind | None = None,
 ) -> BuiltinFlight:
     """Fly mission ``m`` of ``plan`` in the built-in vehicle at ``speedup``, logging to
     ``out_dir``/flight.jsonl; the vehicle falls silent after ``timeout_s`` wall seconds.
-    ``params`` are the vehicle's own settings it starts with (a user's tuning)."""
+    ``params`` are the vehicle's own settings it starts with (a user's tuning); ``wind`` blows
+    as SITL's does (``SimVehicle``)."""
     from mavplan import flightlog, report, vehicle
 
     port = free_udp_port()
@@ -87,6 +90,7 @@ def fly_builtin(
         home=(m.home_lat_deg, m.home_lon_deg, m.home_alt_m),
         heading_deg=m.start_heading_deg or 0.0,
         params=params,
+        wind=wind,
     ).start()
     watchdog = threading.Timer(timeout_s, sim.stop)
     watchdog.daemon = True
