@@ -640,6 +640,17 @@ def plane_scenario() -> Scenario:
     return replace(sc, name="plane-n15-v20", origin=Origin(*HOME_CMAC), uav=uav)
 
 
+def first_leg_item(items, p: Plan) -> int:
+    """Index of the NAV_WAYPOINT ending the plan's first leg (from q0): the first after home
+    or, after a take-off into the wind (``mavplan.takeoff``), the first after q0's."""
+    wps = [i for i, it in enumerate(items) if it.command == 16 and it.frame != 0]
+    x, y = p.scenario.frame().to_enu(
+        np.array([items[i].lat_deg for i in wps]), np.array([items[i].lon_deg for i in wps])
+    )
+    at_q0 = np.flatnonzero(np.hypot(x - p.scenario.start[0], y - p.scenario.start[1]) < 1.0)
+    return wps[int(at_q0[0]) + 1] if len(at_q0) else wps[0]
+
+
 def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
     """The jet's flight judged up to its closest pass of qF (a plane flies past its end point;
     a plan of straight lines is judged arrived only within 3 m of it)."""
@@ -652,11 +663,7 @@ def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
                             ("t_s", "lat_deg", "lon_deg", "rel_alt_m", "ground_speed_m_s",
                              "item")})  # fmt: skip
     r = report.analyse(cut, p)
-    first_leg = 1 + next(
-        i
-        for i, it in enumerate(formats.read(f.planned.out / "mission.plan").items)
-        if it.command == 16 and it.frame != 0  # the first NAV_WAYPOINT after home: q0's leg
-    )
+    first_leg = 1 + first_leg_item(formats.read(f.planned.out / "mission.plan").items, p)
     legs = slice(int(np.flatnonzero(cut.item >= first_leg)[0]), upto)
     ground = cut.ground_speed_m_s[legs]
     air = airspeeds_m_s(cut.t_s, xy[:upto], f.sitl_wind)[legs]
@@ -680,6 +687,9 @@ def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
         len(r["missed"]),
         f"{pred:.1f}",
         f"{r['flight_time_s']:.1f}",
+        "—"
+        if r["takeoff_s"] is None
+        else f"{r['takeoff_s']:.1f} / {r['takeoff_max_ground_speed_m_s']:.1f}",
         f"{pred_legs:.1f}",
         f"{legs_s:.1f}",
         f"{100 * (legs_s / pred_legs - 1):+.1f} %",
@@ -697,7 +707,8 @@ JET_HEADER = [
     "K flown/planned",
     "missed",
     "predicted s",
-    "flight s (roll to qF)",
+    "flight s (report)",
+    "take-off s / top ground m/s",
     "legs predicted s",
     "legs s",
     "legs vs predicted",
@@ -740,6 +751,32 @@ def _fixed_wing_flights(
     return rows, notes
 
 
+JET_NOTE = (
+    "In 15 m/s (more than a tenth of V_max, from 24-180° off the start heading's nose in every "
+    "direction) each mission takes off into the wind (`mavplan.takeoff`): stood into it the "
+    "parked jet is neither blown along nor turned, lifts off 69-72 m from where it stood, holds "
+    "the course it stood in (ArduPlane's Holding course within 0.4° of the wind's direction) "
+    "and overshoots H by 31-33 m; after 1123 m of climb-out, an arc of the plan's 441.6 m turn "
+    "radius and 750 m of approach it passes q0 0.3-2.5 m off, on its line, level, at the first "
+    "leg's airspeed (from 225°: 34.7 m/s of airspeed, 49.8 over the ground), its take-off "
+    "58.5-79.9 s at up to 50.0 m/s over the ground. Every "
+    "planned disk was entered, the legs kept T and the prediction and the speed cap, at "
+    "airspeeds inside the window, in all eight directions. The run before (commit b24ac92), "
+    "stood along the start heading and back by (V + tailwind)/V, missed the cap on the three "
+    "downwind take-offs, 180°, 225° and 270° (1.055, 1.253 and 1.058 V_max): from 225° the "
+    "jet, blown along the runway at 13.6 m/s before its roll, held that drift's course "
+    '(ArduPlane\'s "Holding course", 29.7° where it stood in 44.6°), rolled some 780 m at 27 '
+    "m/s of airspeed plus the tailwind and passed 350 m beside q0 at 67 m/s over the ground, "
+    "then looped back (its dataflash log). Parked across or against the wind (SIM_WIND_T 1 "
+    "blows down to the ground), stood in the start heading the jet had weathervaned 21-67° "
+    "towards the wind by the time it was armed (`fly`'s warning; 0°: 38.8°, 45°: 20.8°, 90°: "
+    "33.5°, 135°: 66.9°) and climbed out off the line through q0, never within 50 m of it from "
+    "0° and 90°, where the report's flight then ran from the roll (432.9 and 423.7 s)."
+)
+"""What section jet's table showed (its run of 2026-12-22). Before: the section at b24ac92; the
+weathervane angles from the stand-back missions of 0-135° (b24ac92's) flown again that day."""
+
+
 def section_jet(directions: list[float], keep: Path | None, timeout_s: float) -> None:
     paper = ROOT / "missions" / "paper-n40.yaml"
     with workdir(keep, "jet") as work:
@@ -757,24 +794,17 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
             "allows; the mission sets each leg's airspeed; the default margin, 30 m for a fixed "
             "wing), flown with `mavplan fly` by real ArduPlane 4.7 plane-jet SITL at speed-up "
             f"{JET_SPEEDUP:g} in the same wind (SIM_WIND_* as for the copter), stood in the "
-            "mission's heading. *flight* runs from the start of its roll to its closest pass of "
-            "qF, the *legs* from q0 (its first waypoint after the take-off) to there, against the"
-            " plan's prediction; airspeed is |ground velocity − SITL's wind| from the track. "
+            "mission's heading. *flight* is the report's: from the pass of q0 (within 50 m; "
+            "*take-off*, from the roll to there, apart), or from the roll when the track never "
+            "passed that close, to the closest pass of qF; the *legs* run from the first "
+            "waypoint after q0 to there, against the plan's prediction; airspeed is |ground "
+            "velocity − SITL's wind| from the track. "
             "Targets: no planned disk missed, legs within T and within 5 % of the prediction, "
             f"ground speed on the legs ≤ 1.05 V_max, airspeed within [{JET_AIRSPEED_MIN_M_S:g}, "
             "1.05 × the airframe's limit].",
             "Plans: " + "; ".join(notes) + ".",
             table(JET_HEADER, rows),
-            "Every planned disk was entered and the legs kept T and the prediction (the jet "
-            "beats it by 0-3 %) in all eight directions, at airspeeds inside its window. Where a "
-            "target is missed it is the top ground speed, and each time on a downwind take-off: "
-            "the jet overshoots H by some 33 m at the end of its climb (15 m in still air) and "
-            "trades that height for speed on its way to q0 and into the first leg; from 225° (15 "
-            "m/s straight behind it) it reaches q0 at 27 m/s of airspeed in the climb plus the "
-            "wind, too soon, and loops back to it. The mission already stands a plane taking off "
-            "downwind farther back (`mission.climb_out_m`) and sets each slower airspeed 4 s "
-            "ahead (`airspeeds.SLOW_LEAD_S`): before either, every direction touched 1.06-1.08 "
-            "V_max (1.29 from 225°).",
+            JET_NOTE,
         ]
     )
     print(f"wrote {write_section('wind_jet', body)}")
