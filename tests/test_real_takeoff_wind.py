@@ -8,6 +8,10 @@ blown along and weathervanes); the built-in blows SITL's default profile. Both m
 the wind, hold that course, pass q0 on the start heading and fly the legs at no more than
 V_max + 5 % over the ground, entering every planned disk. Stood along the start heading instead,
 the real jet reached q0 at 1.25 V_max and looped back (benchmarks/RESULTS.md, wind_jet).
+A second, short flight a side climbs out northwards in 15 m/s from the west (SITL's default
+profile on both sides: no wind on the ground, all of it from 60 m): ArduPlane holds the heading
+it stood in (verify_takeoff's update_heading_hold steers the yaw), so its track drifts east by
+the wind over its airspeed, as the built-in's now does (it used to chase its heading round).
 Skipped on the SITL side unless MAVPLAN_SITL_DIR names the builds (tests/sitl.py); about a
 minute of wall time for the real jet.
 """
@@ -39,29 +43,44 @@ INTO_WIND_DEG = 270.0
 START_DEG = 90.0
 
 
-def downwind_plan() -> Plan:
-    """Four sensors along 6 km eastwards, r = 200 m, V_max 50 m/s, airspeed 25-50 m/s, T =
-    200 s, the start heading east (into the 15 m/s from the west's lee), the jet's 30° bank."""
-    xy = [(1500.0, 250.0), (3000.0, -250.0), (4500.0, 250.0), (5500.0, -200.0)]
-    sc = from_dict(
+CROSSWIND = Wind(15.0, 270.0)
+
+
+def _scenario(start_deg: float, sensors: list, end: list, wind: Wind | None, t_s: float):
+    """The jet's scenario at CMAC: V_max 50 m/s, airspeed 25-50 m/s, H 100 m, its 30° bank."""
+    return from_dict(
         {
-            "name": "downwind-start",
+            "name": "takeoff-wind",
             "origin": {"lat_deg": -35.363261, "lon_deg": 149.165230, "alt_m": 584.0},
             "uav": {
                 "start_m": [0.0, 0.0],
-                "end_m": [6500.0, 0.0],
+                "end_m": end,
                 "v_max_m_s": V_MAX_M_S,
-                "flight_time_s": 200.0,
+                "flight_time_s": t_s,
                 "altitude_m": 100.0,
                 "min_airspeed_m_s": 25.0,
                 "max_bank_deg": 30.0,
-                "start_heading_deg": START_DEG,
+                "start_heading_deg": start_deg,
             },
             "defaults": {"radius_m": 200.0},
-            "sensors": [{"id": f"s{i}", "x_m": x, "y_m": y} for i, (x, y) in enumerate(xy)],
-            "wind": WIND.to_json(),
+            "sensors": [{"id": f"s{i}", "x_m": x, "y_m": y} for i, (x, y) in enumerate(sensors)],
+            **({} if wind is None else {"wind": wind.to_json()}),
         }
     )
+
+
+def northward_plan() -> Plan:
+    """One sensor 2 km north, the end 3 km north, planned for still air (a take-off along the
+    start heading, north)."""
+    sc = _scenario(0.0, [(0.0, 2000.0)], [0.0, 3000.0], None, 120.0)
+    return planning.plan(sc, "greedy", margin_m=30.0)
+
+
+def downwind_plan() -> Plan:
+    """Four sensors along 6 km eastwards, r = 200 m, T = 200 s, the start heading east, in
+    WIND, straight behind it."""
+    xy = [(1500.0, 250.0), (3000.0, -250.0), (4500.0, 250.0), (5500.0, -200.0)]
+    sc = _scenario(START_DEG, xy, [6500.0, 0.0], WIND, 200.0)
     return planning.plan(sc, "greedy", margin_m=30.0)
 
 
@@ -73,6 +92,8 @@ class Flown:
     report: dict
     holding_deg: float | None
     """The course ArduPlane said it held ("Holding course"), compass degrees; None: not logged."""
+    passed_qf: bool
+    """The track passed within report.PASS_RADIUS_M of qF (it is judged up to there)."""
 
 
 def _holding_course(log: Path) -> float | None:
@@ -83,8 +104,9 @@ def _holding_course(log: Path) -> float | None:
     return None
 
 
-def _fly(side: str, out: Path) -> Flown:
-    plan = downwind_plan()
+def _fly(side: str, out: Path, plan: Plan, wind: Wind, ground_wind: bool) -> Flown:
+    """Fly ``plan``'s mission on ``side`` in ``wind`` (SITL's: down to the ground with
+    ``ground_wind``, SIM_WIND_T 1, else its default profile, the built-in's)."""
     m = mission.build(plan, PROFILE)
     path = out / "mission.plan"
     formats.write(m, path)
@@ -93,31 +115,44 @@ def _fly(side: str, out: Path) -> Flown:
     if side == "sitl":
         parm = out / "wind.parm"
         parm.write_text(
-            f"SIM_WIND_SPD {WIND.speed_m_s:g}\nSIM_WIND_DIR {WIND.from_deg:g}\n"
-            "SIM_WIND_TURB 0\nSIM_WIND_T 1\n"
+            f"SIM_WIND_SPD {wind.speed_m_s:g}\nSIM_WIND_DIR {wind.from_deg:g}\n"
+            f"SIM_WIND_TURB 0\nSIM_WIND_T {int(ground_wind)}\n"
         )
         with sitl.autopilot("arduplane-jet", mission=path, speedup=10.0, defaults=[parm]) as ap:
             vehicle.fly(formats.read(path), plan, ap.url, log)
             bins = ap.logs()
             holding = _holding_course(bins[-1]) if bins else None
     else:
-        fly_builtin(plan, formats.read(path), out, speedup=50.0, timeout_s=300.0, wind=WIND)
+        # at a speed-up the log keeps up with (a 25 m climb lasts 2 s)
+        fly_builtin(plan, formats.read(path), out, speedup=10.0, timeout_s=300.0, wind=wind)
     track = flightlog.read_flight(log)
     xy = report.track_enu(track, plan)
     t_end = report.first_pass_s(track.t_s, xy, plan.scenario.end)
-    assert t_end is not None, "never passed qF"
-    upto = int(np.searchsorted(track.t_s, t_end)) + 1
-    cut = {f.name: getattr(track, f.name) for f in dataclasses.fields(track)}
-    cut = {k: v[:upto] for k, v in cut.items() if isinstance(v, np.ndarray)}
-    track = dataclasses.replace(track, **cut)
-    return Flown(plan, m, track, report.analyse(track, plan), holding)
+    if t_end is not None:  # judged up to the pass of qF, not the loiter after it
+        upto = int(np.searchsorted(track.t_s, t_end)) + 1
+        cut = {f.name: getattr(track, f.name) for f in dataclasses.fields(track)}
+        cut = {k: v[:upto] for k, v in cut.items() if isinstance(v, np.ndarray)}
+        track = dataclasses.replace(track, **cut)
+    return Flown(plan, m, track, report.analyse(track, plan), holding, t_end is not None)
 
 
-@pytest.fixture(scope="module", params=["builtin", pytest.param("sitl", marks=pytest.mark.sitl)])
+SIDES = ["builtin", pytest.param("sitl", marks=pytest.mark.sitl)]
+
+
+@pytest.fixture(scope="module", params=SIDES)
 def flown(request, tmp_path_factory) -> Flown:
     if request.param == "sitl":
         sitl.build_dir("arduplane-jet")
-    return _fly(request.param, tmp_path_factory.mktemp(f"downwind-{request.param}"))
+    out = tmp_path_factory.mktemp(f"downwind-{request.param}")
+    return _fly(request.param, out, downwind_plan(), WIND, True)
+
+
+@pytest.fixture(scope="module", params=SIDES)
+def across(request, tmp_path_factory) -> Flown:
+    if request.param == "sitl":
+        sitl.build_dir("arduplane-jet")
+    out = tmp_path_factory.mktemp(f"crosswind-{request.param}")
+    return _fly(request.param, out, northward_plan(), CROSSWIND, False)
 
 
 def _course_deg(v: np.ndarray) -> float:
@@ -159,5 +194,24 @@ def test_the_legs_keep_the_speed_cap_and_t(flown):
     xy = report.track_enu(f.track, f.plan)
     t_q0 = report.first_pass_s(f.track.t_s, xy, f.plan.scenario.start)
     legs = f.track.t_s >= t_q0
+    assert f.passed_qf
     assert f.track.ground_speed_m_s[legs].max() <= SPEED_CAP * V_MAX_M_S
     assert r["flight_time_s"] <= f.plan.scenario.uav.flight_time_s
+
+
+def test_in_a_crosswind_it_holds_its_heading_and_drifts_with_the_wind(across):
+    """From 60 m (all of SITL's wind) to the end of the climb the track runs east of north by
+    atan(15 / airspeed), 15-17° at the jet's 50-55 m/s; holding the course it would be 0."""
+    f = across
+    assert _off_deg(f.m.start_heading_deg, 0.0) < 0.01
+    xy = report.track_enu(f.track, f.plan)
+    alt = f.track.rel_alt_m
+    top = int(np.argmax(alt >= 95.0))
+    climb = np.flatnonzero(alt[: top + 1] >= 60.0)
+    assert len(climb) >= 3
+    course = _course_deg(xy[climb[-1]] - xy[climb[0]])
+    ground = float(np.median(f.track.ground_speed_m_s[climb]))
+    air = math.sqrt(ground**2 - CROSSWIND.speed_m_s**2)  # heading north, the wind across it
+    drift = math.degrees(math.atan2(CROSSWIND.speed_m_s, air))
+    assert course == pytest.approx(drift, abs=4.0)
+    assert course > 8.0

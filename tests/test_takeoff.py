@@ -161,7 +161,7 @@ def test_below_the_limit_a_tailwind_stands_the_plane_farther_back_along_its_head
 def _climb_out(autopilot: str, wind: Wind, heading_deg: float) -> np.ndarray:
     """A built-in fixed wing's take-off to 100 m (NAV_TAKEOFF at 15° of pitch) standing in
     ``heading_deg`` in ``wind`` (SITL's profile: none on the ground, full from 60 m): its track
-    (t, x, y, z, vx, vy, vz) and its headings (rad) in the last column."""
+    (t, x, y, z, vx, vy, vz), then its heading (rad) and airspeed (m/s)."""
     f = flavour(autopilot, "fixedwing")
     air = Air(wind, 0.0, 0, "fixedwing")
     fc = FlightController(f, ParamStore(f.params, f.param_encoding), air=air)
@@ -184,7 +184,7 @@ def _climb_out(autopilot: str, wind: Wind, heading_deg: float) -> np.ndarray:
 def test_the_builtin_arduplane_holds_its_heading_in_a_crosswind_and_drifts():
     """ArduPlane's verify_takeoff holds the course its GPS showed two seconds into the roll with
     update_heading_hold, which steers the yaw: aloft in a crosswind it crabs no more, its track
-    drifts downwind (the real plane-jet from 135° and 315° of 15 m/s, test_real_takeoff_wind).
+    drifts downwind (the real plane-jet does so too: test_real_takeoff_wind).
     The built-in PX4 plane holds the course over the ground instead."""
     wind = Wind(15.0, 270.0)  # from the west across a northbound climb-out
     ap, px4 = _climb_out("ardupilot", wind, 0.0), _climb_out("px4", wind, 0.0)
