@@ -127,13 +127,15 @@ def _fly(side: str, out: Path, plan: Plan, wind: Wind, ground_wind: bool) -> Flo
         fly_builtin(plan, formats.read(path), out, speedup=10.0, timeout_s=300.0, wind=wind)
     track = flightlog.read_flight(log)
     xy = report.track_enu(track, plan)
-    t_end = report.first_pass_s(track.t_s, xy, plan.scenario.end)
-    if t_end is not None:  # judged up to the pass of qF, not the loiter after it
-        upto = int(np.searchsorted(track.t_s, t_end)) + 1
+    # judged up to its closest pass of qF, not the loiter after it (fly's log may end there)
+    to_end = np.hypot(*(xy - plan.scenario.end).T)
+    closest = int(np.argmin(to_end))
+    passed = bool(to_end[closest] <= report.PASS_RADIUS_M)
+    if passed:
         cut = {f.name: getattr(track, f.name) for f in dataclasses.fields(track)}
-        cut = {k: v[:upto] for k, v in cut.items() if isinstance(v, np.ndarray)}
+        cut = {k: v[: closest + 1] for k, v in cut.items() if isinstance(v, np.ndarray)}
         track = dataclasses.replace(track, **cut)
-    return Flown(plan, m, track, report.analyse(track, plan), holding, t_end is not None)
+    return Flown(plan, m, track, report.analyse(track, plan), holding, passed)
 
 
 SIDES = ["builtin", pytest.param("sitl", marks=pytest.mark.sitl)]
