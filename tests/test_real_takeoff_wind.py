@@ -141,20 +141,23 @@ def _fly(side: str, out: Path, plan: Plan, wind: Wind, ground_wind: bool) -> Flo
 SIDES = ["builtin", pytest.param("sitl", marks=pytest.mark.sitl)]
 
 
-@pytest.fixture(scope="module", params=SIDES)
-def flown(request, tmp_path_factory) -> Flown:
+def _flown_on(request, tmp_path_factory, name: str, plan: Plan, wind: Wind, ground: bool) -> Flown:
+    """A module fixture's flight on the side ``request.param`` (the SITL side skipped without
+    the builds)."""
     if request.param == "sitl":
         sitl.build_dir("arduplane-jet")
-    out = tmp_path_factory.mktemp(f"downwind-{request.param}")
-    return _fly(request.param, out, downwind_plan(), WIND, True)
+    out = tmp_path_factory.mktemp(f"{name}-{request.param}")
+    return _fly(request.param, out, plan, wind, ground)
+
+
+@pytest.fixture(scope="module", params=SIDES)
+def flown(request, tmp_path_factory) -> Flown:
+    return _flown_on(request, tmp_path_factory, "downwind", downwind_plan(), WIND, True)
 
 
 @pytest.fixture(scope="module", params=SIDES)
 def across(request, tmp_path_factory) -> Flown:
-    if request.param == "sitl":
-        sitl.build_dir("arduplane-jet")
-    out = tmp_path_factory.mktemp(f"crosswind-{request.param}")
-    return _fly(request.param, out, northward_plan(), CROSSWIND, False)
+    return _flown_on(request, tmp_path_factory, "crosswind", northward_plan(), CROSSWIND, False)
 
 
 def _course_deg(v: np.ndarray) -> float:
