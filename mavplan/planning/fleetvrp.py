@@ -25,9 +25,10 @@ from collections.abc import Sequence
 import numpy as np
 import pyvrp
 from pyvrp import PenaltyParams
-from pyvrp.search import LocalSearch, PerturbationManager, compute_neighbours
+from pyvrp.search import LocalSearch, PerturbationManager
 from pyvrp.solve import SolveParams
 from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria
+from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
 from mavplan.errors import InfeasibleError, InputError, PlannerBugError
@@ -41,9 +42,15 @@ _MAX_ROUTE_INT = 1e7  # finest integer resolution of one budget
 _SAFE_PRODUCT = 9.2e17  # a tenth of int64: bound on (distance penalty) x (excess distance)
 _PRIZE_RES = 1e4  # prizes that are not small integers are scaled so the largest is this
 _LENGTH_RTOL = 1e-9  # relative slack of the float check on returned routes (summation order)
-# Independent PyVRP runs, each with its share of the time and iterations: on Chao's hardest
-# instances two runs of 4 s collected more than one of 8 s (PyVRP's own restarts come later).
+# Independent PyVRP runs of the min-time planner's orienteering, each with its share of the time
+# and iterations. The team orienteering (solve_top) makes one: with the starting penalty below,
+# one run of 8000 iterations collected more than two of 4000 on Chao's instances.
 RUNS = 2
+# The orienteering's starting penalty per unit of excess length: the mean prize for an excess of
+# this fraction of the mean budget. PyVRP's default start (5e4) sat far above the level its
+# penalty manager settles at (about this), so most of a short run searched only feasible routes.
+_START_EXCESS = 0.01
+_NEIGHBOURS = 50  # PyVRP's default granular neighbourhood size
 _EXACT = 1e-12  # relative: a length or budget this close to an integer count is that integer
 
 
@@ -122,14 +129,36 @@ def _integer_prizes(w: np.ndarray) -> np.ndarray:
 
 
 class _Penalty(PenaltyParams):
-    """PyVRP's penalty parameters with a raised cap but its default starting penalty.
+    """PyVRP's penalty parameters with a raised cap and a starting penalty of our own.
 
     The default cap (1e5 per unit of excess distance) is far below one prize here: a route over
     its budget by a hair would always look better than every feasible one. PyVRP starts at the
-    middle of [min, max]; from a raised cap that start would forbid every infeasible step."""
+    middle of [min, max]; from a raised cap that start would forbid every infeasible step, so
+    it starts at ``start`` (None: PyVRP's default start, for the cover, which has no prizes)."""
+
+    start: float | None = None
 
     def midpoint_penalties(self, data: pyvrp.ProblemData) -> tuple[list[float], float, float]:
-        return PenaltyParams().midpoint_penalties(data)
+        if self.start is None:
+            return PenaltyParams().midpoint_penalties(data)
+        return [self.start] * data.num_load_dimensions, self.start, self.start
+
+
+def _neighbours(xy: np.ndarray, owner: np.ndarray) -> dict[pyvrp.Activity, list[pyvrp.Activity]]:
+    """PyVRP's granular neighbourhood of clients at ``xy`` (m or any unit), each client's
+    ``_NEIGHBOURS`` nearest outside its own group (sensor ``owner``), nearest first, as PyVRP's
+    ``compute_neighbours`` makes it here (no time windows; prizes do not enter) but by a k-d
+    tree: on 7000 points PyVRP's took 8 s, longer than a short run."""
+    n = len(xy)
+    size = int(np.bincount(owner).max())
+    k = min(n, _NEIGHBOURS + size)
+    _, near = cKDTree(xy).query(xy, k=k)
+    near = np.asarray(near).reshape(n, k)
+    client = [pyvrp.Activity(pyvrp.ActivityType.CLIENT, i) for i in range(n)]
+    return {
+        client[i]: [client[j] for j in row[owner[row] != owner[i]][:_NEIGHBOURS]]
+        for i, row in enumerate(near)
+    }
 
 
 def route_length(start: np.ndarray, points: Sequence[np.ndarray], end: np.ndarray) -> float:
@@ -162,7 +191,7 @@ class Model:
         keep = (via <= b[None]).any(axis=1)
         self.owner = owner[keep]
         self.missing = np.setdiff1d(np.arange(len(pts)), self.owner)
-        self._neighbours: dict[bool, object] = {}
+        self._neighbours: dict[pyvrp.Activity, list[pyvrp.Activity]] | None = None
         self.n_dep = len(depot_xy)
         self.xy = np.vstack([depot_xy, cand[keep]])
         if not keep.any():
@@ -183,14 +212,23 @@ class Model:
         budget_int = self.integer(b)
         dist = cdist(self.xy, self.xy)
         cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
-        dist_int = np.minimum(np.ceil(dist * self.scale * (1 - _EXACT)), cap).astype(np.int64)
+        for factor in (self.scale, 1 - _EXACT):  # in place: 7000 points make 0.4 GB arrays
+            np.multiply(dist, factor, out=dist)
+        np.minimum(np.ceil(dist, out=dist), cap, out=dist)
+        dist_int = dist.astype(np.int64)
+        del dist
         np.fill_diagonal(dist_int, 0)
         unit = int((self.counts * budget_int).sum()) + 1  # outweighs every route's length
         self.penalty = _Penalty(max_penalty=float(top * unit))
+        paid = prize_int[self.owner]
+        if paid.any():
+            excess = _START_EXCESS * float(budget_int.mean())
+            self.penalty.start = float(paid[paid > 0].mean()) * unit / max(excess, 1.0)
 
         locations = [pyvrp.Location(x=float(x), y=float(y)) for x, y in self.xy]
         depots = [pyvrp.Depot(location=k) for k in range(self.n_dep)]
         sensors, group_of = np.unique(self.owner, return_inverse=True)
+        self._group_of = group_of
         forms = {}
         for required in (False, True):
             groups = [pyvrp.ClientGroup(required=required) for _ in sensors]
@@ -207,7 +245,16 @@ class Model:
         self.data = pyvrp.ProblemData(
             locations, forms[False][0], depots, types, [dist_int], [zero], forms[False][1]
         )
-        self.cover = self.data.replace(clients=forms[True][0], groups=forms[True][1])
+        self._cover_form = forms[True]
+        self._cover: pyvrp.ProblemData | None = None
+
+    @property
+    def cover(self) -> pyvrp.ProblemData:
+        """The cover form of ``data`` (made when first asked for: a copy of the distances)."""
+        if self._cover is None:
+            clients, groups = self._cover_form
+            self._cover = self.data.replace(clients=clients, groups=groups)
+        return self._cover
 
     def integer(self, lengths_m: np.ndarray) -> np.ndarray:
         """Lengths (m) in PyVRP's integer units, rounded down (within _EXACT: up)."""
@@ -244,8 +291,10 @@ class Model:
         from ``initial`` (as returned); per type its routes' client indices, or None if none
         found is feasible."""
         _check_stop(time_limit_s, iterations)
-        types = self.vehicle_types(np.minimum(limits_m, self.b), counts)
-        data = (self.cover if cover else self.data).replace(vehicle_types=types)
+        data = self.cover if cover else self.data
+        limits = np.minimum(limits_m, self.b)
+        if not (np.array_equal(limits, self.b) and np.array_equal(counts, self.counts)):
+            data = data.replace(vehicle_types=self.vehicle_types(limits, counts))
         warm = None
         if initial is not None:
             warm = pyvrp.Solution(
@@ -269,18 +318,19 @@ class Model:
 
     def _run(self, data, cover: bool, stop, seed: int, warm) -> pyvrp.Solution:
         """The best solution of one PyVRP run as ``pyvrp.solve`` makes it, the granular
-        neighbourhood computed once per form (it does not depend on the vehicle types; on
-        7000 points it takes longer than a short run)."""
+        neighbourhood (``_neighbours``) computed once (it depends on neither the form nor the
+        vehicle types)."""
         params = SolveParams(penalty=self.penalty)
-        if cover not in self._neighbours:
-            self._neighbours[cover] = compute_neighbours(data, params.neighbourhood)
+        if self._neighbours is None:
+            self._neighbours = _neighbours(self.xy[self.n_dep :], self._group_of)
         rng = pyvrp.RandomNumberGenerator(seed=seed)
         perturb = PerturbationManager(params.perturbation)
-        ls = LocalSearch(data, rng, self._neighbours[cover], perturb)
+        ls = LocalSearch(data, rng, self._neighbours, perturb)
         for op in params.operators:
             if op.supports(data):
                 ls.add_operator(op(data))
-        pm = pyvrp.PenaltyManager(params.penalty.midpoint_penalties(data), params.penalty)
+        start = PenaltyParams() if cover else params.penalty
+        pm = pyvrp.PenaltyManager(start.midpoint_penalties(data), params.penalty)
         if warm is None:  # as pyvrp.solve: a random start, improved
             warm = ls(
                 pyvrp.Solution.make_random(data, rng), pm.max_cost_evaluator(), exhaustive=True
@@ -312,8 +362,8 @@ def solve_top(
     chosen point) of routes from ``starts[v]`` to ``ends[v]`` no longer than ``budgets_m[v]``
     (m), each sensor visited at most once in all, maximising the total prize.
 
-    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (RUNS
-    PyVRP runs, the best kept) stops after ``iterations`` PyVRP iterations or ``time_limit_s``
+    ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (one PyVRP
+    run) stops after ``iterations`` PyVRP iterations or ``time_limit_s``
     seconds in all, whichever comes first; with the iteration count binding, the answer depends
     only on the inputs and ``seed``.
     """
@@ -324,7 +374,7 @@ def solve_top(
     routes: list[list[int]] = [[] for _ in range(len(s))]
     if len(model.owner):
         stop = {"time_limit_s": time_limit_s, "iterations": iterations, "seed": seed}
-        found = model.search(b, ones, cover=False, runs=RUNS, **stop)
+        found = model.search(b, ones, cover=False, **stop)
         if found is not None:
             routes = [r[0] if r else [] for r in found]
     return [model.visits(r, v, b[v]) for v, r in enumerate(routes)]
