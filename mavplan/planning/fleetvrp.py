@@ -20,6 +20,7 @@ in 10^7 steps on Chao's instances, in about 3·10^5 on 1000 disks of 7 points an
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -51,6 +52,7 @@ RUNS = 2
 # penalty manager settles at (about this), so most of a short run searched only feasible routes.
 _START_EXCESS = 0.01
 _NEIGHBOURS = 50  # PyVRP's default granular neighbourhood size
+_MIN_RUN_S = 0.05  # the least time solve_top leaves PyVRP after making the model
 _EXACT = 1e-12  # relative: a length or budget this close to an integer count is that integer
 
 
@@ -363,17 +365,20 @@ def solve_top(
     (m), each sensor visited at most once in all, maximising the total prize.
 
     ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (one PyVRP
-    run) stops after ``iterations`` PyVRP iterations or ``time_limit_s``
-    seconds in all, whichever comes first; with the iteration count binding, the answer depends
+    run) stops after ``iterations`` PyVRP iterations or ``time_limit_s`` seconds in all (the
+    model's making included), whichever comes first; with the iteration count binding, the answer depends
     only on the inputs and ``seed``.
     """
+    t0 = time.perf_counter()
     pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m)
     _check_stop(time_limit_s, iterations)
     ones = np.ones(len(s), np.int64)
     model = Model(pts, w, s, e, b, ones)
     routes: list[list[int]] = [[] for _ in range(len(s))]
     if len(model.owner):
-        stop = {"time_limit_s": time_limit_s, "iterations": iterations, "seed": seed}
+        # the model's making counts against the time limit (on 7000 points, seconds)
+        left = max(time_limit_s - (time.perf_counter() - t0), _MIN_RUN_S)
+        stop = {"time_limit_s": left, "iterations": iterations, "seed": seed}
         found = model.search(b, ones, cover=False, **stop)
         if found is not None:
             routes = [r[0] if r else [] for r in found]
