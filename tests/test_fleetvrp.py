@@ -13,7 +13,7 @@ import pytest
 
 from benchmarks.fleet_top import load, reward
 from mavplan.errors import InputError
-from mavplan.planning.fleetvrp import disk_points, solve_top
+from mavplan.planning.fleetvrp import _NEIGHBOURS, _neighbours, disk_points, solve_top
 
 TOP = Path(__file__).resolve().parents[1] / "benchmarks" / "data" / "top"
 
@@ -157,3 +157,22 @@ def test_a_route_exactly_at_its_budget_is_within_it():
         groups, [1.0, 5.0], starts, ends, [10.0, 10.0], time_limit_s=5, iterations=200
     )
     assert sorted(i for r in routes for i, _ in r) == [0]
+
+
+def test_the_neighbourhood_is_each_points_nearest_outside_its_own_disk():
+    rng = np.random.default_rng(3)
+    groups = [disk_points(c, 40.0) for c in rng.uniform(0, 1000, size=(30, 2))]
+    xy = np.vstack(groups)
+    owner = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
+    near = _neighbours(xy, owner)
+    assert len(near) == len(xy)
+    for activity, found in near.items():
+        i = activity.idx
+        others = np.flatnonzero(owner != owner[i])
+        d = np.linalg.norm(xy[others] - xy[i], axis=1)
+        idx = [a.idx for a in found]
+        assert len(idx) == _NEIGHBOURS and all(a.is_client() for a in found)
+        assert owner[idx].tolist().count(owner[i]) == 0
+        got = np.linalg.norm(xy[idx] - xy[i], axis=1)
+        assert np.all(np.diff(got) >= 0), "nearest first"
+        assert np.isclose(got[-1], np.sort(d)[_NEIGHBOURS - 1]), "the nearest, none skipped"
