@@ -25,6 +25,8 @@ from benchmarks._results import load_average, table, write_section  # noqa: E402
 from mavplan import planning  # noqa: E402
 from mavplan import scenario as S  # noqa: E402
 
+SEARCH_TARGET_S = 30.0  # issue 19: the time to plan for search
+
 
 def vehicles_at_once(n: int, side_m: float, t_s: float, vehicles: int) -> S.Scenario:
     doc = S.random_scenario(n, side_m, seed=1, flight_time_s=t_s).to_dict()
@@ -77,6 +79,14 @@ def run(name: str, sc: S.Scenario) -> list[object]:
     ]
 
 
+def verdict(rows: list[list[object]]) -> str:
+    """One line: the search's time against issue 19's 30 s, case by case."""
+    slow = [f"{r[0]}: {r[-1]} s" for r in rows if float(str(r[-1])) > SEARCH_TARGET_S]
+    if not slow:
+        return f"Target: search <= {SEARCH_TARGET_S:g} s on every case: met."
+    return f"Target: search <= {SEARCH_TARGET_S:g} s: missed on " + "; ".join(slow) + "."
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the two small cases, not saved")
@@ -93,9 +103,11 @@ def main() -> None:
         "the better. One vehicle: "
         "the fleet's first vehicle alone. *Search* (`--method search`, its default 10 s): "
         "PyVRP's team orienteering over points of each disk, (P4) per route, the better of "
-        "that (*orienteering K*) and the greedy kept. s: the whole fleet plan, wall clock.\n\n"
+        "that (*orienteering K*) and the greedy kept, so its s holds the fleet greedy's again. "
+        "s: the whole fleet plan, wall clock, on a machine whose 2 cores other sessions share "
+        "(the load below).\n\n"
         + table(header, rows)
-        + f"\n\n{load_average(before)}."
+        + f"\n\n{load_average(before)}. {verdict(rows)}"
     )
     print(body)
     if not args.quick:
