@@ -366,8 +366,8 @@ def solve_top(
 
     ``groups[i]`` is an (m_i, 2) array of sensor i's candidate points (m). The search (one PyVRP
     run) stops after ``iterations`` PyVRP iterations or ``time_limit_s`` seconds in all (the
-    model's making included), whichever comes first; with the iteration count binding, the answer depends
-    only on the inputs and ``seed``.
+    model's making included), whichever comes first; with the iteration count binding, the
+    answer depends only on the inputs and ``seed``.
     """
     t0 = time.perf_counter()
     pts, w, s, e, b = _check(groups, prizes, starts, ends, budgets_m)
