@@ -85,9 +85,8 @@ def main() -> None:
         "sorties from the length of a walk entering every disk (*length*) or from far disks "
         "no sortie enters two of; the longest flight from the hardest disk to reach, a pair "
         "one vehicle must share, or the walk's length. Radii 200 m, margin 0, seed 0, at most "
-        "30 sorties allowed. s to plan: wall clock, model and bounds included, on a machine "
-        "shared with three other sessions planning and testing at the same time (the load "
-        "below), so the times are longer and less steady than on an idle machine.\n\n"
+        "30 sorties allowed. s to plan: wall clock, model and bounds included (the machine's load "
+        "below: times on a shared machine are longer and less steady).\n\n"
         + table(header, rows)
         + f"\n\n{load_average(before)}."
     )
