@@ -188,14 +188,11 @@ def closest_approach(t_s: np.ndarray, d_m: np.ndarray) -> tuple[float, float]:
 
 def _track(route: Plan) -> tuple[np.ndarray, np.ndarray]:
     """``route``'s path (m: its polyline, a curve sampled every degree) and the seconds from
-    departure to each of its points at V_max (in a wind, each leg as timed in it)."""
-    p = route.timing_points
-    if route.scenario.uav.cornering is not None:  # from rest to rest, slowing for its corners
-        return p, np.concatenate(([0.0], np.cumsum(route.leg_times_s)))
-    if not route.scenario.wind.calm:
-        return p, np.concatenate(
-            ([0.0], np.cumsum(route.scenario.leg_timer().times(np.diff(p, axis=0))))
-        )
+    departure to each of its points at V_max (in a wind, or slowing for a multirotor's corners,
+    each leg as ``Scenario.leg_times_s`` times it)."""
+    p, sc = route.timing_points, route.scenario
+    if sc.uav.cornering is not None or not sc.wind.calm:
+        return p, np.concatenate(([0.0], np.cumsum(sc.leg_times_s(p))))
     legs = np.hypot(*np.diff(p, axis=0).T)
     return p, np.concatenate(([0.0], np.cumsum(legs))) / route.scenario.uav.v_max_m_s
 
