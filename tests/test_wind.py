@@ -115,19 +115,26 @@ def test_a_flight_time_too_short_for_the_headwind_is_infeasible():
         from_dict(doc)
 
 
-@pytest.mark.parametrize("wind", [Wind(10, 45), Wind(15, 250)])
-def test_p4_in_wind_by_clarabel_agrees_with_the_cvxpy_reference(wind):
+def test_p4_in_wind_by_clarabel_agrees_with_the_cvxpy_reference():
+    # cvxpy compiles (P4) once per K and wind: the winds and the instances of each K take
+    # turns, so each solve reuses a problem compiled for other data
     rng = np.random.default_rng(3)
-    c, r = rng.uniform(-2000, 2000, (6, 2)), rng.uniform(50, 300, 6)
     s, e = np.array([-2000.0, -2000.0]), np.array([2000.0, 2000.0])
-    timer = LegTimer(50.0, 55.0, wind)
-    q_fast, cost_fast = solve_wind_p4(timer, s, e, c, r, "fast")
-    _q_ref, cost_ref = solve_wind_p4(timer, s, e, c, r, "cvxpy")
-    assert cost_fast == pytest.approx(cost_ref, rel=1e-6)
-    assert np.all(np.linalg.norm(q_fast - c, axis=1) <= r * (1 + 1e-9))
+    timers = [LegTimer(50.0, 55.0, Wind(10, 45)), LegTimer(50.0, 60.0, Wind(15, 250))]
+    timers.append(LegTimer(20.0, 21.0, Wind(12, 160)))  # the air bounds most legs
+    for k in (1, 3, 6, 9):
+        for _ in range(2):
+            c, r = rng.uniform(-2000, 2000, (k, 2)), rng.uniform(50, 300, k)
+            for timer in timers:
+                q_fast, cost_fast = solve_wind_p4(timer, s, e, c, r, "fast")
+                q_ref, cost_ref = solve_wind_p4(timer, s, e, c, r, "cvxpy")
+                assert cost_fast == pytest.approx(cost_ref, rel=1e-6)
+                for q in (q_fast, q_ref):
+                    assert np.all(np.linalg.norm(q - c, axis=1) <= r * (1 + 1e-9))
     # calm: V_max times the time is the length, and (P4) in wind is (P4)
-    _, calm = solve_wind_p4(LegTimer(50.0, 55.0), s, e, c, r, "fast")
-    assert calm == pytest.approx(solve_p4(s, e, c, r, "fast")[1], rel=1e-7)
+    for solver in ("fast", "cvxpy"):
+        _, calm = solve_wind_p4(LegTimer(50.0, 55.0), s, e, c, r, solver)
+        assert calm == pytest.approx(solve_p4(s, e, c, r, "fast")[1], rel=1e-7)
 
 
 def _windy(wind: Wind, **uav):

@@ -14,7 +14,9 @@ the cost recomputed from them, so the referee agrees.
 
 from __future__ import annotations
 
+import functools
 import threading
+from typing import Any
 
 import clarabel
 import numpy as np
@@ -29,28 +31,49 @@ def _scale(start: np.ndarray, end: np.ndarray, c: np.ndarray, r: np.ndarray) -> 
     return max(1.0, float(np.abs(np.vstack([c - start, end - start])).max()), float(r.max()))
 
 
-def _solve_cvxpy(timer: LegTimer, start, end, c, r) -> np.ndarray:
+@functools.lru_cache(maxsize=64)
+def build_wind_p4(k: int, timer: LegTimer) -> tuple[Any, dict[str, Any]]:
+    """The parametrised cvxpy problem (P4) in ``timer``'s wind for K disks, as the SOCP above,
+    and its parameters and variable: in units of the scale about the start (which is 0),
+    ``end`` (2,), ``centers`` (K, 2), ``radii`` (K,); the variable ``q`` (K, 2). It is DPP, so
+    cvxpy compiles it once per K and wind, as ``touring.build_p4`` in still air."""
     import cvxpy as cp
 
     ell, w, d = timer.cone
-    scale = _scale(start, end, c, r)
-    q = cp.Variable((len(c), 2))
-    path = cp.vstack([np.zeros((1, 2)), q, ((end - start) / scale).reshape(1, 2)])
+    end = cp.Parameter(2, name="end")
+    centers = cp.Parameter((k, 2), name="centers")
+    radii = cp.Parameter(k, nonneg=True, name="radii")
+    q, e = cp.Variable((k, 2), name="q"), cp.Variable(k + 1, name="e")
+    path = cp.vstack([np.zeros((1, 2)), q, cp.reshape(end, (1, 2), order="C")])
     legs = path[1:] - path[:-1]
-    air = (cp.norm(legs @ ell.T, 2, axis=1) - legs @ w) * (timer.v_max_m_s / d)
-    cost = cp.sum(cp.maximum(cp.norm(legs, 2, axis=1), air))
     problem = cp.Problem(
-        cp.Minimize(cost), [cp.norm(q - (c - start) / scale, 2, axis=1) <= r / scale]
+        cp.Minimize(cp.sum(e)),
+        [
+            cp.norm(legs, 2, axis=1) <= e,
+            cp.norm(legs @ ell.T, 2, axis=1) <= (d / timer.v_max_m_s) * e + legs @ w,
+            cp.norm(q - centers, 2, axis=1) <= radii,
+        ],
     )
+    return problem, {"end": end, "centers": centers, "radii": radii, "q": q}
+
+
+def _solve_cvxpy(timer: LegTimer, start, end, c, r) -> np.ndarray:
+    import cvxpy as cp
+
+    scale = _scale(start, end, c, r)
+    problem, v = build_wind_p4(len(c), timer)
+    v["end"].value = (end - start) / scale
+    v["centers"].value = (c - start) / scale
+    v["radii"].value = r / scale
     try:
         problem.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as exc:
         raise PlannerBugError(f"(P4) in wind with {len(c)} disks: Clarabel failed: {exc}") from None
-    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or q.value is None:
+    if problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or v["q"].value is None:
         raise PlannerBugError(
             f"(P4) in wind with {len(c)} disks: Clarabel returned {problem.status}"
         )
-    return start + q.value * scale
+    return start + v["q"].value * scale
 
 
 def _settings() -> clarabel.DefaultSettings:
