@@ -244,15 +244,20 @@ def section_k(layouts: int, workers: int) -> None:
 
 SPEED_NOTE = (
     "Issue 18's target, planning time in wind within 2x of still air for the same method, "
-    "holds for `greedy --solver fast`: 1.8-1.9x against a headwind, where it runs the fast "
+    "holds for `greedy --solver fast`: 1.9x against a headwind, where it runs the fast "
     "greedy twice (its still-air plan, and its plan for the shorter T' the wind leaves), "
-    "about 1.05x with the tailwind, where the still-air plan fits and is only reshaped "
+    "about 1.04x with the tailwind, where the still-air plan fits and is only reshaped "
     "(before this form, with Algorithm 1 priced in time and a 6-probe secant search, "
     "10-14x); the headwind cases are close to the limit, a third fast greedy run would "
-    "break it. It holds for the sweeps (about 1.1x) and for Algorithm 1 with Clarabel's (P4) "
-    "(0.8-1.7x: fewer sensors fit in a wind, so it runs fewer rounds), not for the cvxpy "
-    "reference (4-5x: each (P4) in a wind is a larger cone programme). Timed on a shared "
-    "machine (load average above): the ratios matter more than the seconds."
+    "break it. It holds for the sweeps (about 1.05x), for Algorithm 1 with Clarabel's (P4) "
+    "(0.8-1.1x: fewer sensors fit in a wind, so it runs fewer rounds) and for the cvxpy "
+    "reference (0.84-1.04x; 4-5x at commit 286b8ec, which built and compiled cvxpy's (P4) "
+    "anew for each of a plan's 200 or so (P4) in a wind, 80 % of its time, where it is "
+    "now compiled once per K and wind, as in still air). The table's runs follow a warm-up; "
+    "a plan in a fresh process also compiles (P4) once for each K it reaches, in still air "
+    "as in a wind (measured apart, n20 with --solver cvxpy: 0.62 s of CPU calm, 0.57-0.73 s "
+    "in the three winds). Timed on a shared machine (load average above): the ratios matter "
+    "more than the seconds."
 )
 """What section speed's table showed (its run of 2026-12-22)."""
 
