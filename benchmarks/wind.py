@@ -651,6 +651,14 @@ def first_leg_item(items, p: Plan) -> int:
     return wps[int(at_q0[0]) + 1] if len(at_q0) else wps[0]
 
 
+def planned_to_s(p: Plan, item) -> float:
+    """The plan's time (s) from q0 to where its path passes closest to the waypoint ``item``."""
+    pts = p.timing_points
+    at = p.scenario.frame().to_enu(np.array([item.lat_deg]), np.array([item.lon_deg]))
+    k = int(np.argmin(np.hypot(pts[:, 0] - at[0][0], pts[:, 1] - at[1][0])))
+    return p.scenario.leg_timer().path_time(pts[: k + 1])
+
+
 def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
     """The jet's flight judged up to its closest pass of qF (a plane flies past its end point;
     a plan of straight lines is judged arrived only within 3 m of it)."""
@@ -663,13 +671,14 @@ def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:
                             ("t_s", "lat_deg", "lon_deg", "rel_alt_m", "ground_speed_m_s",
                              "item")})  # fmt: skip
     r = report.analyse(cut, p)
-    first_leg = 1 + first_leg_item(formats.read(f.planned.out / "mission.plan").items, p)
+    items = formats.read(f.planned.out / "mission.plan").items
+    first_leg = 1 + first_leg_item(items, p)
     legs = slice(int(np.flatnonzero(cut.item >= first_leg)[0]), upto)
     ground = cut.ground_speed_m_s[legs]
     air = airspeeds_m_s(cut.t_s, xy[:upto], f.sitl_wind)[legs]
     doc = json.loads((f.planned.out / "plan.json").read_text())
     pred = doc["predicted_flight_s"]
-    pred_legs = pred - float(p.leg_times_s[0])  # the first waypoint's leg starts in the climb
+    pred_legs = pred - planned_to_s(p, items[first_leg - 1])  # its leg starts in the climb
     legs_s = float(cut.t_s[upto - 1] - cut.t_s[legs.start])
     t, v = p.scenario.uav.flight_time_s, p.scenario.uav.v_max_m_s
     met = (
@@ -797,7 +806,8 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
             "mission's heading. *flight* is the report's: from the pass of q0 (within 50 m; "
             "*take-off*, from the roll to there, apart), or from the roll when the track never "
             "passed that close, to the closest pass of qF; the *legs* run from the first "
-            "waypoint after q0 to there, against the plan's prediction; airspeed is |ground "
+            "waypoint after q0 to there, against the plan's prediction for the same stretch (its "
+            "time from the point of its path nearest that waypoint); airspeed is |ground "
             "velocity − SITL's wind| from the track. "
             "Targets: no planned disk missed, legs within T and within 5 % of the prediction, "
             f"ground speed on the legs ≤ 1.05 V_max, airspeed within [{JET_AIRSPEED_MIN_M_S:g}, "
@@ -808,6 +818,42 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
         ]
     )
     print(f"wrote {write_section('wind_jet', body)}")
+
+
+PLANE_NOTE = (
+    "With 28 m/s of airspeed the plane holds 20 m/s over the ground in 8 m/s from any "
+    "direction, so the plan is the still-air one in every wind, its legs flown at 12-28 m/s "
+    "through the air. Every planned disk was entered, the legs kept T and the prediction "
+    "(+1.5 to +3.2 %), but the plane touched 1.13-1.19 V_max over the ground: from 45°, 135° and "
+    "315° 5-10 s after an airspeed item stepped down (22.6-23.0 m/s), from 225° 1.1 s after one "
+    "stepped up on the chord of a turn (23.7 m/s). Until commit "
+    "286b8ec this table read the legs 5.4-7.0 % faster than predicted: the prediction for them "
+    "took off only the plan's first segment, a 0.1 m sliver of turn at q0, where they start at "
+    "the mission's first waypoint after q0, 399 m (20 s) on for this plan; the jet's rows "
+    "carried the same error, 2.0-2.7 % (8-11 s). What the real plane does at a step down (its "
+    "dataflash log, "
+    "from 225°, AIRSPEED_CRUISE 19 and AIRSPEED_MAX 27 of equivalent airspeed as uploaded): "
+    "TECS brings its airspeed demand down at 1.0-1.3 m/s² above cruise and 0.9 below it (AP_TECS "
+    "`_update_speed_demand`: 0.9·g·TECS_SINK_MIN / cruise, 2 m/s here, rising towards 0.9·g·"
+    "TECS_SINK_MAX / AIRSPEED_MAX; plane-jet's SINK_MIN 10 makes its 1.8), and its airspeed "
+    "follows some 2 s behind at about 0.7 m/s²: told 26, then 17.6, then 13.5 m/s on the chords "
+    "of a turn downwind it took 16 s to get there and ran at up to 22.2 m/s over the ground "
+    "(1.11 V_max), where the mission's 4 s lead asks for it. Its top, 23.8 m/s (1.19), was a "
+    "chord's: a leg's airspeed item is in force from the waypoint before it, where the plane "
+    "starts turning onto it, so on a 65 m chord across the wind planned at 16 m/s it flew that "
+    "while still heading downwind; past a speed-up TECS also overshoots by about 0.9 m/s for 8 "
+    "s (20.0 for 19.2 on a straight leg: 21.0 over the ground). Tried on the flight from 225° "
+    "(not kept): each slowdown set 2 s + drop / 0.7 m/s² ahead, over as many legs as it needs, "
+    "and each turn flown at the least airspeed of its heading sweep: top 1.087 V_max, legs "
+    "+11.8 %; the same at 1.0 m/s² and 1 s: 1.127, +7.2 %; the turns alone with the 4 s lead: "
+    "1.130, +6.6 %; against 1.188 and +3.4 % as it is. An airframe that sheds 14 m/s in 20 s "
+    "cannot keep both a cap set leg by leg and a prediction that changes its airspeed at once. "
+    "Not met: the speed cap's 5 %; next, a plan and a prediction timed with the airframe's "
+    "deceleration (its TECS_SINK_MIN, read by `fly`), so that the early slowdowns are in the "
+    "time the plan is made to fit."
+)
+"""What section plane's table showed (its run of 2026-12-22): the dataflash numbers from the
+flight from 225° at commit 286b8ec; the tried schedules flown that day from a patch."""
 
 
 def section_plane(directions: list[float], keep: Path | None, timeout_s: float) -> None:
@@ -831,19 +877,7 @@ def section_plane(directions: list[float], keep: Path | None, timeout_s: float) 
             f"{PLANE_AIRSPEED_M_S[1]:g}].",
             "Plans: " + "; ".join(notes) + ".",
             table(JET_HEADER, rows),
-            "With 28 m/s of airspeed the plane holds 20 m/s over the ground in 8 m/s from any "
-            "direction, so the plan is the still-air one in every wind, its legs flown at "
-            "12-28 m/s through the air. Every planned disk was entered and the legs kept T, but "
-            "the plane flew them 5-7 % faster than predicted and touched 1.13-1.19 V_max over "
-            "the ground (34-136 s past q0, not in the take-off: 8 m/s is more than a tenth of "
-            "its V_max, so it now takes off into the wind and turns onto q0, 55-63 s at up to "
-            "22.2 m/s; at e01ede9, stood along the start heading, 1.13-1.16): where its "
-            "airspeed items step down for a downwind stretch (to 14 m/s "
-            "and less) it runs 2-3 m/s over the plan's ground speed for some seconds, and it "
-            "cuts the short chords of its turns. Not met: the prediction's 5 % and the speed "
-            "cap's 5 %; next, the lead and the size of a step for an airframe this light (the "
-            "jet's 4 s lead is tuned on the jet), or airspeed items that ask less than the plan "
-            "by the overshoot the airframe shows.",
+            PLANE_NOTE,
         ]
     )
     print(f"wrote {write_section('wind_plane', body)}")
