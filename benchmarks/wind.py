@@ -652,10 +652,12 @@ def first_leg_item(items, p: Plan) -> int:
 
 
 def planned_to_s(p: Plan, item) -> float:
-    """The plan's time (s) from q0 to where its path passes closest to the waypoint ``item``."""
+    """The plan's time (s) from q0 to where its path first passes within 5 m of its closest to
+    the waypoint ``item`` (a mission point of the path: on it, give or take a chord's cut)."""
     pts = p.timing_points
     at = p.scenario.frame().to_enu(np.array([item.lat_deg]), np.array([item.lon_deg]))
-    k = int(np.argmin(np.hypot(pts[:, 0] - at[0][0], pts[:, 1] - at[1][0])))
+    d = np.hypot(pts[:, 0] - at[0][0], pts[:, 1] - at[1][0])
+    k = int(np.flatnonzero(d <= d.min() + 5.0)[0])
     return p.scenario.leg_timer().path_time(pts[: k + 1])
 
 
@@ -824,7 +826,7 @@ PLANE_NOTE = (
     "With 28 m/s of airspeed the plane holds 20 m/s over the ground in 8 m/s from any "
     "direction, so the plan is the still-air one in every wind, its legs flown at 12-28 m/s "
     "through the air. Every planned disk was entered, the legs kept T and the prediction "
-    "(+1.5 to +3.2 %), but the plane touched 1.13-1.19 V_max over the ground: from 45°, 135° and "
+    "(+1.4 to +3.2 %), but the plane touched 1.13-1.19 V_max over the ground: from 45°, 135° and "
     "315° 5-10 s after an airspeed item stepped down (22.6-23.0 m/s), from 225° 1.1 s after one "
     "stepped up on the chord of a turn (23.7 m/s). Until commit "
     "286b8ec this table read the legs 5.4-7.0 % faster than predicted: the prediction for them "
