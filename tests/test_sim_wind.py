@@ -42,6 +42,8 @@ class Setup:
     alt_m: float
     leg_m: float
     gust_m_s: float = 0.0
+    step_m_s: float = 0.0
+    """A plane: after the legs, a DO_CHANGE_SPEED down to this airspeed and back (0: none)."""
 
     @property
     def plane(self) -> bool:
@@ -51,13 +53,18 @@ class Setup:
 COPTER = Setup("arducopter", Wind(5.0, 45.0), 8.0, 30.0, 500.0)
 """At 30 m SITL's wind is 5·sqrt(30/60) = 3.5 m/s: the quad reaches 8 m/s downwind and across,
 not upwind."""
-PLANE = Setup("arduplane", Wind(8.0, 45.0), 22.0, 100.0, 1500.0)
+PLANE = Setup("arduplane", Wind(8.0, 45.0), 22.0, 100.0, 1500.0, step_m_s=14.0)
 GUSTY_COPTER = dataclasses.replace(COPTER, gust_m_s=3.0)
-GUSTY_PLANE = dataclasses.replace(PLANE, gust_m_s=3.0)
+GUSTY_PLANE = dataclasses.replace(PLANE, gust_m_s=3.0, step_m_s=0.0)
 """SIM_WIND_TURB 3 m/s on the same flights."""
 QUAD_LIMIT_M_S = 10.3
 """ArduCopter SITL quad's top airspeed (measured: 6.76 m/s upwind at 30 m, 5.31 at 70 m, in
 5 m/s)."""
+
+
+STEP_DOWN_S = 20.0
+STEP_UP_S = 14.0
+"""Simulated seconds flown after the step down and after the step up."""
 
 
 @dataclass
@@ -65,6 +72,8 @@ class Flight:
     rec: wp.Record
     legs: dict[str, tuple[float, float]]
     t_armed: float
+    steps: tuple[float, float] = (0.0, 0.0)
+    """When the step down and the step up were commanded (simulated s)."""
 
 
 @contextlib.contextmanager
@@ -124,7 +133,25 @@ def fly(side: str, s: Setup) -> Flight:
         for name, course in (("down", frm + 180.0), ("up", frm), ("across", frm + 90.0)):
             arrive = 200.0 if s.plane else 30.0  # a plane circles the point
             legs[name] = wp.fly_leg(p, course % 360.0, s.leg_m, s.alt_m, 400.0, arrive)
-        return Flight(p.rec, legs, t_armed)
+        flight = Flight(p.rec, legs, t_armed)
+        if s.step_m_s:
+            flight.steps = _step_down_and_up(p, s, frm + 90.0)
+        return flight
+
+
+def _step_down_and_up(p: wp.Probe, s: Setup, course_deg: float) -> tuple[float, float]:
+    """On across the wind, DO_CHANGE_SPEED to ``s.step_m_s`` for STEP_DOWN_S and back to
+    ``s.speed_m_s`` for STEP_UP_S: when each was commanded."""
+    x, y = p.position()
+    c = math.radians(course_deg)
+    assert p.reposition(x + 3000.0 * math.sin(c), y + 3000.0 * math.cos(c), s.alt_m) in (0, None)
+    marks = []
+    for speed, hold_s in ((s.step_m_s, STEP_DOWN_S), (s.speed_m_s, STEP_UP_S)):
+        marks.append(p.t)
+        assert p.command(wp.MAV_CMD_DO_CHANGE_SPEED, 0, speed, -1) == 0
+        t_end = p.t + hold_s
+        p.wait(lambda t_end=t_end: p.t > t_end, 60.0, "speed step")
+    return marks[0], marks[1]
 
 
 SIDES = ["builtin", pytest.param("sitl", marks=pytest.mark.sitl)]
@@ -209,6 +236,31 @@ def test_plane_ground_speed_is_its_airspeed_plus_or_minus_the_wind(plane):
     # 9.4 m/s downwind and under it by 6.5 upwind (real)
     assert np.max(flying[:, 2] - flying[:, 1]) > wind - 2.0
     assert np.min(flying[:, 2] - flying[:, 1]) < -(wind - 2.0)
+
+
+def _mean_rate_to_within(f: Flight, t0: float, start: float, target: float) -> float:
+    """Mean rate (m/s²) from ``start`` to within 0.5 m/s of ``target`` of the VFR_HUD airspeed
+    after ``t0``."""
+    hud = f.rec.between(f.rec.hud, t0, t0 + STEP_DOWN_S)
+    near = np.abs(hud[:, 1] - target) <= 0.5
+    assert near.any(), f"never within 0.5 m/s of {target}"
+    return (abs(start - target) - 0.5) / (hud[np.argmax(near), 0] - t0)
+
+
+def test_plane_changes_its_airspeed_at_tecs_rate_limited_demand(plane):
+    """ArduPlane's TECS (AP_TECS::_update_speed_demand) moves its airspeed demand down at
+    0.9·g·TECS_SINK_MIN / cruise, 0.78 m/s² here (2 m/s, 22 m/s of equivalent airspeed, 22.7 of
+    true), up at 0.5·g·TECS_CLMB_MAX / airspeed, 1.3-1.5 m/s²; the airspeed trails it. Real,
+    DO_CHANGE_SPEED 22 to 14 m/s and back in still air and across 8 m/s of wind: 0.50-0.51 m/s²
+    down to within 0.5 m/s of 14, 0.83 up to within 0.5 of 22 (the built-in: 0.60, 0.88; it
+    changed its airspeed at 2 m/s² both ways before it knew TECS)."""
+    down, up = plane.steps
+    assert _mean_rate_to_within(plane, down, PLANE.speed_m_s, PLANE.step_m_s) == pytest.approx(
+        0.55, abs=0.1
+    )
+    assert _mean_rate_to_within(plane, up, PLANE.step_m_s, PLANE.speed_m_s) == pytest.approx(
+        0.85, abs=0.15
+    )
 
 
 def _settled_wind_estimate(f: Flight) -> None:

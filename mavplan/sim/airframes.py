@@ -167,6 +167,7 @@ class FixedWingPilot(Pilot):
         rolling = s.on_ground and s.airspeed < lim.min_m_s
         climb = 0.0 if rolling else s.airspeed * math.tan(t.pitch_rad)
         accel = lim.accel_m_s2 + 1.0
+        s.speed_demand = s.airspeed  # TECS starts its demand where the take-off leaves it
         if self.fc.f.autopilot == "ardupilot":
             err = (t.course - s.course + math.pi) % (2 * math.pi) - math.pi
             turn = math.copysign(math.inf, err)
@@ -188,7 +189,8 @@ class FixedWingPilot(Pilot):
         vz = dyn.vertical_speed(s.z, tz, lim.climb_m_s, lim.sink_m_s)
         cruise = self._goto_speed()
         accel = dyn.l1_lateral_accel(s, t.prev, (tx, ty), *self.fc.f.guidance(self.fc.p))
-        dyn.step_fixedwing_lateral(s, accel, cruise, vz, lim.accel_m_s2, self.bank_limit, dt)
+        speed, rate = self._airspeed(cruise, lim, dt)
+        dyn.step_fixedwing_lateral(s, accel, speed, vz, rate, self.bank_limit, dt)
         return self._goto_done(t)
 
     def fly_hold(self, t: Task, lim: Limits, dt: float) -> bool:
@@ -218,9 +220,21 @@ class FixedWingPilot(Pilot):
                 vz = -min(lim.sink_m_s, max(lim.land_m_s, glide))
             else:
                 vz = 0.0
-        speed = 0.5 * (lim.min_m_s + lim.cruise_m_s)
-        dyn.step_fixedwing_lateral(s, accel, speed, vz, lim.accel_m_s2, self.bank_limit, dt)
+        speed, rate = self._airspeed(0.5 * (lim.min_m_s + lim.cruise_m_s), lim, dt)
+        dyn.step_fixedwing_lateral(s, accel, speed, vz, rate, self.bank_limit, dt)
         return False
 
     def _step(self, course: float, speed: float, vz: float, lim: Limits, dt: float) -> None:
-        dyn.step_fixedwing(self.fc.s, course, speed, vz, lim.accel_m_s2, self.bank_limit, dt)
+        speed, rate = self._airspeed(speed, lim, dt)
+        dyn.step_fixedwing(self.fc.s, course, speed, vz, rate, self.bank_limit, dt)
+
+    def _airspeed(self, target: float, lim: Limits, dt: float) -> tuple[float, float]:
+        """The airspeed (true m/s) to fly towards ``target`` this step and the rate (m/s²) to
+        get there: ArduPlane's TECS demand (``dynamics.tecs_speed_demand``), which its airspeed
+        follows with a lag of ``dynamics.TECS_AIRSPEED_LAG_S``; PX4's flavour ``target`` at
+        the airframe's acceleration limit."""
+        s = self.fc.s
+        if not lim.sink_min_m_s:
+            return target, lim.accel_m_s2
+        s.speed_demand = dyn.tecs_speed_demand(s.speed_demand, target, s.airspeed, lim, dt)
+        return s.speed_demand, abs(s.speed_demand - s.airspeed) / dyn.TECS_AIRSPEED_LAG_S

@@ -123,6 +123,9 @@ class Limits:
     corner_scale: float = 1.0
     """Multirotor: the radius of its corner speeds (``mavplan.cornering``) over a waypoint's
     acceptance radius."""
+    sink_min_m_s: float = 0.0
+    """ArduPlane: TECS_SINK_MIN, its sink rate gliding at cruise (m/s); 0: no TECS, the
+    airspeed changes at ``accel_m_s2`` (``dynamics.tecs_speed_demand``)."""
 
 
 @dataclass(frozen=True)
@@ -253,9 +256,11 @@ class Flavour:
         if self.autopilot == "px4":
             names = ("FW_AIRSPD_TRIM", "FW_AIRSPD_MIN", "FW_AIRSPD_MAX", "FW_R_LIM")
             climb, sink, loiter = "FW_T_CLMB_MAX", "FW_T_SINK_MAX", "NAV_LOITER_RAD"
+            sink_min = 0.0
         else:
             names = ("AIRSPEED_CRUISE", "AIRSPEED_MIN", "AIRSPEED_MAX", "ROLL_LIMIT_DEG")
             climb, sink, loiter = "TECS_CLMB_MAX", "TECS_SINK_MAX", "WP_LOITER_RAD"
+            sink_min = p.get("TECS_SINK_MIN")
         trim, vmin, vmax = (tas_per_eas * p.get(n) for n in names[:3])
         roll = p.get(names[3])
         cruise = min(max(trim, vmin), vmax)
@@ -271,6 +276,7 @@ class Flavour:
             takeoff_m_s=p.get(climb),
             turn_radius_m=cruise**2 / (GRAVITY_M_S2 * math.tan(math.radians(roll))),
             loiter_radius_m=p.get(loiter),
+            sink_min_m_s=sink_min,
         )
 
     def change_speed(

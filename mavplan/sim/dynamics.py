@@ -15,13 +15,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mavplan.sim.autopilots import GRAVITY_M_S2, l1_distance_m
+from mavplan.sim.autopilots import GRAVITY_M_S2, Limits, l1_distance_m
 
 VERTICAL_ACCEL_M_S2 = 3.0
 BRAKE_FRACTION = 0.8
 """Braking profiles plan with this share of the acceleration limit, leaving room to correct."""
 SETTLE_GAIN_1_S = 1.0
 """Proportional gain near a stop target, so that the final approach converges smoothly."""
+TECS_AIRSPEED_LAG_S = 1.7
+"""ArduPlane's airspeed follows its TECS demand (``tecs_speed_demand``) as a first-order lag of
+this time constant: real ArduPlane 4.7 SITL's ``plane`` (dataflash TECS sp against spdem, a
+DO_CHANGE_SPEED from 22 to 14 m/s and back in still air) trailed its demand by 1.3-1.4 m/s
+while it came down at 0.78 m/s², by 2.0-2.2 m/s while it went up at 1.3-1.5, and was within
+0.1 m/s of it 6-7 s after the demand stopped (it also overshot a speed-up by 1 m/s for some
+10 s, which this lag leaves out)."""
 
 
 @dataclass
@@ -45,6 +52,8 @@ class State:
     path_accel: float = 0.0
     """A multirotor's speed (m/s) and acceleration (m/s²) along its mission leg, when its
     path's speed changes are jerk-limited (``path_step``)."""
+    speed_demand: float = 0.0
+    """ArduPlane's rate-limited airspeed demand (TECS ``_TAS_dem_adj``, true m/s)."""
 
     @property
     def ground_speed(self) -> float:
@@ -113,6 +122,27 @@ def path_step(s: State, target: float, accel: float, jerk: float, dt: float) -> 
     else:
         s.path_speed = max(0.0, s.path_speed + step)
     return s.path_speed
+
+
+def tecs_speed_demand(
+    demand: float, target: float, airspeed: float, lim: Limits, dt: float
+) -> float:
+    """ArduPlane's airspeed demand ``demand`` (true m/s) moved ``dt`` towards ``target`` the way
+    AP_TECS::_update_speed_demand (4.6+) limits its rate at true ``airspeed``: up at half the
+    climb's energy rate, 0.5·g·TECS_CLMB_MAX / airspeed; down at 0.9 of the glide's,
+    0.9·g·TECS_SINK_MIN / cruise up to the cruise airspeed, 0.9·g·TECS_SINK_MAX / AIRSPEED_MAX
+    from the maximum up, linear between (its ``linear_interpolate``: at or below the maximum
+    the latter when the two are equal)."""
+    up = 0.5 * GRAVITY_M_S2 * lim.climb_m_s / max(airspeed, 3.0)
+    at_cruise = 0.9 * GRAVITY_M_S2 * lim.sink_min_m_s / lim.cruise_m_s
+    at_max = 0.9 * GRAVITY_M_S2 * lim.sink_m_s / lim.max_m_s
+    lo, hi = lim.cruise_m_s, lim.max_m_s
+    if lo >= hi:
+        down = at_max if airspeed <= hi else at_cruise
+    else:
+        share = min(max((airspeed - lo) / (hi - lo), 0.0), 1.0)
+        down = at_cruise + share * (at_max - at_cruise)
+    return min(max(target, demand - down * dt), demand + up * dt)
 
 
 def _approach(value: float, target: float, step: float) -> float:

@@ -91,6 +91,7 @@ ARDUPLANE_PARAMS = (
     ParamSpec("ROLL_LIMIT_DEG", 65.0, min=0.0, max=90.0),
     ParamSpec("TECS_CLMB_MAX", 5.0, min=0.1, max=20.0),
     ParamSpec("TECS_SINK_MAX", 5.0, min=0.0, max=20.0),
+    ParamSpec("TECS_SINK_MIN", 2.0, min=0.1, max=10.0),
     # ArduPlane's own L1 tuning (AP_L1_Control's defaults; plane.parm sets 15 s, plane-jet 17 s)
     ParamSpec("NAVL1_PERIOD", 17.0, min=1.0, max=60.0),
     ParamSpec("NAVL1_DAMPING", 0.75, min=0.6, max=1.0),
