@@ -18,12 +18,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from mavplan.sim.link import free_udp_port
+from mavplan.sim.param_tables import ARDUPLANE_JET_TECS, ARDUPLANE_PARAMS
 from mavplan.sim.vehicle import SimVehicle
 
 if TYPE_CHECKING:
     from mavplan.mission import Mission
     from mavplan.planning.result import Plan
     from mavplan.wind import Wind
+
+
+ARDUPLANE_PLANE_AIRSPEED_MAX_M_S = next(
+    p.default for p in ARDUPLANE_PARAMS if p.name == "AIRSPEED_MAX"
+)
 
 
 @dataclass(frozen=True)
@@ -65,6 +71,16 @@ class BuiltinFlight:
         return float(np.hypot(self.track[keep, 4], self.track[keep, 5]).max())
 
 
+def airframe_params(plan: Plan, m: Mission) -> dict[str, float]:
+    """The airframe's own parameters: an ArduPlane flown faster than the ``plane`` model's
+    AIRSPEED_MAX (its table's default) gets plane-jet's TECS limits, as the real flights pick
+    SITL's plane-jet model for those speeds (tests/sitl.py)."""
+    fast = plan.scenario.uav.airspeed_max_m_s > ARDUPLANE_PLANE_AIRSPEED_MAX_M_S
+    if m.profile.firmware == "ardupilot" and m.profile.vehicle == "fixedwing" and fast:
+        return dict(ARDUPLANE_JET_TECS)
+    return {}
+
+
 def fly_builtin(
     plan: Plan,
     m: Mission,
@@ -89,7 +105,7 @@ def fly_builtin(
         speedup=speedup,
         home=(m.home_lat_deg, m.home_lon_deg, m.home_alt_m),
         heading_deg=m.start_heading_deg or 0.0,
-        params=params,
+        params={**airframe_params(plan, m), **(params or {})},
         wind=wind,
     ).start()
     watchdog = threading.Timer(timeout_s, sim.stop)

@@ -17,8 +17,9 @@ import pytest
 from test_flight import entered_ids
 
 from mavplan import geometry, mission, planning
-from mavplan.harness import BuiltinFlight, fly_builtin
+from mavplan.harness import BuiltinFlight, airframe_params, fly_builtin
 from mavplan.scenario import DEFAULT_BANK_DEG, load, turn_radius_for_bank
+from mavplan.sim.param_tables import ARDUPLANE_JET_TECS
 from mavplan.vehicle.speed import fit_to_vehicle, top_speed_m_s
 
 SPEEDUP = 25.0
@@ -117,3 +118,12 @@ def test_mission_points_keep_every_chord_within_the_deviation_of_the_curve(devia
         k = int(np.argmin(np.hypot(*(pts - p).T)))
         assert labels[k] == sid and np.hypot(*(pts[k] - p)) < mission.MIN_SPACING_M
     assert (pts[0] == plan.scenario.start).all() and (pts[-1] == plan.scenario.end).all()
+
+
+def test_the_builtin_arduplane_flies_the_jets_speeds_with_plane_jets_tecs():
+    """At 50 m/s the built-in ArduPlane takes plane-jet.parm's TECS limits (its demand comes
+    down at 0.9·g·10/V, not the plane's 0.9·g·2/V = 0.35 m/s²); PX4's flavour has no TECS."""
+    polyline, _ = plans()
+    for firmware, params in (("ardupilot", ARDUPLANE_JET_TECS), ("px4", {})):
+        m = mission.build(polyline, mission.VehicleProfile(firmware, "fixedwing", "loiter"))
+        assert airframe_params(polyline, m) == params

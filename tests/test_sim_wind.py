@@ -23,6 +23,9 @@ import sitl
 from mavplan.sim import SimVehicle, free_udp_port
 from mavplan.sim import dynamics as dyn
 from mavplan.sim.air import GUST_CARRIED, Air
+from mavplan.sim.autopilots import flavour
+from mavplan.sim.param_tables import ARDUPLANE_JET_TECS
+from mavplan.sim.params import ParamStore
 from mavplan.wind import Wind
 
 HOME = (-35.363262, 149.165237, 584.0)
@@ -467,6 +470,31 @@ def test_a_multirotor_reaches_what_its_airspeed_allows_along_the_command():
     assert dyn.reachable(3.0, 4.0, wind, math.inf) == (3.0, 4.0)  # still air: as commanded
     gale = tuple(Wind(12.0, 0.0).velocity_m_s)  # stronger than its 10.3 m/s: it drifts south
     assert dyn.reachable(0.0, 0.0, gale, 10.3) == pytest.approx((0.0, -1.7))
+
+
+def _arduplane_limits(tas_per_eas: float, **params: float):
+    f = flavour("ardupilot", "fixedwing")
+    p = ParamStore(f.params, f.param_encoding)
+    for name, value in params.items():
+        p.set(name, value)
+    return f.limits(p, tas_per_eas)
+
+
+def test_tecs_limits_the_rate_of_the_airspeed_demand_as_the_real_plane_logged_it():
+    """Real plane SITL's dataflash TECS (DO_CHANGE_SPEED 22 to 14 m/s and back, EAS2TAS
+    1.0336): its demand came down at 0.78 m/s² from 22.74 m/s of true airspeed all the way
+    (below cruise: TECS_SINK_MIN 2's), went up at 1.55 m/s² from 15.85 (TECS_CLMB_MAX 5 over
+    the airspeed). With plane-jet's TECS at 50 m/s it comes down at 1.77 m/s² below cruise,
+    1.41 at AIRSPEED_MAX (the real jet's demand: 1.5 m/s² over a windy flight)."""
+    lim = _arduplane_limits(1.0336)
+    down = [dyn.tecs_speed_demand(22.74, 14.47, v, lim, 1.0) for v in (22.74, 18.0, 14.5)]
+    assert down == pytest.approx([22.74 - 0.78] * 3, abs=0.01)
+    assert dyn.tecs_speed_demand(15.0, 22.74, 15.85, lim, 1.0) == pytest.approx(16.55, abs=0.01)
+    jet = _arduplane_limits(1.04, AIRSPEED_CRUISE=48.0, AIRSPEED_MAX=51.0, **ARDUPLANE_JET_TECS)
+    assert 52.0 - dyn.tecs_speed_demand(52.0, 40.0, 45.0, jet, 1.0) == pytest.approx(1.77, abs=0.02)
+    assert 52.0 - dyn.tecs_speed_demand(52.0, 40.0, 53.04, jet, 1.0) == pytest.approx(
+        1.42, abs=0.02
+    )
 
 
 def test_the_air_is_steady_above_60_m_weaker_below_and_its_gusts_seeded():

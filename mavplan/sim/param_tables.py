@@ -104,3 +104,8 @@ ARDUPLANE_PARAMS = (
     _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
     *_AP_STREAMS,
 )
+ARDUPLANE_JET_TECS = {"TECS_CLMB_MAX": 15.0, "TECS_SINK_MAX": 8.5, "TECS_SINK_MIN": 10.0}
+"""The TECS limits SITL's ``plane-jet`` model flies with (its default_params/plane-jet.parm), for
+a built-in ArduPlane flown faster than the ``plane`` airframe's AIRSPEED_MAX: with the plane's
+TECS_SINK_MIN 2 a 50 m/s one would slow down at 0.9·g·2/50 = 0.35 m/s² below cruise and speed
+up at 0.5·g·5/50 = 0.49 (the real jet's demand comes down at 1.5)."""
