@@ -220,6 +220,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from mavplan import formats
+    from mavplan.harness import airframe_params
     from mavplan.sim import SimVehicle, free_udp_port
 
     out = Path(args.output)
@@ -238,6 +239,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         speedup=args.speedup,
         home=(flown.home_lat_deg, flown.home_lon_deg, flown.home_alt_m),
         heading_deg=flown.start_heading_deg or 0.0,
+        params=airframe_params(plan, flown),
     ):
         print(f"vehicle    built-in {args.firmware} {args.vehicle}, speedup {args.speedup:g}")
         return _fly_and_report(
