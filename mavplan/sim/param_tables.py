@@ -91,6 +91,7 @@ ARDUPLANE_PARAMS = (
     ParamSpec("ROLL_LIMIT_DEG", 65.0, min=0.0, max=90.0),
     ParamSpec("TECS_CLMB_MAX", 5.0, min=0.1, max=20.0),
     ParamSpec("TECS_SINK_MAX", 5.0, min=0.0, max=20.0),
+    ParamSpec("TECS_SINK_MIN", 2.0, min=0.1, max=10.0),
     # ArduPlane's own L1 tuning (AP_L1_Control's defaults; plane.parm sets 15 s, plane-jet 17 s)
     ParamSpec("NAVL1_PERIOD", 17.0, min=1.0, max=60.0),
     ParamSpec("NAVL1_DAMPING", 0.75, min=0.6, max=1.0),
@@ -103,3 +104,8 @@ ARDUPLANE_PARAMS = (
     _int("MAV_SYSID", 1, 1, 255, MAV_PARAM_TYPE_INT16),
     *_AP_STREAMS,
 )
+ARDUPLANE_JET_TECS = {"TECS_CLMB_MAX": 15.0, "TECS_SINK_MAX": 8.5, "TECS_SINK_MIN": 10.0}
+"""The TECS limits SITL's ``plane-jet`` model flies with (its default_params/plane-jet.parm), for
+a built-in ArduPlane flown faster than the ``plane`` airframe's AIRSPEED_MAX: with the plane's
+TECS_SINK_MIN 2 a 50 m/s one would slow down at 0.9·g·2/50 = 0.35 m/s² below cruise and speed
+up at 0.5·g·5/50 = 0.49 (the real jet's demand comes down at 1.5)."""
