@@ -27,6 +27,7 @@ EPS_REL = 1e-10  # moves saving less than this (relative to the length) are not 
 P4_TOL = 1e-9  # the final path is the (P4) optimum of its order to this, relative, certified
 PRICED = 8  # candidates of least cheapest insertion priced with re-optimisation each round
 MAX_REPAIR = 50  # rounds of 2-opt / Or-opt / descent after one insertion
+COLUMNS = 32  # columns the table starts with (one per segment), doubled when the path needs more
 
 
 class PricedPath:
@@ -34,7 +35,9 @@ class PricedPath:
 
     The path: points ``p[:npts]`` (start, waypoints, end) and ``seq[:npts]`` (sensor of each
     waypoint, −1 at the two ends); segment j joins points j and j + 1 and owns column
-    ``slot[j]`` of the candidate × segment table of added lengths."""
+    ``slot[j]`` of the candidate × segment table of added lengths. The table has a column per
+    segment up to the most the path has had (``_room``), not one per possible segment: the
+    copies a rescue makes copy what is in use."""
 
     def __init__(self, scenario: Scenario) -> None:
         self.c = np.ascontiguousarray(scenario.centers, float).reshape(-1, 2)
@@ -45,10 +48,11 @@ class PricedPath:
         self.seq = np.full(n + 2, -1, np.int64)
         self.npts = 2
         self.slot = np.zeros(n + 1, np.int64)
-        self.free = np.arange(n + 1, dtype=np.int64)[::-1].copy()
-        self.nfree = n + 1
-        self.table = np.full((n, n + 1), np.inf)
-        self.exact = np.zeros((n, n + 1), np.bool_)
+        cols = min(COLUMNS, n + 1)
+        self.free = np.arange(cols, dtype=np.int64)[::-1].copy()
+        self.nfree = cols
+        self.table = np.full((n, cols), np.inf)
+        self.exact = np.zeros((n, cols), np.bool_)
         self.best = np.full(n, np.inf)
         self.arg = np.full(n, -1, np.int64)
         self.inside = np.zeros(n, np.bool_)
@@ -87,8 +91,24 @@ class PricedPath:
             and np.array_equal(self.seq[:npts], seq)
         )
 
+    def _room(self, segments: int) -> None:
+        """At least ``segments`` columns in the table: the new ones taken from the free stack
+        after every free old one, so each segment gets the column it would in a full table."""
+        cols = self.table.shape[1]
+        if segments <= cols:
+            return
+        more = min(max(2 * cols, segments), self.n + 1) - cols
+        self.table = np.hstack([self.table, np.full((self.n, more), np.inf)])
+        self.exact = np.hstack([self.exact, np.zeros((self.n, more), np.bool_)])
+        new = np.arange(cols + more - 1, cols - 1, -1, dtype=np.int64)
+        self.free = np.concatenate(
+            [new, self.free[: self.nfree], np.zeros(cols - self.nfree, np.int64)]
+        )
+        self.nfree += more
+
     def _refresh(self, oldp, oldseq, oldnpts, oldslot) -> None:
         self.certified = False
+        self._room(self.npts - 1)
         todo = np.flatnonzero(~self.inside)
         self.nfree = refresh(
             self.p, self.seq, self.npts, oldp, oldseq, oldnpts, oldslot, self.slot, self.free,

@@ -201,19 +201,41 @@ def refresh(
                     break
                 table[u, slot[at]] = detour(p, at, u, centers, radii)[2]
                 exact[u, slot[at]] = True
-        for j in range(npts - 1):
-            if fresh[j]:
-                s = slot[j]
-                lb = detour_bound(p, j, u, centers, radii)
-                if lb < best[u]:
-                    table[u, s] = detour(p, j, u, centers, radii)[2]
-                    exact[u, s] = True
-                    if table[u, s] < best[u]:
-                        best[u], arg[u] = table[u, s], s
-                else:
-                    table[u, s] = lb
-                    exact[u, s] = False
+        _fresh_columns(p, npts, u, fresh, slot, table, exact, best, arg, centers, radii)
     return nfree
+
+
+def _fresh_columns(p, npts, u, fresh, slot, table, exact, best, arg, centers, radii):
+    """Candidate u's entries in the fresh columns, and its least (``best``/``arg``) over them
+    and the kept ones: the least kept value unless a fresh exact value is below it, then the
+    first such column in path order with the least value. Every bound is filled in first and
+    an exact value is computed only where the bound does not exceed the least exact value
+    found so far, starting at the least bound's column: on a path moved as a whole (a (P4)
+    reset) that takes about one exact value per candidate where a sweep in path order, against
+    the least so far, took about forty. The result depends only on the exact values, not on
+    which were computed (the bounds never exceed them), so it is the sweep's."""
+    first, low = -1, np.inf
+    for j in range(npts - 1):
+        if fresh[j]:
+            s = slot[j]
+            table[u, s] = detour_bound(p, j, u, centers, radii)
+            exact[u, s] = False
+            if table[u, s] < low:
+                first, low = j, table[u, s]
+    kept = best[u]
+    if first < 0 or not low < kept:
+        return
+    s = slot[first]
+    table[u, s], exact[u, s] = detour(p, first, u, centers, radii)[2], True
+    value, at = table[u, s], first
+    for j in range(npts - 1):
+        s = slot[j]
+        if fresh[j] and j != first and table[u, s] < kept and table[u, s] <= value:
+            table[u, s], exact[u, s] = detour(p, j, u, centers, radii)[2], True
+            if table[u, s] < value or (table[u, s] == value and j < at):
+                value, at = table[u, s], j
+    if value < kept:
+        best[u], arg[u] = value, slot[at]
 
 
 def insert(p, seq, npts, u, j, centers, radii):
