@@ -103,18 +103,27 @@ def segment_gap(ax, ay, bx, by, cx, cy):
     return math.hypot(ax + t * dx - cx, ay + t * dy - cy), t
 
 
+def _segments(p):
+    """The length of each segment of path p: entry j is |p[j] − p[j + 1]| (m)."""
+    seg = np.empty(max(len(p) - 1, 0))
+    for j in range(len(p) - 1):
+        seg[j] = _dist(p, j, j + 1)
+    return seg
+
+
 def two_opt(p, seq, eps):
     """First-improvement 2-opt on the interior of an open path (ends fixed), in place.
     Waypoints move with their disks and are not re-optimised. Returns the length saved."""
     m = len(p)
     saved = 0.0
+    seg = _segments(p)  # the segments' lengths, made again after each move
     improved = True
     while improved:
         improved = False
         for i in range(m - 3):
-            dij = _dist(p, i, i + 1)
+            dij = seg[i]
             for j in range(i + 2, m - 1):
-                gain = dij + _dist(p, j, j + 1) - _dist(p, i, j) - _dist(p, i + 1, j + 1)
+                gain = dij + seg[j] - _dist(p, i, j) - _dist(p, i + 1, j + 1)
                 if gain > eps:
                     lo, hi = i + 1, j
                     while lo < hi:
@@ -125,7 +134,8 @@ def two_opt(p, seq, eps):
                         hi -= 1
                     saved += gain
                     improved = True
-                    dij = _dist(p, i, i + 1)
+                    seg = _segments(p)
+                    dij = seg[i]
     return saved
 
 
@@ -149,6 +159,8 @@ def or_opt(p, seq, centers, radii, eps):
     saves more than ``eps``. Returns the length saved."""
     m = len(p)
     saved = 0.0
+    seg = _segments(p)  # the segments' lengths, made again after each move
+    near = np.empty(m)  # each point's distance to the moved disk's centre
     improved = True
     while improved:
         improved = False
@@ -161,20 +173,16 @@ def or_opt(p, seq, centers, radii, eps):
             )
             saving = here - _dist(p, v - 1, v + 1)
             best_gain, best_j, bx, by = here - icost, -1, ipx, ipy
+            for k in range(m):
+                near[k] = math.hypot(p[k, 0] - cx, p[k, 1] - cy)
             for j in range(m - 1):
                 if j == v - 1 or j == v:
                     continue
-                seg = _dist(p, j, j + 1)
-                lb = (
-                    math.hypot(p[j, 0] - cx, p[j, 1] - cy)
-                    + math.hypot(p[j + 1, 0] - cx, p[j + 1, 1] - cy)
-                    - 2.0 * r
-                    - seg
-                )
+                lb = near[j] + near[j + 1] - 2.0 * r - seg[j]
                 if saving - lb <= best_gain:
                     continue
                 qx, qy, cost = best_point(p[j, 0], p[j, 1], p[j + 1, 0], p[j + 1, 1], cx, cy, r)
-                gain = saving - (cost - seg)
+                gain = saving - (cost - seg[j])
                 if gain > best_gain:
                     best_gain, best_j, bx, by = gain, j, qx, qy
             if best_gain > eps:
@@ -184,6 +192,7 @@ def or_opt(p, seq, centers, radii, eps):
                     _move_vertex(p, seq, v, best_j, bx, by)
                 saved += best_gain
                 improved = True
+                seg = _segments(p)
     return saved
 
 
