@@ -378,10 +378,23 @@ def swap(p, seq, centers, radii, weights, cand, budget):
                     dl, g, x, y = topd[k, s], top[k, s], topx[k, s], topy[k, s]
                     break
             d = cand[k]
-            mx, my, mcost = _best_between(p, v, centers, radii, d)
-            mdl = mcost - _dist(p, v - 1, v + 1)
-            if mdl < dl:
-                dl, g, x, y = mdl, v - 1, mx, my
+            # the merged gap's detour only where its bound (below the detour) could make it the
+            # cheapest gap within the budget and the best exchange yet: else the exchange is
+            # kept by neither that gap nor any gap dearer than the bound
+            bound = (
+                math.hypot(p[v - 1, 0] - centers[d, 0], p[v - 1, 1] - centers[d, 1])
+                + math.hypot(p[v + 1, 0] - centers[d, 0], p[v + 1, 1] - centers[d, 1])
+                - 2.0 * radii[d]
+                - _dist(p, v - 1, v + 1)
+            )
+            if bound < dl:
+                low = length - saving[v] + bound
+                if low > budget or (dw <= bw + 1e-12 and length - low <= bl):
+                    continue
+                mx, my, mcost = _best_between(p, v, centers, radii, d)
+                mdl = mcost - _dist(p, v - 1, v + 1)
+                if mdl < dl:
+                    dl, g, x, y = mdl, v - 1, mx, my
             new_len = length - saving[v] + dl
             if new_len > budget:
                 continue
