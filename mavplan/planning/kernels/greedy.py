@@ -12,7 +12,6 @@ import numpy as np
 from mavplan.planning.kernels.polyline import (
     best_point,
     detour,
-    detour_bound,
     or_opt,
     path_length,
     two_opt,
@@ -186,6 +185,10 @@ def refresh(
         if fresh[j]:
             nfree -= 1
             slot[j] = free[nfree]
+    seg = np.zeros(npts - 1)  # the fresh segments' lengths
+    for j in range(npts - 1):
+        if fresh[j]:
+            seg[j] = math.hypot(p[j, 0] - p[j + 1, 0], p[j, 1] - p[j + 1, 1])
     for u in todo:
         if arg[u] < 0 or not kept[arg[u]]:
             best[u], arg[u] = np.inf, -1
@@ -201,11 +204,11 @@ def refresh(
                     break
                 table[u, slot[at]] = detour(p, at, u, centers, radii)[2]
                 exact[u, slot[at]] = True
-        _fresh_columns(p, npts, u, fresh, slot, table, exact, best, arg, centers, radii)
+        _fresh_columns(p, npts, u, fresh, seg, slot, table, exact, best, arg, centers, radii)
     return nfree
 
 
-def _fresh_columns(p, npts, u, fresh, slot, table, exact, best, arg, centers, radii):
+def _fresh_columns(p, npts, u, fresh, seg, slot, table, exact, best, arg, centers, radii):
     """Candidate u's entries in the fresh columns, and its least (``best``/``arg``) over them
     and the kept ones: the least kept value unless a fresh exact value is below it, then the
     first such column in path order with the least value. Every bound is filled in first and
@@ -213,12 +216,18 @@ def _fresh_columns(p, npts, u, fresh, slot, table, exact, best, arg, centers, ra
     found so far, starting at the least bound's column: on a path moved as a whole (a (P4)
     reset) that takes about one exact value per candidate where a sweep in path order, against
     the least so far, took about forty. The result depends only on the exact values, not on
-    which were computed (the bounds never exceed them), so it is the sweep's."""
+    which were computed (the bounds never exceed them), so it is the sweep's. The bound is
+    ``detour_bound``'s, each point's distance to u's centre computed once (``seg``: the fresh
+    segments' lengths)."""
+    cx, cy, r = centers[u, 0], centers[u, 1], radii[u]
     first, low = -1, np.inf
+    here, at_point = 0.0, -1  # the distance from point at_point to u's centre
     for j in range(npts - 1):
         if fresh[j]:
             s = slot[j]
-            table[u, s] = detour_bound(p, j, u, centers, radii)
+            a = here if at_point == j else math.hypot(p[j, 0] - cx, p[j, 1] - cy)
+            here, at_point = math.hypot(p[j + 1, 0] - cx, p[j + 1, 1] - cy), j + 1
+            table[u, s] = a + here - 2.0 * r - seg[j]
             exact[u, s] = False
             if table[u, s] < low:
                 first, low = j, table[u, s]
