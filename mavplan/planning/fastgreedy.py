@@ -191,11 +191,12 @@ class FastGreedy(PricedPath):
         while self.exact_p4() or self.polish() or self.reference_prices(limit, count):
             self.steps(limit, count)
 
-    def run(self, limit: float) -> None:
-        """The whole greedy below ``limit``: grow, then exchanges and rescues (each followed by
-        growing again) while one succeeds, and the certified (P4) optimum of the order."""
+    def run(self, limit: float, rescue: bool = True) -> None:
+        """The whole greedy below ``limit``: grow, then exchanges and (``rescue``) rescues (each
+        followed by growing again) while one succeeds, and the certified (P4) optimum of the
+        order."""
         self.grow(limit)
-        while self.exchange() or self.rescue(limit):
+        while self.exchange() or (rescue and self.rescue(limit)):
             self.grow(limit)
         if not self.certified:
             self.exact_p4()

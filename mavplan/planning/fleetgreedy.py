@@ -7,7 +7,9 @@ that adds the least flight time (its added length over the vehicle's V_max) is t
 the earlier route, then the lower sensor index); the sensor is then banned from every other
 route. When no insertion fits any route, each route is re-optimised (certified (P4) optimum,
 other orders) and the rounds go on while that makes room; at last each route runs the single
-greedy's exchanges and rescues among the sensors no route holds.
+greedy's exchanges among the sensors no route holds (not its rescues: with ten routes they were
+a fifth of the fleet greedy's time at N = 1000, and on every case of benchmarks/fleet_greedy.py
+the sequential plan below collected at least what the rounds with rescues did).
 
 The sequential plan is computed beside it: each distinct vehicle's own single greedy plan is
 made, the one collecting the most weight (ties: the shortest flight) is the first route, and
@@ -82,12 +84,12 @@ class Fleet:
 
     def grow(self) -> None:
         """Rounds, re-optimising every route while that makes room for more, then each
-        route's exchanges and rescues (fastgreedy's ``run``) among the free sensors."""
+        route's exchanges (fastgreedy's ``run`` without rescues) among the free sensors."""
         self.rounds()
         while any([g.exact_p4() or g.polish() for g in self.routes]):
             self.rounds()
         for i, g in enumerate(self.routes):
-            g.run(self.limits[i])
+            g.run(self.limits[i], rescue=False)
             self.claim(i)
 
     def run(self, i: int) -> None:
