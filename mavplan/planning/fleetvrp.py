@@ -287,12 +287,14 @@ class Model:
         initial: list[list[list[int]]] | None = None,
     ) -> list[list[list[int]]] | None:
         """The best feasible solution of ``runs`` independent PyVRP runs (most prize, then
-        least length, then the earlier run), each with its share of ``time_limit_s`` and
+        least length, then the earlier run), each with its share of ``time_limit_s`` (its
+        set-up counted: the k-th ends by k shares of the time since the call) and of
         ``iterations``, of the team orienteering or (``cover``) the cover, with at most
         ``counts[v]`` routes of type v, each at most ``limits_m[v]`` m (at most the budgets),
         from ``initial`` (as returned); per type its routes' client indices, or None if none
         found is feasible."""
         _check_stop(time_limit_s, iterations)
+        t0 = time.perf_counter()
         data = self.cover if cover else self.data
         limits = np.minimum(limits_m, self.b)
         if not (np.array_equal(limits, self.b) and np.array_equal(counts, self.counts)):
@@ -304,11 +306,9 @@ class Model:
             )
         found = []
         for run in range(runs):
-            stops = [] if time_limit_s == np.inf else [MaxRuntime(time_limit_s / runs)]
-            if iterations is not None:
-                stops.append(MaxIterations(max(iterations // runs, 1)))
-            stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
-            sol = self._run(data, cover, stop, seed * runs + run, warm)
+            deadline = t0 + time_limit_s * (run + 1) / runs
+            share = None if iterations is None else max(iterations // runs, 1)
+            sol = self._run(data, cover, deadline, share, seed * runs + run, warm)
             if sol.is_feasible():
                 found.append((sol.prizes(), -sol.distance(), -run, sol))
         if not found:
@@ -318,10 +318,13 @@ class Model:
             routes[r.vehicle_type()].append([a.idx for a in r if a.is_client()])
         return routes
 
-    def _run(self, data, cover: bool, stop, seed: int, warm) -> pyvrp.Solution:
-        """The best solution of one PyVRP run as ``pyvrp.solve`` makes it, the granular
-        neighbourhood (``_neighbours``) computed once (it depends on neither the form nor the
-        vehicle types)."""
+    def _run(
+        self, data, cover: bool, deadline: float, iterations: int | None, seed: int, warm
+    ) -> pyvrp.Solution:
+        """The best solution of one PyVRP run as ``pyvrp.solve`` makes it, stopped at the
+        ``deadline`` (``time.perf_counter`` seconds; inf: none) or after ``iterations``, the
+        granular neighbourhood (``_neighbours``) computed once (it depends on neither the form
+        nor the vehicle types)."""
         params = SolveParams(penalty=self.penalty)
         if self._neighbours is None:
             self._neighbours = _neighbours(self.xy[self.n_dep :], self._group_of)
@@ -337,6 +340,10 @@ class Model:
             warm = ls(
                 pyvrp.Solution.make_random(data, rng), pm.max_cost_evaluator(), exhaustive=True
             )
+        stops = [] if deadline == np.inf else [MaxRuntime(max(deadline - time.perf_counter(), 0))]
+        if iterations is not None:
+            stops.append(MaxIterations(iterations))
+        stop = stops[0] if len(stops) == 1 else MultipleCriteria(stops)
         return pyvrp.IteratedLocalSearch(data, pm, ls, warm, params.ils).run(stop, False).best
 
     def visits(self, clients: list[int], v: int, limit_m: float) -> Route:
