@@ -18,6 +18,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -53,16 +54,17 @@ def cases(quick: bool) -> list[tuple[str, S.Scenario]]:
     return out
 
 
+def timed(sc: S.Scenario, *args: str) -> tuple[Any, float, float]:
+    """``planning.plan(sc, *args)``, its wall-clock and its CPU seconds."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    found = planning.plan(sc, *args)
+    return found, time.perf_counter() - t0, time.process_time() - c0
+
+
 def run(name: str, sc: S.Scenario) -> list[object]:
-    t0 = time.perf_counter()
-    fleet = planning.plan(sc)
-    fleet_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    alone = planning.plan(sc.vehicle_scenario(sc.fleet_ids[0]))
-    alone_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    searched = planning.plan(sc, "search")
-    search_s = time.perf_counter() - t0
+    fleet, fleet_s, fleet_cpu = timed(sc)
+    alone, alone_s, _ = timed(sc.vehicle_scenario(sc.fleet_ids[0]))
+    searched, search_s, search_cpu = timed(sc, "search")
     w = fleet.stats["candidate_weights"]
     (sequential,) = (v for k, v in w.items() if k.startswith("sequential"))
     return [
@@ -72,16 +74,16 @@ def run(name: str, sc: S.Scenario) -> list[object]:
         f"{w['joint']:g}",
         f"{sequential:g}",
         f"**{fleet.k}** ({fleet.stats['kept']})",
-        f"{fleet_s:.1f}",
+        f"{fleet_s:.1f} ({fleet_cpu:.1f})",
         f"{searched.stats['search_weight']:g}",
         f"**{searched.k}** ({searched.stats['kept']})",
-        f"{search_s:.1f}",
+        f"{search_s:.1f} ({search_cpu:.1f})",
     ]
 
 
 def verdict(rows: list[list[object]]) -> str:
     """One line: the search's time against issue 19's 30 s, case by case."""
-    slow = [f"{r[0]}: {r[-1]} s" for r in rows if float(str(r[-1])) > SEARCH_TARGET_S]
+    slow = [f"{r[0]}: {r[-1]} s" for r in rows if float(str(r[-1]).split()[0]) > SEARCH_TARGET_S]
     if not slow:
         return f"Target: search <= {SEARCH_TARGET_S:g} s on every case: met."
     return f"Target: search <= {SEARCH_TARGET_S:g} s: missed on " + "; ".join(slow) + "."
@@ -104,8 +106,9 @@ def main() -> None:
         "the fleet's first vehicle alone. *Search* (`--method search`, its default 10 s): "
         "PyVRP's team orienteering over points of each disk, (P4) per route, the better of "
         "that (*orienteering K*) and the greedy kept, so its s holds the fleet greedy's again. "
-        "s: the whole fleet plan, wall clock, on a machine whose 2 cores other sessions share "
-        "(the load below).\n\n"
+        "s: the whole fleet plan, wall clock (in brackets its CPU seconds), on a machine whose "
+        "2 cores other sessions share (the load below); the search's orienteering runs for its "
+        "wall-clock limit, so a loaded machine gives it fewer iterations.\n\n"
         + table(header, rows)
         + f"\n\n{load_average(before)}. {verdict(rows)}"
     )
