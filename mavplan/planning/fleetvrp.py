@@ -216,8 +216,8 @@ class Model:
         cap = int(budget_int.max()) + 1  # an edge longer than every budget is as good as absent
         for factor in (self.scale, 1 - _EXACT):  # in place: 7000 points make 0.4 GB arrays
             np.multiply(dist, factor, out=dist)
-        np.minimum(np.ceil(dist, out=dist), cap, out=dist)
-        dist_int = dist.astype(np.int64)
+        dist_int = np.empty(dist.shape, np.int64)  # whole numbers up to cap: cast exactly
+        np.minimum(np.ceil(dist, out=dist), cap, out=dist_int, casting="unsafe")
         del dist
         np.fill_diagonal(dist_int, 0)
         unit = int((self.counts * budget_int).sum()) + 1  # outweighs every route's length
