@@ -127,15 +127,16 @@ class FastGreedy(PricedPath):
         self._adopt(best[1], best[2], n, best[3])
         return True
 
-    def rescue(self, limit: float) -> bool:
+    def rescue(self, limit: float, wide: bool = True) -> bool:
         """Run when nothing fits: on a copy, take out one of the ``DROP`` sensors whose
-        removal saves most (up to ``CENTRE_ORDER_MAX`` sensors, also two of the first
-        ``DROP2``), ban them, and grow again (``regrow``); up to ``CENTRE_ORDER_MAX`` sensors,
-        also with each of the ``PAIR`` cheapest candidates put in first (a greedy step misses
-        two that fit only together). The first copy holding more sensors than now is adopted.
-        True if one was. Trials that would repeat an earlier one are not run: none when the
-        plain regrow cannot put in its first sensor (nor can any of them), nor one whose first
-        sensor leaves the path where the plain regrow's left it (it would fail the same way)."""
+        removal saves most (``wide`` and up to ``CENTRE_ORDER_MAX`` sensors, also two of the
+        first ``DROP2``), ban them, and grow again (``regrow``); ``wide`` and up to
+        ``CENTRE_ORDER_MAX`` sensors, also with each of the ``PAIR`` cheapest candidates put in
+        first (a greedy step misses two that fit only together). The first copy holding more
+        sensors than now is adopted. True if one was. Trials that would repeat an earlier one
+        are not run: none when the plain regrow cannot put in its first sensor (nor can any of
+        them), nor one whose first sensor leaves the path where the plain regrow's left it (it
+        would fail the same way)."""
         if self.inside.all() or self.m == 0:
             return False
         n, p = self.npts, self.p
@@ -145,7 +146,7 @@ class FastGreedy(PricedPath):
             - np.hypot(*(p[2:n] - p[: n - 2]).T)
         )
         dearest = self.seq[np.argsort(-saving, kind="stable") + 1]
-        small = self.m <= CENTRE_ORDER_MAX
+        small = wide and self.m <= CENTRE_ORDER_MAX
         outs = [[int(u)] for u in dearest[:DROP]]
         if small:
             outs += [[int(a), int(b)] for a, b in itertools.combinations(dearest[:DROP2], 2)]
@@ -191,12 +192,13 @@ class FastGreedy(PricedPath):
         while self.exact_p4() or self.polish() or self.reference_prices(limit, count):
             self.steps(limit, count)
 
-    def run(self, limit: float, rescue: bool = True) -> None:
-        """The whole greedy below ``limit``: grow, then exchanges and (``rescue``) rescues (each
-        followed by growing again) while one succeeds, and the certified (P4) optimum of the
-        order."""
+    def run(self, limit: float, rescue: str = "wide") -> None:
+        """The whole greedy below ``limit``: grow, then exchanges and rescues (each followed by
+        growing again) while one succeeds, and the certified (P4) optimum of the order.
+        ``rescue``: "wide" (``rescue`` as it is), "single" (one sensor out at a time: not
+        ``wide``) or "none"."""
         self.grow(limit)
-        while self.exchange() or (rescue and self.rescue(limit)):
+        while self.exchange() or (rescue != "none" and self.rescue(limit, rescue == "wide")):
             self.grow(limit)
         if not self.certified:
             self.exact_p4()

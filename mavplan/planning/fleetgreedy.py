@@ -14,8 +14,11 @@ the sequential plan below collected at least what the rounds with rescues did).
 The sequential plan is computed beside it: each distinct vehicle's own single greedy plan is
 made, the one collecting the most weight (ties: the shortest flight) is the first route, and
 each other vehicle in turn, round the fleet's order, gets the whole single greedy over what the
-ones before it left. The better of the two is kept, so a fleet never collects less than its
-best vehicle's own greedy plan.
+ones before it left, its rescue narrowed to one sensor out at a time (the wide rescue's pairs
+and put-in-first trials were over a quarter of the fleet greedy's time at N = 1000 with ten
+sorties, and on every case of benchmarks/fleet_greedy.py the narrow one collected as much or
+more: 780 sensors there, was 767). The better of the two is kept, so a fleet never collects
+less than its best vehicle's own greedy plan.
 
 In a wind or with a turn radius the vehicles are planned one after another by the single
 greedy, which plans in the wind and turn-aware (``one_after_another``, the best vehicle first);
@@ -89,19 +92,21 @@ class Fleet:
         while any([g.exact_p4() or g.polish() for g in self.routes]):
             self.rounds()
         for i, g in enumerate(self.routes):
-            g.run(self.limits[i], rescue=False)
+            g.run(self.limits[i], rescue="none")
             self.claim(i)
 
-    def run(self, i: int) -> None:
-        """Route i: the whole single greedy over the sensors no other route holds."""
-        self.routes[i].run(self.limits[i])
+    def run(self, i: int, rescue: str = "wide") -> None:
+        """Route i: the whole single greedy (its ``rescue``) over the sensors no other route
+        holds."""
+        self.routes[i].run(self.limits[i], rescue)
         self.claim(i)
 
     def sequential(self, first: int) -> None:
-        """After route ``first`` (run), every other route in turn round the fleet's order."""
+        """After route ``first`` (run), every other route in turn round the fleet's order, each
+        with the single greedy's narrow rescue (one sensor out at a time)."""
         n = len(self.routes)
         for k in range(1, n):
-            self.run((first + k) % n)
+            self.run((first + k) % n, "single")
 
     def first_value(self, i: int) -> tuple[float, float]:
         """Route i's claimed weight and minus its flight time (s): larger is better."""
