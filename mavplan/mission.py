@@ -249,8 +249,10 @@ def build(
 
     A fixed wing in a wind (``scenario.wind`` not calm) gets airspeeds instead of the ground
     speed: after the take-off and after each waypoint, a DO_CHANGE_SPEED of speed type AIRSPEED
-    with the airspeed the next leg is planned at (``airspeeds.schedule``: a slower one set
-    SLOW_LEAD_S ahead), where it differs from the one set by more than AIRSPEED_STEP_M_S, as an
+    with the airspeed the schedule sets on the next leg (``airspeeds.schedule``: below V_max
+    by TECS's tracking error, a slower one set early enough for the airframe's rate
+    ``uav.airspeed_decel_m_s2``, a faster one once the turn onto it is flown), where it differs
+    from the one set by more than AIRSPEED_STEP_M_S, as an
     equivalent airspeed in the standard atmosphere at H (``Mission.tas_per_eas``;
     ``Mission.for_air`` converts them for a vehicle's own air): both autopilots fly it as their
     airspeed setpoint (ArduPlane's new_airspeed_cm, taken only within
@@ -268,10 +270,8 @@ def build(
     alt = sc.uav.altitude_m
     if not alt > 0:
         raise InputError(f"uav.altitude_m must be > 0 m above home, got {alt!r}")
-    pts, labels = path_points(plan)
     fixed_wing = profile.vehicle == "fixedwing"
-    if fixed_wing:
-        pts, labels = _spaced(pts, labels, FIXED_WING_MIN_LEG_M)
+    pts, labels = fixed_wing_path(plan) if fixed_wing else path_points(plan)
     heading = None if plan.poses is None else float(plan.poses[0, 2])
     wind = sc.wind.velocity_m_s
     v_max = sc.uav.v_max_m_s
@@ -396,6 +396,12 @@ def build(
         name=sc.name,
         wind=sc.wind,
     )
+
+
+def fixed_wing_path(plan: Plan) -> tuple[np.ndarray, tuple[str | None, ...]]:
+    """``path_points`` without vertices closer than FIXED_WING_MIN_LEG_M to the one before:
+    the legs a fixed wing's mission flies from q0 to qF."""
+    return _spaced(*path_points(plan), FIXED_WING_MIN_LEG_M)
 
 
 def _spaced(

@@ -94,8 +94,9 @@ def test_a_fixed_wing_in_wind_flies_each_leg_at_its_planned_airspeed(windy, prof
     # each item is a leg's own airspeed, as the equivalent airspeed at H above the origin
     k = eas2tas(*isa(584.0), 60.0)
     assert m.tas_per_eas == pytest.approx(k) and 1.02 < k < 1.05
-    for it in speed:
-        assert np.min(np.abs(it.param2 * k - planned)) < 0.01
+    aimed, _ = airspeeds.aimed_airspeeds_m_s(windy.scenario, flown)
+    for it in speed:  # one the schedule aims at (V_max less TECS's tracking over the ground)
+        assert np.min(np.abs(it.param2 * k - aimed)) < 0.01
     assert m.airspeeds_m_s == pytest.approx([it.param2 * k for it in speed])
     # inside the airframe's window, upwind at its most, and on the plan's ground speed
     u = windy.scenario.uav
@@ -106,7 +107,7 @@ def test_a_fixed_wing_in_wind_flies_each_leg_at_its_planned_airspeed(windy, prof
     assert np.all(ground <= 20.0 + 1e-9)
 
 
-def test_a_slower_leg_is_set_ahead_of_it_and_no_leg_flies_faster_than_planned(windy):
+def test_the_schedule_keeps_every_planned_vertex_and_never_asks_more_than_planned(windy):
     pts, labels = M.path_points(windy)
     planned = airspeeds.leg_airspeeds_m_s(windy, pts)
     out, out_labels, air = airspeeds.schedule(windy, pts, labels, 30.0)
@@ -114,21 +115,10 @@ def test_a_slower_leg_is_set_ahead_of_it_and_no_leg_flies_faster_than_planned(wi
     assert kept == sorted(kept) and [out_labels[k] for k in kept] == list(labels)
     added = sorted(set(range(len(out))) - set(kept))
     assert added and all(out_labels[k] is None for k in added)
-    timer = windy.scenario.leg_timer()
-    step = airspeeds.AIRSPEED_STEP_M_S
+    for k in added:  # put in with room on both sides
+        assert min(np.hypot(*(out[k] - out[k - 1])), np.hypot(*(out[k + 1] - out[k]))) >= 30 - 1e-6
     for j in range(len(planned)):
-        legs = range(kept[j], kept[j + 1])  # the scheduled legs along planned leg j
-        assert np.all(air[list(legs)] <= planned[j] + 1e-9)  # never faster than planned
-        slower = j + 1 < len(planned) and planned[j + 1] < planned[j] - step
-        if not slower:
-            assert np.all(air[list(legs)] == planned[j])
-            continue
-        assert air[legs[-1]] == planned[j + 1]  # set before the slower leg starts
-        if len(legs) == 2:  # from a point SLOW_LEAD_S of flight ahead of its end
-            assert timer.times(out[kept[j + 1]] - out[legs[-1]]) == pytest.approx(
-                airspeeds.SLOW_LEAD_S
-            )
-            assert air[legs[0]] == planned[j]
+        assert np.all(air[kept[j] : kept[j + 1]] <= planned[j] + 1e-9)
 
 
 def test_still_air_and_a_multirotor_keep_the_ground_speed_cap(windy):

@@ -100,15 +100,12 @@ class Plan(Collected):
         """Airspeed (m/s) each segment of ``waypoints_m`` is flown at in ``leg_times_s``."""
         return self.scenario.leg_timer().airspeeds(np.diff(self.waypoints_m, axis=0))
 
-    @property
+    @cached_property
     def duration_s(self) -> float:
         """Predicted flight time from start to end, seconds: the length at V_max in still air,
-        the sum of ``leg_times_s`` in a wind or for a multirotor's corners."""
-        if self.scenario.uav.cornering is not None:
-            return float(self.leg_times_s.sum())
-        if self.scenario.wind.calm:
-            return self.length_m / self.scenario.uav.v_max_m_s
-        return self.scenario.leg_timer().path_time(self.timing_points)
+        the sum of ``leg_times_s`` for a multirotor's corners, in a wind the flight of a fixed
+        wing's airspeed schedule (a curve: ``flight_time_s``) or the sum of ``leg_times_s``."""
+        return flight_time_s(self, self.scenario)
 
     def to_dict(self) -> dict[str, Any]:
         """The plan.json document."""
@@ -154,6 +151,24 @@ class Plan(Collected):
         from mavplan.ioutil import write_json_atomic
 
         return write_json_atomic(path, self.to_dict())
+
+
+def flight_time_s(plan: Plan, scenario: Scenario) -> float:
+    """Seconds ``plan``'s path takes flown by ``scenario``'s vehicle (``Plan.duration_s``): the
+    length at V_max in still air, from rest to rest with a multirotor's corners
+    (``uav.accel_m_s2``), in a wind the airspeed schedule of a fixed wing's mission (a curve:
+    ``airspeeds.flight_s`` along ``mission.fixed_wing_path``) or every leg at the most
+    ground speed ``LegTimer`` allows."""
+    if scenario.uav.cornering is not None:
+        return float(scenario.leg_times_s(plan.waypoints_m).sum())
+    if scenario.wind.calm:
+        return plan.length_m / scenario.uav.v_max_m_s
+    if scenario.uav.turn_radius_m > 0 and plan.poses is not None:
+        from mavplan.airspeeds import flight_s
+        from mavplan.mission import FIXED_WING_MIN_LEG_M, fixed_wing_path
+
+        return flight_s(scenario, fixed_wing_path(plan)[0], FIXED_WING_MIN_LEG_M)
+    return scenario.leg_timer().path_time(plan.timing_points)
 
 
 def finish_plan(

@@ -33,21 +33,13 @@ from dataclasses import replace
 import numpy as np
 
 from mavplan.geometry import BOUNDARY_TOL_M
-from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan
+from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, flight_time_s
 from mavplan.planning.windp4 import solve_wind_p4
 from mavplan.scenario import GRAVITY_M_S2, Scenario
 from mavplan.wind import CALM
 
 PROBES = 6
 CLOSE_ENOUGH = 5e-3  # a T' whose plan flies within this fraction of T is taken
-
-
-def flight_time_s(plan: Plan, scenario: Scenario) -> float:
-    """Seconds ``plan``'s path takes in ``scenario``'s wind (a curve sampled every degree), or
-    from rest to rest with a multirotor's corners (``uav.accel_m_s2``)."""
-    if scenario.uav.cornering is not None:
-        return float(scenario.leg_times_s(plan.waypoints_m).sum())
-    return scenario.leg_timer().path_time(plan.timing_points)
 
 
 def max_bank_deg(plan: Plan, scenario: Scenario) -> float:

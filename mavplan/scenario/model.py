@@ -55,6 +55,7 @@ UAV_KEYS = {
     "accel_m_s2",
     "jerk_m_s3",
     "corner_radius_m",
+    "airspeed_decel_m_s2",
 }
 
 
@@ -82,6 +83,12 @@ ESTIMATION_KEYS = {"noise_var", "signal_range", "bits"}
 
 
 GRAVITY_M_S2 = 9.80665
+
+
+DEFAULT_AIRSPEED_DECEL_M_S2 = 0.7
+"""How fast a fixed wing's airspeed comes down (m/s²) when ``uav.airspeed_decel_m_s2`` is not
+given: ArduPlane's default TECS_SINK_MIN (2 m/s) on a small plane (cruise near 20 m/s), whose
+airspeed the real SITL brought down at 0.7-0.9 m/s² (median; mavplan.airspeeds)."""
 
 
 DEFAULT_BANK_DEG = 30.0
@@ -121,6 +128,9 @@ class UAV:
     ``max_airspeed_m_s`` is the most airspeed the airframe flies (None: V_max), what decides its
     ground speed against a wind; ``min_airspeed_m_s`` the least (0 for a multirotor; a fixed
     wing's stall margin, ArduPlane ``AIRSPEED_MIN``, PX4 ``FW_AIRSPD_MIN``).
+    ``airspeed_decel_m_s2`` is how fast a fixed wing's airspeed follows a lower (or higher)
+    airspeed asked of it (None: DEFAULT_AIRSPEED_DECEL_M_S2), what its airspeed schedule in a
+    wind is timed with (mavplan.airspeeds).
     """
 
     start_m: tuple[float, float]
@@ -135,6 +145,13 @@ class UAV:
     accel_m_s2: float | None = None
     jerk_m_s3: float | None = None
     corner_radius_m: float | None = None
+    airspeed_decel_m_s2: float | None = None
+
+    @property
+    def airspeed_decel(self) -> float:
+        """``airspeed_decel_m_s2``, or DEFAULT_AIRSPEED_DECEL_M_S2 when not given (m/s²)."""
+        d = self.airspeed_decel_m_s2
+        return DEFAULT_AIRSPEED_DECEL_M_S2 if d is None else d
 
     @property
     def cornering(self) -> Cornering | None:
@@ -443,8 +460,9 @@ class Scenario:
 
     def _validate_wind(self) -> None:
         u, w = self.uav, self.wind
-        if u.max_airspeed_m_s is not None:
-            _finite_positive("uav.max_airspeed_m_s", u.max_airspeed_m_s)
+        for name in ("max_airspeed_m_s", "airspeed_decel_m_s2"):
+            if getattr(u, name) is not None:
+                _finite_positive(f"uav.{name}", getattr(u, name))
         v = _nonnegative("uav.min_airspeed_m_s", u.min_airspeed_m_s)
         if v > u.airspeed_max_m_s:
             raise InputError(
@@ -506,6 +524,7 @@ def _uav_dict(u: UAV) -> dict[str, Any]:
         **({} if u.max_airspeed_m_s is None else {"max_airspeed_m_s": u.max_airspeed_m_s}),
         **({"min_airspeed_m_s": u.min_airspeed_m_s} if u.min_airspeed_m_s > 0 else {}),
         **{k: getattr(u, k) for k in CORNER_KEYS if getattr(u, k) is not None},
+        **({} if u.airspeed_decel_m_s2 is None else {"airspeed_decel_m_s2": u.airspeed_decel_m_s2}),
     }
 
 

@@ -125,6 +125,11 @@ def _uav(where: str, doc: Any) -> UAV:
             else _finite_positive(f"{where}.max_airspeed_m_s", u["max_airspeed_m_s"])
         ),
         min_airspeed_m_s=_nonnegative(f"{where}.min_airspeed_m_s", u.get("min_airspeed_m_s", 0.0)),
+        airspeed_decel_m_s2=(
+            None
+            if u.get("airspeed_decel_m_s2") is None
+            else _finite_positive(f"{where}.airspeed_decel_m_s2", u["airspeed_decel_m_s2"])
+        ),
         **{k: _finite_positive(f"{where}.{k}", u[k]) for k in CORNER_KEYS if u.get(k) is not None},
     )
 

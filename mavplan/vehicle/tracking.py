@@ -138,13 +138,61 @@ def note(plan: Plan, t: Tracking) -> str | None:
 
 async def _plane_note(link: Link, plan: Plan, speed_m_s: float) -> str | None:
     """Read the tracking tuning of the plane on ``link`` (ArduPlane's NAVL1_PERIOD and
-    NAVL1_DAMPING; nothing is changed) and ``note`` what it means for ``plan`` flown at
-    ``speed_m_s``; None for other vehicles and for plans without turns (ρ = 0)."""
+    NAVL1_DAMPING; in a wind also TECS_SINK_MIN and AIRSPEED_CRUISE; nothing is changed) and
+    ``note`` and ``decel_note`` what they mean for ``plan`` flown at ``speed_m_s``; None for
+    other vehicles and for plans without turns (ρ = 0)."""
     if link.firmware != "ardupilot" or link.vehicle != "fixedwing" or plan.turn_radius_m <= 0:
         return None
     period = await link.param.get_param_float("NAVL1_PERIOD")
     damping = await link.param.get_param_float("NAVL1_DAMPING")
-    return note(plan, predict(plan, period, damping, speed_m_s))
+    said = [note(plan, predict(plan, period, damping, speed_m_s))]
+    if not plan.scenario.wind.calm:
+        from mavsdk.plugins.param import ParamError
+
+        try:
+            sink = await link.param.get_param_float("TECS_SINK_MIN")
+        except ParamError:  # a vehicle without TECS's tuning has nothing to say of it
+            sink = math.nan
+        cruise = await link.param.get_param_float("AIRSPEED_CRUISE")
+        said.append(decel_note(sink, cruise, plan))
+    return "; ".join(s for s in said if s) or None
+
+
+DEMAND_DECEL = 0.9
+"""ArduPlane's TECS lowers its airspeed demand at about DEMAND_DECEL·g·TECS_SINK_MIN /
+AIRSPEED_CRUISE (AP_TECS ``_update_speed_demand``; 0.9 m/s² measured on the real ``plane`` SITL,
+SINK_MIN 2, cruise 19 m/s)."""
+AIRSPEED_LAG = 0.75
+"""The airspeed follows a falling demand at this fraction of its rate (``plane`` SITL: 0.7 for
+0.9 m/s²; plane-jet: 1.1 for 1.5)."""
+DECEL_RTOL = 0.15
+"""The airframe's rate may differ from the plan's by this fraction before it is said."""
+
+
+def decel_note(sink_min_m_s: float, cruise_m_s: float, plan: Plan) -> str | None:
+    """When an ArduPlane with TECS_SINK_MIN ``sink_min_m_s`` and AIRSPEED_CRUISE ``cruise_m_s``
+    brings its airspeed down at a rate other than the plan's ``uav.airspeed_decel_m_s2`` (the
+    one its airspeed schedule in the wind was made and timed for): a sentence saying what that
+    does; None when within DECEL_RTOL or not known (NaN)."""
+    from mavplan.scenario import GRAVITY_M_S2
+
+    want = plan.scenario.uav.airspeed_decel
+    if not (sink_min_m_s > 0 and cruise_m_s > 0):
+        return None
+    have = AIRSPEED_LAG * DEMAND_DECEL * GRAVITY_M_S2 * sink_min_m_s / cruise_m_s
+    if abs(have - want) <= DECEL_RTOL * want:
+        return None
+    effect = (
+        "slower than planned: it will run over V_max over the ground after the slowdowns"
+        if have < want
+        else "faster than planned: it slows earlier than it needs, its legs a little slower"
+    )
+    return (
+        f"TECS_SINK_MIN = {sink_min_m_s:g} m/s at AIRSPEED_CRUISE = {cruise_m_s:g} m/s brings "
+        f"its airspeed down at about {have:.2f} m/s² but the plan's airspeeds in the wind were "
+        f"timed for uav.airspeed_decel_m_s2 = {want:g} m/s²: {effect}; it is not changed: plan "
+        f"with uav.airspeed_decel_m_s2: {have:.2f}"
+    )
 
 
 ACCEL_PARAMS = {"ardupilot": ("WPNAV_ACCEL", 0.01), "px4": ("MPC_ACC_HOR", 1.0)}
