@@ -56,6 +56,11 @@ SPEED_UP_FACTOR = 1.5
 """A speed-up is flown this many times faster than ``uav.airspeed_decel_m_s2``: TECS raises its
 demand at a rate its climb limit sets (TECS_CLMB_MAX), and the real ``plane`` SITL's airspeed
 rose at 0.8-1.2 m/s² (median) where it fell at 0.7-0.9."""
+TIME_RESERVE = 0.02
+"""A fixed wing's plan in a wind is fitted to T less this fraction (windfit.fit_to_wind): the
+real ArduPlane SITL flew the legs of such plans 0.2-3.5 % over the schedule's time, its L1
+tracking (NAVL1_PERIOD, which only ``fly`` reads: vehicle/tracking.py) flying wider than the
+planned curve."""
 SWEEP_STEPS = 9
 """Headings a turn's sweep is sampled at, its ends included."""
 GRID_S = 0.1

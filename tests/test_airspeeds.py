@@ -152,13 +152,14 @@ def test_a_plane_in_wind_is_predicted_and_fitted_with_its_schedule():
     p = planning.plan(sc, "greedy")
     flown = M.fixed_wing_path(p)[0]  # the legs its mission flies, timed with their items
     assert p.duration_s == pytest.approx(A.flight_s(sc, flown, M.FIXED_WING_MIN_LEG_M))
-    assert p.duration_s <= 600.0 and p.duration_s > sc.leg_timer().path_time(p.timing_points)
+    assert p.duration_s > sc.leg_timer().path_time(p.timing_points)
+    assert p.duration_s <= 600.0 * (1 - A.TIME_RESERVE)  # room for the tracking flying wide
     assert p.to_dict()["predicted_flight_s"] == pytest.approx(p.duration_s)
     # fitted: the still-air plan for T' shorter than T, and a slower airframe collects no more
     assert p.stats["still_air_flight_time_s"] < 600.0
     slower = dataclasses.replace(sc.uav, airspeed_decel_m_s2=0.3)
     slow = planning.plan(dataclasses.replace(sc, uav=slower), "greedy")
-    assert slow.k <= p.k and slow.duration_s <= 600.0
+    assert slow.k <= p.k and slow.duration_s <= 600.0 * (1 - A.TIME_RESERVE)
 
 
 def test_still_air_plans_ignore_the_airframes_rate():

@@ -32,6 +32,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from mavplan.airspeeds import TIME_RESERVE
 from mavplan.geometry import BOUNDARY_TOL_M
 from mavplan.planning.result import Plan, finish_dubins_plan, finish_plan, flight_time_s
 from mavplan.planning.windp4 import solve_wind_p4
@@ -65,11 +66,14 @@ def fit_to_wind(
     probe: Callable[[Scenario], Plan] | None = None,
 ) -> Plan:
     """``run``'s still-air plan for the largest T' whose flight in ``scenario``'s wind fits its
-    T (module docstring), refereed in the wind. ``probe`` (default ``run``) finds T'."""
+    T (module docstring; a fixed wing's airspeed schedule, T less ``airspeeds.TIME_RESERVE``),
+    refereed in the wind. ``probe`` (default ``run``) finds T'."""
     t0 = time.perf_counter()
     calm = replace(scenario, wind=CALM).straight()
     probe = probe or run
     t_max = scenario.uav.flight_time_s
+    if scenario.uav.turn_radius_m > 0 and not scenario.wind.calm:  # a fixed wing's schedule
+        t_max *= 1.0 - TIME_RESERVE
 
     made: dict[tuple[float, int], Plan] = {}
 
