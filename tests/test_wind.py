@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from ground import mavplan_process
 
-from mavplan import geometry, planning
+from mavplan import airspeeds, geometry, mission, planning
 from mavplan.errors import InfeasibleError, InputError
 from mavplan.planning.touring import solve_p4
 from mavplan.planning.windp4 import solve_wind_p4
@@ -232,7 +232,13 @@ def test_plans_that_price_length_are_fitted_to_t_in_the_wind(method, options, tu
     sc = _windy(Wind(5.0, 135.0)).with_overrides(turn_radius_m=turn_radius_m)
     p = planning.plan(sc, method, margin_m=0.0, **options)
     timed = sc.leg_timer().path_time(p.timing_points)
-    assert p.duration_s == pytest.approx(timed) and timed <= sc.uav.flight_time_s * (1 + 1e-6)
+    if turn_radius_m:  # a fixed wing: timed with its airspeed schedule, T less a reserve
+        flown = airspeeds.flight_s(sc, mission.fixed_wing_path(p)[0], mission.FIXED_WING_MIN_LEG_M)
+        assert p.duration_s == pytest.approx(flown) and flown > timed
+        assert flown <= sc.uav.flight_time_s * (1 - airspeeds.TIME_RESERVE) * (1 + 1e-6)
+    else:
+        assert p.duration_s == pytest.approx(timed)
+        assert timed <= sc.uav.flight_time_s * (1 + 1e-6)
     assert p.stats.get("kept_greedy") or p.stats["still_air_flight_time_s"] < sc.uav.flight_time_s
     if turn_radius_m:
         # arcs at the wind's ground speeds need about the still-air bank of ρ at V_max
