@@ -252,7 +252,7 @@ def test_the_wind_check_counts_t_from_the_pass_of_q0_not_the_take_off(estimate, 
     still is."""
     from mavplan.vehicle.windwatch import WindWatch
 
-    doc = windy_doc(turn_radius_m=150.0, flight_time_s=265.0)
+    doc = windy_doc(turn_radius_m=150.0, flight_time_s=230.0)
     doc["wind"] = Wind(8.0, 225.0).to_json()
     plan = planning.plan(from_dict(doc), "greedy")
     sc = plan.scenario
@@ -270,4 +270,4 @@ def test_the_wind_check_counts_t_from_the_pass_of_q0_not_the_take_off(estimate, 
         said += [line] if line else []
     assert bool(said) is warned
     if warned:
-        assert "against T = 265 s" in said[0]
+        assert "against T = 230 s" in said[0]
