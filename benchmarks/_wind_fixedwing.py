@@ -11,7 +11,7 @@ import numpy as np
 
 from benchmarks._results import table, write_section
 from benchmarks._wind_sitl import HOME_CMAC, ROOT, Flown, airspeeds_m_s, fly_cli, plan_cli, workdir
-from mavplan import flightlog, formats, report
+from mavplan import airspeeds, flightlog, formats, mission, report
 from mavplan.geodesy import Origin
 from mavplan.planning.result import Plan
 from mavplan.scenario import Scenario, load, random_scenario, save
@@ -53,13 +53,18 @@ def first_leg_item(items, p: Plan) -> int:
 
 
 def planned_to_s(p: Plan, item) -> float:
-    """The plan's time (s) from q0 to where its path first passes within 5 m of its closest to
-    the waypoint ``item`` (a mission point of the path: on it, give or take a chord's cut)."""
-    pts = p.timing_points
-    at = p.scenario.frame().to_enu(np.array([item.lat_deg]), np.array([item.lon_deg]))
-    d = np.hypot(pts[:, 0] - at[0][0], pts[:, 1] - at[1][0])
-    k = int(np.flatnonzero(d <= d.min() + 5.0)[0])
-    return p.scenario.leg_timer().path_time(pts[: k + 1])
+    """The plan's predicted time (s) from q0 to the mission waypoint ``item``: the airspeed
+    schedule's time (``predicted_flight_s`` is its time to the end) to the point of its polyline
+    nearest ``item``, by distance along that leg (the mission's own schedule, which starts at the
+    take-off, may put its points in elsewhere on the same legs)."""
+    sc = p.scenario
+    path = mission.fixed_wing_path(p)[0]
+    pts, at = airspeeds.vertex_times_s(sc, path, mission.FIXED_WING_MIN_LEG_M)
+    x = np.concatenate(sc.frame().to_enu(np.array([item.lat_deg]), np.array([item.lon_deg])))
+    a, leg = pts[:-1], np.diff(pts, axis=0)
+    frac = np.clip(np.einsum("ij,ij->i", x - a, leg) / np.maximum((leg**2).sum(axis=1), 1e-9), 0, 1)
+    k = int(np.argmin(np.linalg.norm(a + frac[:, None] * leg - x, axis=1)))
+    return float(at[k] + frac[k] * (at[k + 1] - at[k]))
 
 
 def _fixed_wing_row(f: Flown, airspeed_min_m_s: float) -> list[object]:

@@ -201,14 +201,16 @@ def scheduled(
     return np.array(out_pts), np.array(out_from), np.array(out_air)
 
 
-def flight_s(sc: Scenario, pts: np.ndarray, min_leg_m: float) -> float:
-    """Seconds a fixed wing flying the mission of the polyline ``pts`` (M, 2) m takes in the
-    scenario's wind, its airspeed items set by ``scheduled`` (``min_leg_m`` apart): its
-    airspeed starts at the first one and moves to the one set on each leg at
-    ``uav.airspeed_decel_m_s2`` down, SPEED_UP_FACTOR times that up."""
+def vertex_times_s(
+    sc: Scenario, pts: np.ndarray, min_leg_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mission's polyline of ``pts`` (M, 2) m as ``scheduled`` puts it (its airspeed items
+    ``min_leg_m`` apart), and the seconds a fixed wing flying it in the scenario's wind takes to
+    each of its vertices: its airspeed starts at the first item and moves to the one set on
+    each leg at ``uav.airspeed_decel_m_s2`` down, SPEED_UP_FACTOR times that up."""
     pts = np.asarray(pts, float).reshape(-1, 2)
     if len(pts) < 2:
-        return 0.0
+        return pts, np.zeros(len(pts))
     out, _, air = scheduled(sc, pts, min_leg_m)
     leg, piece = _grid(out, sc.uav.v_max_m_s * GRID_S)
     unit = aimed_airspeeds_m_s(sc, out)[1]
@@ -216,13 +218,26 @@ def flight_s(sc: Scenario, pts: np.ndarray, min_leg_m: float) -> float:
     along = unit @ w
     cross2 = np.maximum(float(w @ w) - along**2, 0.0)
     rate, f, total = sc.uav.airspeed_decel, float(air[0]), 0.0
-    for c, a, x2, s in zip(
-        air[leg].tolist(), along[leg].tolist(), cross2[leg].tolist(), piece.tolist(), strict=True
+    at = np.zeros(len(out))
+    for k, c, a, x2, s in zip(
+        leg.tolist(),
+        air[leg].tolist(),
+        along[leg].tolist(),
+        cross2[leg].tolist(),
+        piece.tolist(),
+        strict=True,
     ):
         dt = s / (a + math.sqrt(max(f * f - x2, 0.0)))
         total += dt
+        at[k + 1] = total
         f = max(c, f - rate * dt) if f > c else min(c, f + SPEED_UP_FACTOR * rate * dt)
-    return total
+    return out, at
+
+
+def flight_s(sc: Scenario, pts: np.ndarray, min_leg_m: float) -> float:
+    """Seconds a fixed wing takes to fly the mission of the polyline ``pts`` (M, 2) m in the
+    scenario's wind (``vertex_times_s`` to its last vertex)."""
+    return float(vertex_times_s(sc, pts, min_leg_m)[1][-1])
 
 
 def schedule(
