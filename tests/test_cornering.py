@@ -210,7 +210,7 @@ def test_the_builtin_copter_flies_a_plan_timed_with_its_corners(
     fp = plan(load(DATA / f"fleet-sitl-{vehicles}.yaml"), "greedy", margin_m=10.0)
     route = fp.routes[fp.ids.index(vid)]
     m = mission.build(route, mission.VehicleProfile(firmware, "multirotor"))
-    flight = fly_builtin(route, m, tmp_path, speedup=20.0, timeout_s=300.0, params=params)
+    flight = fly_builtin(route, m, tmp_path, speedup=40.0, timeout_s=300.0, params=params)
     r = flight.report
     assert r["missed"] == [] and r["reached_end"]
     assert r["flight_time_s"] <= route.scenario.uav.flight_time_s
@@ -237,7 +237,7 @@ def test_fly_reads_the_copters_acceleration_and_says_when_it_is_not_the_plans(
     said = accel_note("px4", 3.0, route)
     assert said is not None and "MPC_ACC_HOR = 3 m/s²" in said and "overrun T" in said
     m = mission.build(route, mission.VehicleProfile("ardupilot", "multirotor"))
-    flight = fly_builtin(route, m, tmp_path, speedup=20.0, timeout_s=300.0)
+    flight = fly_builtin(route, m, tmp_path, speedup=40.0, timeout_s=300.0)
     notes = [n for n in flight.notes if "WPNAV_ACCEL" in n]
     assert notes == [accel_note("ardupilot", 250.0, route)]
     assert "WPNAV_ACCEL = 250 cm/s² (2.5 m/s²)" in notes[0] and "set WPNAV_ACCEL to 500" in notes[0]

@@ -132,19 +132,19 @@ PARAM_TYPES = {
 
 
 def copter_plan():
-    """15 sensors in a 1.6 km square, r = 120 m, H = 30 m, 12 m/s for 300 s (3.4 km, K = 11)."""
+    """15 sensors in a 1.2 km square, r = 120 m, H = 30 m, 12 m/s for 220 s (2.3 km, K = 11)."""
     sc = random_scenario(
-        15, 1600.0, 3, v_max_m_s=COPTER_V_MAX_M_S, flight_time_s=300.0, radius_m=120.0,
+        15, 1200.0, 3, v_max_m_s=COPTER_V_MAX_M_S, flight_time_s=220.0, radius_m=120.0,
         altitude_m=30.0,
     )  # fmt: skip
     return planning.plan(dataclasses.replace(sc, origin=HOME), "greedy", margin_m=10.0)
 
 
 def plane_plan():
-    """10 sensors in a 2.5 km square, r = 250 m (wide for a plane's turns), H = 60 m, 20 m/s
-    for 350 s (5.6 km, K = 10), planned 30 m inside the disks."""
+    """10 sensors in a 1.8 km square, r = 250 m (wide for a plane's turns), H = 60 m, 20 m/s
+    for 250 s (3.7 km, K = 10), planned 30 m inside the disks."""
     sc = random_scenario(
-        10, 2500.0, 0, v_max_m_s=PLANE_V_MAX_M_S, flight_time_s=350.0, radius_m=250.0,
+        10, 1800.0, 0, v_max_m_s=PLANE_V_MAX_M_S, flight_time_s=250.0, radius_m=250.0,
         altitude_m=60.0,
     )  # fmt: skip
     return planning.plan(dataclasses.replace(sc, origin=HOME), "greedy", margin_m=30.0)

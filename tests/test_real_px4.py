@@ -29,7 +29,7 @@ from mavplan.sim import free_udp_port
 pytestmark = pytest.mark.sitl
 
 SPEEDUP = 5.0
-"""PX4_SIM_SPEED_FACTOR. Measured on 2 busy shared cores: at 5 the 256 s flight takes 66-81 s of
+"""PX4_SIM_SPEED_FACTOR. Measured on 2 busy shared cores: at 5 a 256 s flight took 66-81 s of
 wall time, at 10 hardly less (SIH cannot keep up), while PX4's 5 s mission-transfer timeout, kept
 in its own time, shrinks to half a second of wall time and transfers failed."""
 V_MAX_M_S = 10.0
@@ -42,10 +42,10 @@ FLIGHT_TIMEOUT_S = 400.0
 
 
 def copter_plan() -> planning.Plan:
-    """15 sensors over 1.5 km by Lake Geneva, r = 150 m, V_max = 10 m/s, T = 240 s, H = 30 m,
-    planned greedily 10 m inside the disks: K = 12, 2.4 km of path."""
+    """15 sensors over 1 km by Lake Geneva, r = 150 m, V_max = 10 m/s, T = 170 s, H = 30 m,
+    planned greedily 10 m inside the disks: K = 13, 1.6 km of path."""
     sc = random_scenario(
-        15, 1500.0, 2, v_max_m_s=V_MAX_M_S, flight_time_s=240.0, radius_m=150.0, altitude_m=30.0
+        15, 1000.0, 2, v_max_m_s=V_MAX_M_S, flight_time_s=170.0, radius_m=150.0, altitude_m=30.0
     )
     sc = dataclasses.replace(sc, origin=Origin(46.5197, 6.6323, 400.0))
     return planning.plan(sc, "greedy", margin_m=10.0)

@@ -29,8 +29,10 @@ from mavplan.sim.params import ParamStore
 from mavplan.wind import Wind
 
 HOME = (-35.363262, 149.165237, 584.0)
-SITL_SPEEDUP = 10.0
-BUILTIN_SPEEDUP = 20.0
+SITL_SPEEDUP = {"arducopter": 20.0, "arduplane": 10.0}
+"""SITL's speed-up per build: ArduCopter keeps up at 20 (as in test_real_ardupilot), ArduPlane
+flies these legs at 10."""
+BUILTIN_SPEEDUP = 40.0
 BUILTIN_BOOT_S = 5.0
 
 
@@ -84,7 +86,9 @@ def _vehicle(side: str, s: Setup):
     """The vehicle of ``s`` on ``side``: yields a probe connected to it, wind blowing."""
     if side == "sitl":
         with (
-            sitl.autopilot(s.name, HOME, speedup=SITL_SPEEDUP, heading_deg=s.wind.from_deg) as ap,
+            sitl.autopilot(
+                s.name, HOME, speedup=SITL_SPEEDUP[s.name], heading_deg=s.wind.from_deg
+            ) as ap,
             wp.Probe(f"tcp:127.0.0.1:{5760 + 10 * ap.instance}", ap.home) as probe,
         ):
             probe.wait(lambda: probe.heartbeat is not None, 20.0, "heartbeat")
