@@ -169,16 +169,23 @@ def _fixed_wing_flights(
 
 
 JET_NOTE = (
+    "Each mission flies the airspeed schedule its plan is timed with (`mavplan.airspeeds`: "
+    "slowdowns set early enough for `uav.airspeed_decel_m_s2`, here the default 0.7 m/s², where "
+    "the jet sheds about 1.1, so `fly` says it slows earlier than it needs; speed-ups once the "
+    "turn onto the faster leg is flown; legs aimed 0.9 m/s below V_max; the plan fitted to T "
+    "less 2 %): the legs' top is 0.986-1.014 V_max (the run before, at commit 1686c93, a slower "
+    "airspeed set 4 s ahead: 1.024-1.046) and the legs 0.8-2.0 % over the prediction, for 28-31 "
+    "sensors where that run planned 29-33. "
     "In 15 m/s (more than a tenth of V_max, from 24-180° off the start heading's nose in every "
-    "direction) each mission takes off into the wind (`mavplan.takeoff`): stood into it the "
-    "parked jet is neither blown along nor turned, lifts off 69-72 m from where it stood, holds "
-    "the course it stood in (ArduPlane's Holding course within 0.4° of the wind's direction) "
-    "and overshoots H by 31-33 m; after 1123 m of climb-out, an arc of the plan's 441.6 m turn "
-    "radius and 750 m of approach it passes q0 0.3-2.5 m off, on its line, level, at the first "
-    "leg's airspeed (from 225°: 34.7 m/s of airspeed, 49.8 over the ground), its take-off "
-    "58.5-79.9 s at up to 50.0 m/s over the ground. Every "
-    "planned disk was entered, the legs kept T and the prediction and the speed cap, at "
-    "airspeeds inside the window, in all eight directions. The run before (commit b24ac92), "
+    "direction) each mission takes off into the wind (`mavplan.takeoff`), its take-off 57.8-86.0 "
+    "s at up to 49.6 m/s over the ground. What the dataflash logs of the run at commit 2afeb8a "
+    "showed of it: stood into the wind the parked jet is neither blown along nor turned, lifts "
+    "off 69-72 m from where it stood, holds the course it stood in (ArduPlane's Holding course "
+    "within 0.4° of the wind's direction) and overshoots H by 31-33 m; after 1123 m of "
+    "climb-out, an arc of the plan's 441.6 m turn radius and 750 m of approach it passes q0 "
+    "0.3-2.5 m off, on its line, level, at the first leg's airspeed. Every planned disk was "
+    "entered, the legs kept T and the prediction and the speed cap, at airspeeds inside the "
+    "window, in all eight directions. The run at commit b24ac92, "
     "stood along the start heading and back by (V + tailwind)/V, missed the cap on the three "
     "downwind take-offs, 180°, 225° and 270° (1.055, 1.253 and 1.058 V_max): from 225° the "
     "jet, blown along the runway at 13.6 m/s before its roll, held that drift's course "
@@ -190,8 +197,9 @@ JET_NOTE = (
     "33.5°, 135°: 66.9°) and climbed out off the line through q0, never within 50 m of it from "
     "0° and 90°, where the report's flight then ran from the roll (432.9 and 423.7 s)."
 )
-"""What section jet's table showed (its run of 2026-12-22). Before: the section at b24ac92; the
-weathervane angles from the stand-back missions of 0-135° (b24ac92's) flown again that day."""
+"""What section jet's table showed (its run of 2026-12-22 at commit f2d53b5). The take-off's
+details: the dataflash logs at 2afeb8a; before: the section at b24ac92, the weathervane angles
+from its stand-back missions of 0-135° flown again that day."""
 
 
 def section_jet(directions: list[float], keep: Path | None, timeout_s: float) -> None:
@@ -231,39 +239,31 @@ def section_jet(directions: list[float], keep: Path | None, timeout_s: float) ->
 
 PLANE_NOTE = (
     "With 28 m/s of airspeed the plane holds 20 m/s over the ground in 8 m/s from any "
-    "direction, so the plan is the still-air one in every wind, its legs flown at 12-28 m/s "
-    "through the air. Every planned disk was entered, the legs kept T and the prediction "
-    "(+1.4 to +3.2 %), but the plane touched 1.13-1.19 V_max over the ground: from 45°, 135° and "
-    "315° 5-10 s after an airspeed item stepped down (22.6-23.0 m/s), from 225° 1.1 s after one "
-    "stepped up on the chord of a turn (23.7 m/s). Until commit "
-    "286b8ec this table read the legs 5.4-7.0 % faster than predicted: the prediction for them "
-    "took off only the plan's first segment, a 0.1 m sliver of turn at q0, where they start at "
-    "the mission's first waypoint after q0, 399 m (20 s) on for this plan; the jet's rows "
-    "carried the same error, 2.0-2.7 % (8-11 s). What the real plane does at a step down (its "
-    "dataflash log, from 225°, AIRSPEED_CRUISE 19 and AIRSPEED_MAX 27 of equivalent airspeed "
-    "as uploaded): "
-    "TECS brings its airspeed demand down at 1.0-1.3 m/s² above cruise and 0.9 below it (AP_TECS "
-    "`_update_speed_demand`: 0.9·g·TECS_SINK_MIN / cruise, 2 m/s here, rising towards 0.9·g·"
-    "TECS_SINK_MAX / AIRSPEED_MAX), and its airspeed follows 0.7 m/s over it (median; 2.1 at "
-    "the 90th percentile) at 0.6-0.7 m/s² (plane-jet, SINK_MIN 10: its demand 1.5 m/s², its "
-    "airspeed 1.1, from its flight from 225°): told 26, then 17.6, then 13.5 m/s on the chords "
-    "of a turn downwind it took 16 s to get there and ran at up to 22.2 m/s over the ground "
-    "(1.11 V_max), where the mission's 4 s lead asks for it. Its top, 23.8 m/s (1.19), was a "
-    "chord's: a leg's airspeed item is in force from the waypoint before it, where the plane "
-    "starts turning onto it, so on a 65 m chord across the wind planned at 16 m/s it flew that "
-    "while still heading downwind; past a speed-up TECS also overshoots by about 0.9 m/s for 8 "
-    "s (20.0 for 19.2 on a straight leg: 21.0 over the ground). Tried on the flight from 225° "
-    "(not kept): each slowdown set 2 s + drop / 0.7 m/s² ahead, over as many legs as it needs, "
-    "and each turn flown at the least airspeed of its heading sweep: top 1.087 V_max, legs "
-    "+11.8 %; the same at 1.0 m/s² and 1 s: 1.127, +7.2 %; the turns alone with the 4 s lead: "
-    "1.130, +6.6 %; against 1.188 and +3.4 % as it is. An airframe that sheds 14 m/s in 20 s "
-    "cannot keep both a cap set leg by leg and a prediction that changes its airspeed at once. "
-    "Not met: the speed cap's 5 %; next, a plan and a prediction timed with the airframe's "
-    "deceleration (its TECS_SINK_MIN, read by `fly`), so that the early slowdowns are in the "
-    "time the plan is made to fit."
+    "direction; its mission flies the airspeed schedule the plan is timed with "
+    "(`mavplan.airspeeds`, `uav.airspeed_decel_m_s2` 0.7 m/s² by default: ArduPlane's TECS "
+    "brings its airspeed demand down at 0.9·g·TECS_SINK_MIN / cruise, AP_TECS "
+    "`_update_speed_demand`, 0.78 m/s² on this SITL's `plane`, and the airspeed follows 0.6-0.7 "
+    "m/s² behind it; slowdowns set early enough for that over as many legs as it takes, "
+    "speed-ups once the turn onto the faster leg is flown, legs aimed 0.9 m/s below V_max, the "
+    "plan fitted to T less 2 %). Every planned disk was entered, the legs kept T and the "
+    "prediction (+0.1 to +3.4 %) at airspeeds inside the window, and from 45°, 225° and 315° "
+    "the cap (1.001-1.032 V_max); from 135° the top, 21.5 m/s (1.077), came in a steep turn "
+    "downwind at the least airspeed the schedule asks (the dataflash log of the same mission "
+    "flown before: banked 45-49° correcting a 37 m cross-track error, NAVL1_PERIOD 15 in "
+    "plane.parm, "
+    "ArduPlane's stall prevention raised its demand to about 13 m/s, and 8 m/s of tailwind "
+    "took it over). The cost is K: 9-11 of 15, where the run before (commit 1686c93, a slower "
+    "airspeed set 4 s ahead of its leg) planned 13 in every direction and flew 1.13-1.19 V_max: "
+    "5-10 s after each step down (22.6-23.0 m/s), and from 225° 1.1 s after a step up on the "
+    "chord of a turn (23.7 m/s: a leg's airspeed item is in force from the waypoint before it, "
+    "where the plane starts turning onto it). Until commit 286b8ec this table read the legs "
+    "5.4-7.0 % faster than predicted: their prediction took off only the plan's first segment, "
+    "where they start at the mission's first waypoint after q0. Not met: the cap from 135°; "
+    "next, the least airspeed a turn asks raised by its load factor at the bank the autopilot "
+    "may fly there (stall prevention), or turns kept off downwind at the least airspeed."
 )
-"""What section plane's table showed (its run of 2026-12-22): the dataflash numbers from the
-flight from 225° at commit 286b8ec; the tried schedules flown that day from a patch."""
+"""What section plane's table showed (its run of 2026-12-22 at commit f2d53b5); the run before
+and the bank from 135° from the flights and dataflash logs of that day."""
 
 
 def section_plane(directions: list[float], keep: Path | None, timeout_s: float) -> None:
